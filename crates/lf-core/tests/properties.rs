@@ -1,0 +1,203 @@
+//! Property tests of the paper's invariants over random states (`d` in [0.01, 10] m, any
+//! angles): `B·B⁻¹ = I`, eq. (5) against the derivative of eq. (2) along eq. (1), the closed
+//! loop `ė = −K e` of eq. (9), the rigid-body identity (11) = (13), Corollary 4's marching,
+//! and the wheel kinematics of eq. (14) with its saturation.
+
+use approx::assert_abs_diff_eq;
+use lf_core::{
+    Follower, Gains, Geometry, Mecanum, Pose, Reference, Relative, Twist, b_inverse, b_matrix,
+    relative, relative_rate, rigid_body_offset, wrap_angle,
+};
+use nalgebra::Matrix3;
+use proptest::prelude::*;
+
+/// `B·B⁻¹ = I` to this absolute tolerance.
+const INVERSE_TOL: f64 = 1e-12;
+/// `η̇ − η̇* = −K e` to this absolute tolerance (rad/s, m/s).
+const CLOSED_LOOP_TOL: f64 = 1e-9;
+/// Velocity identities at `e = 0`, m/s and rad/s.
+const VELOCITY_TOL: f64 = 1e-12;
+
+fn angle() -> impl Strategy<Value = f64> {
+    -10.0..10.0_f64
+}
+
+fn distance() -> impl Strategy<Value = f64> {
+    0.01..10.0_f64
+}
+
+fn twist() -> impl Strategy<Value = Twist<f64>> {
+    (-1.0..1.0_f64, -1.0..1.0_f64, -2.0..2.0_f64).prop_map(|(a, b, c)| Twist::new(a, b, c))
+}
+
+/// A leader pose and a follower placed at distance `d` and bearing `phi` from it.
+fn pair() -> impl Strategy<Value = (Pose<f64>, Pose<f64>)> {
+    (
+        -5.0..5.0_f64,
+        -5.0..5.0_f64,
+        angle(),
+        distance(),
+        angle(),
+        angle(),
+    )
+        .prop_map(|(x, y, th_l, d, phi, th_f)| {
+            let leader = Pose::new(x, y, th_l);
+            let follower = Pose::new(x - d * phi.cos(), y - d * phi.sin(), th_f);
+            (leader, follower)
+        })
+}
+
+proptest! {
+    #[test]
+    fn b_times_its_closed_form_inverse_is_identity(alpha in angle(), d in distance()) {
+        let (s, c) = alpha.sin_cos();
+        let product = b_matrix(c, s, d) * b_inverse(c, s, d);
+        assert_abs_diff_eq!(product, Matrix3::identity(), epsilon = INVERSE_TOL);
+        let product = b_inverse(c, s, d) * b_matrix(c, s, d);
+        assert_abs_diff_eq!(product, Matrix3::identity(), epsilon = INVERSE_TOL);
+    }
+
+    #[test]
+    fn relative_model_is_the_derivative_of_relative_coordinates((leader, follower) in pair(), u_l in twist(), u_f in twist()) {
+        // Central difference of eq. (2) along the exact flow of eq. (1); the step scales with
+        // d so that the truncation error (∝ (h/d)²) and the round-off (∝ 1/h) stay small.
+        let g = Geometry::new(&leader, &follower, 0.0).unwrap();
+        let d = g.relative.distance;
+        let h = 1e-5 * d;
+        let plus = relative(&leader.advance(&u_l, h), &follower.advance(&u_f, h)).unwrap();
+        let minus = relative(&leader.advance(&u_l, -h), &follower.advance(&u_f, -h)).unwrap();
+        let numeric = Relative::new(
+            (plus.distance - minus.distance) / (2.0 * h),
+            wrap_angle(plus.alpha - minus.alpha) / (2.0 * h),
+            (plus.theta_f - minus.theta_f) / (2.0 * h),
+        );
+        let model = relative_rate(&g, &u_l, &u_f);
+        let tol = 1e-7 * (1.0 + 1.0 / d);
+        assert_abs_diff_eq!(model.to_vector(), numeric.to_vector(), epsilon = tol);
+    }
+
+    #[test]
+    fn follower_law_gives_the_linear_closed_loop(
+        (leader, follower) in pair(),
+        u_l in twist(),
+        k in (0.01..5.0_f64, 0.01..5.0_f64, 0.01..5.0_f64),
+        eta_star in (0.05..5.0_f64, angle(), angle()),
+        eta_star_rate in (-1.0..1.0_f64, -1.0..1.0_f64, -1.0..1.0_f64),
+    ) {
+        let gains = Gains::new(k.0, k.1, k.2).unwrap();
+        let law = Follower::new(gains, 0.005).unwrap();
+        let reference = Reference::new(
+            Relative::new(eta_star.0, eta_star.1, eta_star.2),
+            Relative::new(eta_star_rate.0, eta_star_rate.1, eta_star_rate.2),
+        );
+        let step = law.step(&leader, &follower, &u_l, &reference).unwrap();
+        let g = Geometry::new(&leader, &follower, 0.0).unwrap();
+        let eta_dot = relative_rate(&g, &u_l, &step.twist);
+        let e = step.error;
+        assert_abs_diff_eq!(eta_dot.distance - reference.eta_rate.distance, -k.0 * e.distance, epsilon = CLOSED_LOOP_TOL);
+        assert_abs_diff_eq!(eta_dot.alpha - reference.eta_rate.alpha, -k.1 * e.alpha, epsilon = CLOSED_LOOP_TOL);
+        assert_abs_diff_eq!(eta_dot.theta_f - reference.eta_rate.theta_f, -k.2 * e.theta_f, epsilon = CLOSED_LOOP_TOL);
+        // The errors the law used are wrapped.
+        prop_assert!(e.alpha.abs() <= core::f64::consts::PI && e.theta_f.abs() <= core::f64::consts::PI);
+    }
+
+    #[test]
+    fn theorem_2_steady_state_moves_as_a_rigid_body(
+        x in -5.0..5.0_f64, y in -5.0..5.0_f64, th in angle(), d_bar in distance(), a_bar in angle(), u_l in twist(),
+    ) {
+        // Follower placed where Theorem 2 puts it: p_F = p_L + R(θ_L)[−d̄ cos ᾱ, d̄ sin ᾱ], θ_F = θ_L.
+        let leader = Pose::new(x, y, th);
+        let [ox, oy] = rigid_body_offset(d_bar, a_bar);
+        let (s, c) = th.sin_cos();
+        let r = [c * ox - s * oy, s * ox + c * oy];
+        let follower = Pose::new(x + r[0], y + r[1], th);
+        let law = Follower::new(Gains::new(0.4, 0.07, 0.07).unwrap(), 0.005).unwrap();
+        let reference = Reference::rigid_body(d_bar, a_bar, th, u_l.omega);
+        let step = law.step(&leader, &follower, &u_l, &reference).unwrap();
+        assert_abs_diff_eq!(step.error.to_vector(), nalgebra::Vector3::zeros(), epsilon = 1e-9);
+        // Eq. (12): v_F = v_L + ω × r_{F/L}, and ω_F = ω_L (11c).
+        let v_l = u_l.to_world(th);
+        let v_f = step.twist.to_world(th);
+        assert_abs_diff_eq!(v_f.vx, v_l.vx - u_l.omega * r[1], epsilon = VELOCITY_TOL * (1.0 + d_bar));
+        assert_abs_diff_eq!(v_f.vy, v_l.vy + u_l.omega * r[0], epsilon = VELOCITY_TOL * (1.0 + d_bar));
+        assert_abs_diff_eq!(v_f.omega, u_l.omega, epsilon = VELOCITY_TOL);
+        // Eq. (11a)-(11b) as printed: ẋ_F = ẋ_L + d̄ ω_L sin(θ_L − ᾱ), ẏ_F = ẏ_L − d̄ ω_L cos(θ_L − ᾱ).
+        assert_abs_diff_eq!(v_f.vx, v_l.vx + d_bar * u_l.omega * (th - a_bar).sin(), epsilon = VELOCITY_TOL * (1.0 + d_bar));
+        assert_abs_diff_eq!(v_f.vy, v_l.vy - d_bar * u_l.omega * (th - a_bar).cos(), epsilon = VELOCITY_TOL * (1.0 + d_bar));
+    }
+
+    #[test]
+    fn corollary_4_steady_state_copies_the_leader(
+        x in -5.0..5.0_f64, y in -5.0..5.0_f64, th in angle(), d_bar in distance(), u_l in twist(),
+    ) {
+        // Follower at (x_L − d̄, y_L) with θ_F = θ_L: then α = θ_L, so e = 0.
+        let leader = Pose::new(x, y, th);
+        let follower = Pose::new(x - d_bar, y, th);
+        let law = Follower::new(Gains::new(0.25, 0.07, 0.07).unwrap(), 0.005).unwrap();
+        let reference = Reference::marching(d_bar, th, u_l.omega);
+        let step = law.step(&leader, &follower, &u_l, &reference).unwrap();
+        assert_abs_diff_eq!(step.error.to_vector(), nalgebra::Vector3::zeros(), epsilon = 1e-9);
+        let v_l = u_l.to_world(th);
+        let v_f = step.twist.to_world(th);
+        assert_abs_diff_eq!(v_f.to_vector(), v_l.to_vector(), epsilon = VELOCITY_TOL * (1.0 + d_bar));
+    }
+
+    #[test]
+    fn wheel_speeds_round_trip(u in twist(), big_l in 0.01..1.0_f64, small_l in 0.01..1.0_f64, r in 0.005..0.2_f64) {
+        let m = Mecanum::new(big_l, small_l, r).unwrap();
+        let back = m.twist(&m.wheel_speeds(&u));
+        assert_abs_diff_eq!(back.to_vector(), u.to_vector(), epsilon = 1e-12);
+    }
+
+    #[test]
+    fn saturation_respects_the_limit_and_keeps_direction(
+        u in (-5.0..5.0_f64, -5.0..5.0_f64, -20.0..20.0_f64), limit in 1.0..100.0_f64,
+    ) {
+        let u = Twist::new(u.0, u.1, u.2);
+        let m = Mecanum::paper();
+        let s = m.saturate(&u, limit).unwrap();
+        let peak = s.wheels.iter().fold(0.0_f64, |a, w| a.max(w.abs()));
+        prop_assert!(peak <= limit * (1.0 + 1e-12));
+        prop_assert!(s.scale > 0.0 && s.scale <= 1.0);
+        prop_assert_eq!(s.acted, s.scale < 1.0);
+        // Same direction: the scaled twist is a positive multiple of the original.
+        assert_abs_diff_eq!(s.twist.to_vector(), u.to_vector() * s.scale, epsilon = 1e-12);
+        if !s.acted {
+            prop_assert!(m.wheel_speeds(&u).iter().all(|w| w.abs() <= limit));
+        }
+    }
+}
+
+#[test]
+fn f32_follower_agrees_with_f64() {
+    // The microcontroller build runs f32; on experiment 1's initial state it agrees with f64
+    // to single precision (1e-5 m/s, rad/s).
+    let l64 = Pose::new(0.460, -0.027, -0.3909);
+    let f64p = Pose::new(0.349, -0.297, -0.7115);
+    let u64 = Twist::new(0.2, 0.05, -0.3);
+    let law64 = Follower::new(Gains::new(0.4, 0.07, 0.07).unwrap(), 0.05).unwrap();
+    let out64 = law64
+        .control(
+            &l64,
+            &f64p,
+            &u64,
+            &Reference::rigid_body(0.35, 0.0, l64.theta, u64.omega),
+        )
+        .unwrap();
+
+    let l32 = Pose::new(0.460_f32, -0.027, -0.3909);
+    let f32p = Pose::new(0.349_f32, -0.297, -0.7115);
+    let u32 = Twist::new(0.2_f32, 0.05, -0.3);
+    let law32 = Follower::new(Gains::new(0.4_f32, 0.07, 0.07).unwrap(), 0.05).unwrap();
+    let out32 = law32
+        .control(
+            &l32,
+            &f32p,
+            &u32,
+            &Reference::rigid_body(0.35, 0.0, l32.theta, u32.omega),
+        )
+        .unwrap();
+    for (a, b) in out64.to_array().iter().zip(out32.to_array()) {
+        assert_abs_diff_eq!(*a, f64::from(b), epsilon = 1e-5);
+    }
+}
