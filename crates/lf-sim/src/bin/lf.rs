@@ -1,0 +1,172 @@
+//! `lf`: list and run leader-follower scenarios, writing CSV and Foxglove-ready MCAP logs.
+
+use clap::{Parser, Subcommand};
+use lf_sim::{BUILTIN, Scenario, ScenarioFile, SimError, Summary, simulate, write_csv, write_mcap};
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "lf",
+    version,
+    about = "Leader-follower formation control with rigid-body behaviour (IFAC 2018)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List the built-in scenarios.
+    List,
+    /// Run a scenario (a built-in name or a .toml file), write its logs and print a summary.
+    Run(RunArgs),
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Built-in scenario name (see `lf list`) or path to a scenario .toml file.
+    scenario: String,
+    /// Simulated time, s (default: the scenario's).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    duration: Option<f64>,
+    /// Control period T, s (default: the scenario's, the paper's 0.117 s).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    period: Option<f64>,
+    /// Seed of the measurement noise.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    seed: u64,
+    /// Measure the true poses (no quantization, jitter, delay or dropouts).
+    #[arg(long)]
+    no_noise: bool,
+    /// MCAP log path (default: <scenario name>.mcap in the current directory).
+    #[arg(long, value_name = "PATH")]
+    mcap: Option<PathBuf>,
+    /// Also write the samples as CSV (SPEC §6 columns).
+    #[arg(long, value_name = "PATH")]
+    csv: Option<PathBuf>,
+}
+
+/// Why `lf` failed: bad input (exit 2) or a failure while running or writing (exit 1).
+enum Failure {
+    Input(String),
+    Run(String),
+}
+
+impl From<SimError> for Failure {
+    fn from(e: SimError) -> Self {
+        if e.is_input() {
+            Failure::Input(e.to_string())
+        } else {
+            Failure::Run(e.to_string())
+        }
+    }
+}
+
+fn positive_flag(name: &str, v: Option<f64>, allow_zero: bool) -> Result<Option<f64>, Failure> {
+    match v {
+        Some(x) if !x.is_finite() || x < 0.0 || (!allow_zero && x == 0.0) => {
+            Err(Failure::Input(format!(
+                "--{name} must be {} and finite (got {x})",
+                if allow_zero {
+                    "non-negative"
+                } else {
+                    "positive"
+                }
+            )))
+        }
+        other => Ok(other),
+    }
+}
+
+fn create(path: &Path) -> Result<BufWriter<File>, Failure> {
+    File::create(path)
+        .map(BufWriter::new)
+        .map_err(|e| Failure::Run(format!("cannot create {}: {e}", path.display())))
+}
+
+fn run(args: &RunArgs) -> Result<bool, Failure> {
+    let duration = positive_flag("duration", args.duration, true)?;
+    let period = positive_flag("period", args.period, false)?;
+    let base = Scenario::load(&args.scenario)?;
+    let scenario = base.with(|f: &mut ScenarioFile| {
+        if let Some(d) = duration {
+            f.duration_secs = d;
+        }
+        if let Some(p) = period {
+            f.period_secs = p;
+        }
+        if args.no_noise {
+            f.noise.enabled = false;
+        }
+        Ok(())
+    })?;
+    let run = simulate(&scenario, args.seed);
+
+    if let Some(path) = &args.csv {
+        write_csv(create(path)?, &run.samples)
+            .map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))?;
+    }
+    let mcap = args
+        .mcap
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("{}.mcap", scenario.name())));
+    write_mcap(create(&mcap)?, &run)?;
+
+    println!(
+        "scenario          {} ({})",
+        scenario.name(),
+        scenario.file.description
+    );
+    println!(
+        "run               T = {} s, duration = {} s, noise {}, seed {}",
+        scenario.period_secs,
+        scenario.duration_secs,
+        if scenario.noise.enabled { "on" } else { "off" },
+        args.seed
+    );
+    print!("{}", Summary::of(&run));
+    if let Some(path) = &args.csv {
+        println!("csv               {}", path.display());
+    }
+    println!("mcap              {}", mcap.display());
+    if let Some(stop) = run.stop {
+        eprintln!(
+            "lf: {stop}; the logs hold the {} samples before it",
+            run.samples.len()
+        );
+        return Ok(false);
+    }
+    Ok(true)
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::List => {
+            for (name, source) in BUILTIN {
+                let description = ScenarioFile::from_toml(source)
+                    .map(|f| f.description)
+                    .unwrap_or_default();
+                println!("{name:<14} {description}");
+            }
+            Ok(true)
+        }
+        Command::Run(args) => run(args),
+    };
+    match result {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(Failure::Input(m)) => {
+            eprintln!("lf: {m}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Run(m)) => {
+            eprintln!("lf: {m}");
+            ExitCode::from(1)
+        }
+    }
+}

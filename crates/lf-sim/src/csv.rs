@@ -1,0 +1,54 @@
+//! The CSV log of SPEC §6: a header, then one row per sample, full precision.
+
+use crate::sim::Sample;
+use std::io::{self, Write};
+
+/// The columns, in order (SPEC §6).
+pub const COLUMNS: [&str; 18] = [
+    "t", "x_l", "y_l", "theta_l", "x_f", "y_f", "theta_f", "d", "alpha", "e_d", "e_alpha",
+    "e_theta", "vx_l", "vy_l", "w_l", "vx_f", "vy_f", "w_f",
+];
+
+/// One sample's values in the order of [`COLUMNS`].
+pub fn row(s: &Sample) -> [f64; 18] {
+    let (l, f, u, v) = (s.leader, s.follower, s.u_leader, s.u_follower);
+    [
+        s.t,
+        l.x,
+        l.y,
+        l.theta,
+        f.x,
+        f.y,
+        f.theta,
+        s.eta.distance,
+        s.eta.alpha,
+        s.error.distance,
+        s.error.alpha,
+        s.error.theta_f,
+        u.vx,
+        u.vy,
+        u.omega,
+        v.vx,
+        v.vy,
+        v.omega,
+    ]
+}
+
+/// Writes the header and every sample. Floats use Rust's shortest representation that
+/// reads back to the same bits (`{:?}`), so the file is exact. Hand-written rather than the
+/// `csv` crate: one fixed header of plain floats needs no quoting or escaping.
+pub fn write_csv<W: Write>(mut out: W, samples: &[Sample]) -> io::Result<()> {
+    writeln!(out, "{}", COLUMNS.join(","))?;
+    for s in samples {
+        let mut first = true;
+        for v in row(s) {
+            if !first {
+                out.write_all(b",")?;
+            }
+            first = false;
+            write!(out, "{v:?}")?;
+        }
+        out.write_all(b"\n")?;
+    }
+    out.flush()
+}

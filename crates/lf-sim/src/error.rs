@@ -1,0 +1,123 @@
+//! The simulator's errors: bad scenarios (with file, line and field), bad input, failed output.
+
+use std::fmt;
+
+/// Why the simulator could not start or could not write its outputs.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SimError {
+    /// TOML that does not parse or does not fit the format; `span` is a byte range.
+    Parse {
+        /// What toml said.
+        message: String,
+        /// Where, as a byte range of the source.
+        span: Option<std::ops::Range<usize>>,
+    },
+    /// A value out of range, by its dotted path in the scenario.
+    Field {
+        /// E.g. `follower.gains.k_d`.
+        path: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// Bad input with a complete message (unknown scenario, a located file error, a bad option).
+    Input(String),
+    /// An output file could not be written.
+    Output(String),
+}
+
+impl SimError {
+    /// A field error.
+    pub fn field(path: &str, message: impl Into<String>) -> Self {
+        SimError::Field {
+            path: path.to_string(),
+            message: message.into(),
+        }
+    }
+
+    /// True for errors of the user's input (exit code 2), false for output failures.
+    pub fn is_input(&self) -> bool {
+        !matches!(self, SimError::Output(_))
+    }
+
+    /// The error with its origin (a file name) and, where the source tells, its line:
+    /// `file:line: field: message`.
+    pub fn located(self, origin: &str, source: &str) -> SimError {
+        match self {
+            SimError::Parse { message, span } => {
+                let message = message.trim().replace('\n', " ");
+                match span {
+                    Some(s) => {
+                        let (line, col) = line_col(source, s.start);
+                        SimError::Input(format!("{origin}:{line}:{col}: {message}"))
+                    }
+                    None => SimError::Input(format!("{origin}: {message}")),
+                }
+            }
+            SimError::Field { path, message } => match key_offset(source, &path) {
+                Some(offset) => {
+                    let (line, _) = line_col(source, offset);
+                    SimError::Input(format!("{origin}:{line}: {path}: {message}"))
+                }
+                None => SimError::Input(format!("{origin}: {path} (default value): {message}")),
+            },
+            other => other,
+        }
+    }
+}
+
+/// 1-based line and column of a byte offset.
+fn line_col(source: &str, offset: usize) -> (usize, usize) {
+    let before = source.get(..offset).unwrap_or(source);
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+/// Byte offset of the deepest key of a dotted path that the source spells out.
+fn key_offset(source: &str, path: &str) -> Option<usize> {
+    let root = toml::de::DeTable::parse(source).ok()?;
+    let mut table = root.get_ref();
+    let mut found = None;
+    for key in path.split('.') {
+        let (k, v) = table.iter().find(|(k, _)| k.get_ref().as_ref() == key)?;
+        found = Some(k.span().start);
+        match v.get_ref() {
+            toml::de::DeValue::Table(t) => table = t,
+            _ => break,
+        }
+    }
+    found
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimError::Parse { message, .. } => write!(f, "{}", message.trim().replace('\n', " ")),
+            SimError::Field { path, message } => write!(f, "{path}: {message}"),
+            SimError::Input(m) | SimError::Output(m) => write!(f, "{m}"),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn field_errors_are_located_by_line() {
+        let source = "name = \"x\"\n[follower]\ngains = { k_d = -1.0 }\n";
+        let e = SimError::field("follower.gains.k_d", "must be positive").located("s.toml", source);
+        assert_eq!(
+            e,
+            SimError::Input("s.toml:3: follower.gains.k_d: must be positive".into())
+        );
+        let e = SimError::field("noise.quantum", "must be >= 0").located("s.toml", source);
+        assert_eq!(
+            e,
+            SimError::Input("s.toml: noise.quantum (default value): must be >= 0".into())
+        );
+    }
+}

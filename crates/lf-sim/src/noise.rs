@@ -1,0 +1,141 @@
+//! The motion-capture model of SPEC §4: the true pose, delayed by whole samples, plus seeded
+//! Gaussian jitter, positions rounded to the capture grid, and dropped frames that hold the
+//! last pose. One ChaCha8 stream per run; noise off returns the true pose untouched.
+
+use crate::scenario::Noise;
+use lf_core::Pose;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use std::collections::VecDeque;
+
+/// A simulated motion-capture system for the two robots.
+#[derive(Debug, Clone)]
+pub struct MotionCapture {
+    noise: Noise,
+    rng: ChaCha8Rng,
+    /// The last `delay + 1` true pose pairs, oldest first; sized once, never grows.
+    history: VecDeque<[Pose<f64>; 2]>,
+    last: Option<[Pose<f64>; 2]>,
+}
+
+impl MotionCapture {
+    /// A capture system with this model, seeded (the seed is ignored with noise off).
+    pub fn new(noise: Noise, seed: u64) -> Self {
+        Self {
+            noise,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            history: VecDeque::with_capacity(noise.delay_samples as usize + 1),
+            last: None,
+        }
+    }
+
+    /// Measures `[leader, follower]` at one sample; allocation-free after `new`.
+    ///
+    /// Per robot and sample the stream is drawn in a fixed order (dropout, then x, y, θ
+    /// jitter), whatever the parameters, so one seed always gives the same run.
+    pub fn measure(&mut self, truth: [Pose<f64>; 2]) -> [Pose<f64>; 2] {
+        if !self.noise.enabled {
+            return truth;
+        }
+        if self.history.len() > self.noise.delay_samples as usize {
+            self.history.pop_front();
+        }
+        self.history.push_back(truth);
+        let delayed = self.history.front().copied().unwrap_or(truth);
+        let mut out = delayed;
+        for (i, pose) in delayed.iter().enumerate() {
+            let dropped = self.rng.random::<f64>() < self.noise.dropout_probability;
+            let jx: f64 = self.rng.sample(StandardNormal);
+            let jy: f64 = self.rng.sample(StandardNormal);
+            let jt: f64 = self.rng.sample(StandardNormal);
+            let fresh = Pose::new(
+                self.quantize(pose.x + self.noise.sigma_xy * jx),
+                self.quantize(pose.y + self.noise.sigma_xy * jy),
+                pose.theta + self.noise.sigma_theta * jt,
+            );
+            let held = self.last.map(|l| l[i]);
+            if let Some(slot) = out.get_mut(i) {
+                *slot = match (dropped, held) {
+                    (true, Some(h)) => h,
+                    _ => fresh,
+                };
+            }
+        }
+        self.last = Some(out);
+        out
+    }
+
+    /// Rounds a position to the nearest grid point.
+    fn quantize(&self, v: f64) -> f64 {
+        let q = self.noise.quantum;
+        if q > 0.0 { (v / q).round() * q } else { v }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn noise() -> Noise {
+        Noise {
+            enabled: true,
+            quantum: 0.005,
+            sigma_xy: 0.0,
+            sigma_theta: 0.0,
+            delay_samples: 0,
+            dropout_probability: 0.0,
+        }
+    }
+
+    #[test]
+    fn quantizes_to_the_grid() {
+        let mut m = MotionCapture::new(noise(), 1);
+        let [l, f] = m.measure([
+            Pose::new(0.4612, -0.0274, 0.3),
+            Pose::new(0.0024, 0.0026, 0.0),
+        ]);
+        assert!((l.x - 0.460).abs() < 1e-12 && (l.y + 0.025).abs() < 1e-12);
+        assert!((f.x - 0.0).abs() < 1e-12 && (f.y - 0.005).abs() < 1e-12);
+        assert_eq!(l.theta, 0.3);
+    }
+
+    #[test]
+    fn noise_off_is_the_truth() {
+        let mut n = noise();
+        n.enabled = false;
+        let truth = [Pose::new(0.4612, -0.0274, 0.3), Pose::new(0.1, 0.2, 0.0)];
+        assert_eq!(MotionCapture::new(n, 7).measure(truth), truth);
+    }
+
+    #[test]
+    fn delay_returns_older_poses() {
+        let mut n = noise();
+        n.quantum = 0.0;
+        n.delay_samples = 2;
+        let mut m = MotionCapture::new(n, 1);
+        let p = |x: f64| [Pose::new(x, 0.0, 0.0), Pose::new(x, 1.0, 0.0)];
+        let seen: Vec<f64> = (0..5).map(|k| m.measure(p(f64::from(k)))[0].x).collect();
+        assert_eq!(seen, [0.0, 0.0, 0.0, 1.0, 2.0]);
+    }
+
+    #[test]
+    fn dropouts_hold_the_last_pose_and_seeds_matter() {
+        let mut n = noise();
+        n.quantum = 0.0;
+        n.sigma_xy = 0.01;
+        n.dropout_probability = 0.5;
+        let run = |seed| {
+            let mut m = MotionCapture::new(n, seed);
+            (0..200)
+                .map(|k| m.measure([Pose::new(f64::from(k), 0.0, 0.0); 2])[0].x)
+                .collect::<Vec<_>>()
+        };
+        let a = run(3);
+        assert_eq!(a, run(3));
+        assert_ne!(a, run(4));
+        // Held frames repeat the previous value exactly; about half the frames are held.
+        let held = a.windows(2).filter(|w| w[0] == w[1]).count();
+        assert!((70..130).contains(&held), "held {held} of 199");
+    }
+}
