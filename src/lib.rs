@@ -4,3 +4,4 @@
 //! [`sim`] the deterministic sampled-data simulator. See `README.md` and `ARCHITECTURE.md`.
 
 pub use lf_core as core;
+pub use lf_sim as sim;

@@ -7,15 +7,23 @@ use lf_core::{
     Trajectory,
 };
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // Per thread, so that the test harness's own threads do not count; const-initialized,
+    // so reading it never allocates.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
         unsafe { System.alloc(layout) }
     }
 
@@ -24,7 +32,7 @@ unsafe impl GlobalAlloc for Counting {
     }
 
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -44,7 +52,7 @@ fn ten_thousand_closed_loop_steps_allocate_nothing() {
     let mut follower = Pose::new(0.349, -0.297, -0.7115);
     let mut saturated = 0_usize;
 
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     for k in 0..10_000 {
         let t = f64::from(k) * period;
         let u_l = leader_law.control(&leader, &path.sample(t)).unwrap();
@@ -58,7 +66,7 @@ fn ten_thousand_closed_loop_steps_allocate_nothing() {
         leader = leader.advance(&s_l.twist, period);
         follower = follower.advance(&s_f.twist, period);
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
 
     assert_eq!(after - before, 0, "the closed loop allocated");
     // The loop really ran: after 1,170 s the follower holds the formation distance.

@@ -1,0 +1,133 @@
+//! Scenario files: the built-ins parse, bad values are refused before a run with the file,
+//! line and field, overrides are checked, and a run the controller stops keeps its logs.
+
+use lf_sim::{
+    Scenario, ScenarioFile, SimError, Summary, expected_message_count, simulate, write_csv,
+    write_mcap,
+};
+use std::io::Cursor;
+
+const GOOD: &str = r#"name = "t"
+period_secs = 0.117
+[leader]
+initial_pose = [0.46, -0.027, -0.39]
+[follower]
+initial_pose = [0.35, -0.3, -0.71]
+gains = { k_d = 0.4, k_alpha = 0.07, k_theta = 0.07 }
+[formation]
+mode = "rigid_body"
+distance = 0.35
+"#;
+
+fn error_of(source: &str) -> String {
+    match Scenario::from_toml(source, "s.toml") {
+        Ok(_) => panic!("accepted:\n{source}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn built_ins_are_the_papers_experiments() {
+    let e1 = Scenario::builtin("experiment1").unwrap().unwrap();
+    assert_eq!(e1.period_secs, 0.117);
+    assert_eq!(e1.duration_secs, 60.0);
+    assert_eq!(e1.sample_count(), 513);
+    assert_eq!(e1.leader_start.to_array(), [0.460, -0.027, -0.3909]);
+    assert_eq!(e1.follower_start.to_array(), [0.349, -0.297, -0.7115]);
+    let g = e1.follower.gains();
+    assert_eq!(
+        [g.k_distance(), g.k_alpha(), g.k_theta()],
+        [0.4, 0.07, 0.07]
+    );
+    let e2 = Scenario::builtin("experiment2").unwrap().unwrap();
+    assert_eq!(e2.leader_start.to_array(), [0.445, -0.032, -0.02]);
+    assert_eq!(e2.follower.gains().k_distance(), 0.25);
+    assert!(Scenario::builtin("flexible").unwrap().is_ok());
+    assert!(Scenario::from_toml(GOOD, "good.toml").is_ok());
+}
+
+#[test]
+fn bad_values_name_file_line_and_field() {
+    assert_eq!(
+        error_of(&GOOD.replace("k_d = 0.4", "k_d = -0.4")),
+        "s.toml:7: follower.gains.k_d: must be positive and finite (got -0.4)"
+    );
+    assert_eq!(
+        error_of(&GOOD.replace("period_secs = 0.117", "period_secs = 0.0")),
+        "s.toml:2: period_secs: must be positive and finite (got 0)"
+    );
+    assert_eq!(
+        error_of(&format!("{GOOD}[noise]\nquantum = -0.005\n")),
+        "s.toml:12: noise.quantum: must be >= 0 (got -0.005)"
+    );
+    let close = error_of(&GOOD.replace("[0.35, -0.3, -0.71]", "[0.45, -0.027, 0.0]"));
+    assert!(
+        close.starts_with("s.toml:6: follower.initial_pose: the robots start 0.01"),
+        "{close}"
+    );
+    // Serde reports an unknown key of a tagged table at its table header.
+    let unknown = error_of(&GOOD.replace("distance = 0.35", "distanse = 0.35"));
+    assert!(
+        unknown.starts_with("s.toml:8:1: unknown field `distanse`"),
+        "{unknown}"
+    );
+    let mode = error_of(&GOOD.replace("rigid_body", "rigid"));
+    assert!(
+        mode.starts_with("s.toml:") && mode.contains("rigid"),
+        "{mode}"
+    );
+    assert!(error_of("name = 3").contains("s.toml:1"));
+}
+
+#[test]
+fn overrides_are_checked_against_the_format() {
+    let mut f = ScenarioFile::from_toml(GOOD).unwrap();
+    f.set("follower.gains.k_d", toml::Value::Float(0.9))
+        .unwrap();
+    assert_eq!(f.follower.gains.k_d, 0.9);
+    f.set("noise.sigma_xy", toml::Value::Float(0.0)).unwrap();
+    assert_eq!(f.noise.sigma_xy, 0.0);
+    let bad_key = f
+        .set("follower.gains.k_z", toml::Value::Float(1.0))
+        .unwrap_err();
+    assert!(
+        matches!(&bad_key, SimError::Field { path, .. } if path == "follower.gains.k_z"),
+        "{bad_key}"
+    );
+    assert!(
+        f.set("period_secs", toml::Value::String("fast".into()))
+            .is_err()
+    );
+}
+
+#[test]
+fn a_refused_run_keeps_complete_logs() {
+    // The formation asks for 6 cm while the law refuses below 10 cm: the follower closes in
+    // until the law stops the run.
+    let source = GOOD.replace("distance = 0.35", "distance = 0.06").replace(
+        "gains = { k_d = 0.4, k_alpha = 0.07, k_theta = 0.07 }",
+        "gains = { k_d = 0.4, k_alpha = 0.07, k_theta = 0.07 }\nmin_distance = 0.1",
+    );
+    let s = Scenario::from_toml(&source, "close.toml").unwrap();
+    let run = simulate(&s, 0);
+    let stop = run.stop.expect("the law must refuse");
+    assert!(matches!(stop.reason, lf_core::Error::TooClose { minimum, .. } if minimum == 0.1));
+    assert!(stop.t > 0.0 && stop.t < 60.0);
+    assert_eq!(run.samples.len() as f64, (stop.t / 0.117).round());
+    assert!(stop.to_string().starts_with("controller refused at t = "));
+    assert_eq!(Summary::of(&run).stop, Some(stop));
+    // Both logs hold every sample before the stop and are complete files.
+    let mut csv = Vec::new();
+    write_csv(&mut csv, &run.samples).unwrap();
+    assert_eq!(
+        String::from_utf8(csv).unwrap().lines().count(),
+        run.samples.len() + 1
+    );
+    let mut mcap = Cursor::new(Vec::new());
+    write_mcap(&mut mcap, &run).unwrap();
+    let summary = mcap::Summary::read(mcap.get_ref()).unwrap().unwrap();
+    assert_eq!(
+        summary.stats.unwrap().message_count as usize,
+        expected_message_count(run.samples.len())
+    );
+}
