@@ -194,9 +194,7 @@ fn schema_for(name: &str) -> Vec<u8> {
 /// The robot drawn as a box of its wheel footprint, `2(L + r)` by `2(l + r)`, with a heading
 /// arrow and a label, locked to its frame.
 fn body(run: &Run, frame: &str, color: Color) -> SceneEntity {
-    let base = &run.scenario.base;
-    let length = 2.0 * (base.half_length() + base.wheel_radius());
-    let width = 2.0 * (base.half_width() + base.wheel_radius());
+    let [length, width] = run.scenario.footprint();
     let mut e = SceneEntity::new(0.0, frame, &format!("{frame}_body"), true);
     e.cubes.push(CubePrimitive {
         pose: Pose::planar(0.0, 0.0, BODY_HEIGHT / 2.0, 0.0),
@@ -284,6 +282,8 @@ pub fn write_mcap<W: Write + Seek>(sink: W, run: &Run) -> Result<(), SimError> {
     let mut meta = BTreeMap::new();
     meta.insert("toml".to_string(), run.scenario.file.to_toml());
     meta.insert("seed".to_string(), run.seed.to_string());
+    meta.insert("period_secs".to_string(), format!("{:?}", run.scenario.period_secs));
+    meta.insert("footprint".to_string(), format!("{:?}", run.scenario.footprint()));
     meta.insert(
         "stop".to_string(),
         run.stop.map(|s| s.to_string()).unwrap_or_default(),

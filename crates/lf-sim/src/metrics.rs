@@ -132,6 +132,29 @@ impl Summary {
     }
 }
 
+impl Summary {
+    /// The summary as JSON (the MCAP's `summary` metadata and Python's `Run.summary`).
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "samples": self.samples,
+            "end_secs": self.end_secs,
+            "final_error": self.final_error.to_array(),
+            "settling_secs": self.settling_secs,
+            "settling_tolerance": SETTLING_TOLERANCE,
+            "window_secs": self.window_secs,
+            "rigid_body_spread_mm": self.rigid_body_spread_mm,
+            "rigid_body_offset_error_mm": self.rigid_body_offset_error_mm,
+            "marching_residual_mm": self.marching_residual_mm,
+            "peak_wheel_leader": self.peak_wheel_leader,
+            "peak_wheel_follower": self.peak_wheel_follower,
+            "wheel_limit": self.wheel_limit,
+            "saturated_leader": self.saturated_leader,
+            "saturated_follower": self.saturated_follower,
+            "stop": self.stop.map(|s| s.to_string()),
+        })
+    }
+}
+
 impl std::fmt::Display for Summary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let e = self.final_error;

@@ -22,6 +22,48 @@ pub const BUILTIN: [(&str, &str); 3] = [
     ("flexible", include_str!("../../../scenarios/flexible.toml")),
 ];
 
+/// Short override names and the scenario field each sets (Python's `**overrides`).
+pub const OVERRIDES: [(&str, &str); 20] = [
+    ("k_d", "follower.gains.k_d"),
+    ("k_alpha", "follower.gains.k_alpha"),
+    ("k_theta", "follower.gains.k_theta"),
+    ("gains", "follower.gains"),
+    ("min_distance", "follower.min_distance"),
+    ("d_bar", "formation.distance"),
+    ("alpha_bar", "formation.angle"),
+    ("formation", "formation"),
+    ("leader_pose", "leader.initial_pose"),
+    ("follower_pose", "follower.initial_pose"),
+    ("leader_gains", "leader.gains"),
+    ("trajectory", "leader.trajectory"),
+    ("quantum", "noise.quantum"),
+    ("sigma_xy", "noise.sigma_xy"),
+    ("sigma_theta", "noise.sigma_theta"),
+    ("delay_samples", "noise.delay_samples"),
+    ("dropout_probability", "noise.dropout_probability"),
+    ("wheel_speed_limit", "robot.wheel_speed_limit"),
+    ("saturate", "robot.saturate"),
+    ("robot", "robot"),
+];
+
+fn contains_integer(v: &toml::Value) -> bool {
+    match v {
+        toml::Value::Integer(_) => true,
+        toml::Value::Array(a) => a.iter().any(contains_integer),
+        toml::Value::Table(t) => t.values().any(contains_integer),
+        _ => false,
+    }
+}
+
+fn integers_to_floats(v: toml::Value) -> toml::Value {
+    match v {
+        toml::Value::Integer(i) => toml::Value::Float(i as f64),
+        toml::Value::Array(a) => toml::Value::Array(a.into_iter().map(integers_to_floats).collect()),
+        toml::Value::Table(t) => toml::Value::Table(t.into_iter().map(|(k, v)| (k, integers_to_floats(v))).collect()),
+        other => other,
+    }
+}
+
 /// A scenario file as written: every field of the TOML format, unvalidated.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -416,10 +458,17 @@ impl ScenarioFile {
     }
 
     /// Sets one field by its dotted path (e.g. `follower.gains.k_d`), checked against the
-    /// format; unknown keys and wrong types are refused.
+    /// format; unknown keys and wrong types are refused. An integer given where the format
+    /// wants a float is taken as that float.
     pub fn set(&mut self, path: &str, value: toml::Value) -> Result<(), SimError> {
-        let mut root =
-            toml::Value::try_from(&*self).map_err(|e| SimError::field(path, e.to_string()))?;
+        match self.try_set(path, value.clone()) {
+            Err(e) if contains_integer(&value) => self.try_set(path, integers_to_floats(value)).map_err(|_| e),
+            other => other,
+        }
+    }
+
+    fn try_set(&mut self, path: &str, value: toml::Value) -> Result<(), SimError> {
+        let mut root = toml::Value::try_from(&*self).map_err(|e| SimError::field(path, e.to_string()))?;
         let mut node = &mut root;
         let keys: Vec<&str> = path.split('.').collect();
         for (i, key) in keys.iter().enumerate() {
@@ -438,6 +487,58 @@ impl ScenarioFile {
             .try_into()
             .map_err(|e: toml::de::Error| SimError::field(path, e.message().to_string()))?;
         Ok(())
+    }
+
+    /// Switches the formation's mode, keeping its distance (and angle, for a rigid body).
+    pub fn set_mode(&mut self, mode: &str) -> Result<(), SimError> {
+        let distance = match &self.formation {
+            FormationFile::RigidBody { distance, .. } | FormationFile::Marching { distance } => *distance,
+            FormationFile::TimeVarying { distance, .. } => distance.mean,
+        };
+        let angle = match &self.formation {
+            FormationFile::RigidBody { angle, .. } => *angle,
+            _ => 0.0,
+        };
+        self.formation = match mode {
+            "rigid_body" => FormationFile::RigidBody { distance, angle },
+            "marching" => FormationFile::Marching { distance },
+            "time_varying" => FormationFile::TimeVarying {
+                distance: ProfileFile { mean: distance, ..ProfileFile::default() },
+                angle: ProfileFile { mean: angle, ..ProfileFile::default() },
+                heading_offset: ProfileFile::default(),
+            },
+            other => {
+                return Err(SimError::field(
+                    "formation.mode",
+                    format!("unknown mode '{other}' (rigid_body, marching, time_varying)"),
+                ));
+            }
+        };
+        Ok(())
+    }
+
+    /// Applies one override by its short name (see [`OVERRIDES`]) or by a dotted path with
+    /// `__` for the dots (`noise__sigma_xy`).
+    pub fn apply_override(&mut self, key: &str, value: toml::Value) -> Result<(), SimError> {
+        if key == "mode" {
+            let mode = value
+                .as_str()
+                .ok_or_else(|| SimError::Input("override mode: expected a string".into()))?;
+            return self.set_mode(mode);
+        }
+        let path = match OVERRIDES.iter().find(|(k, _)| *k == key) {
+            Some((_, path)) => (*path).to_string(),
+            None if key.contains("__") => key.replace("__", "."),
+            None => {
+                let names: Vec<&str> = OVERRIDES.iter().map(|(k, _)| *k).collect();
+                return Err(SimError::Input(format!(
+                    "unknown override '{key}': use one of {}, mode, or a dotted path with __ (e.g. noise__sigma_xy)",
+                    names.join(", ")
+                )));
+            }
+        };
+        self.set(&path, value)
+            .map_err(|e| SimError::Input(format!("override {key}: {e}")))
     }
 
     /// Validates every value and builds the core's types.
@@ -632,6 +733,12 @@ impl Scenario {
             SimError::Input(format!("cannot read scenario {}: {e}", path.display()))
         })?;
         Scenario::from_toml(&source, &path.display().to_string())
+    }
+
+    /// The robots' wheel footprint `[2(L + r), 2(l + r)]`, m: the box drawn for each robot.
+    pub fn footprint(&self) -> [f64; 2] {
+        let b = &self.base;
+        [2.0 * (b.half_length() + b.wheel_radius()), 2.0 * (b.half_width() + b.wheel_radius())]
     }
 
     /// The scenario's name.

@@ -1,0 +1,26 @@
+//! `leader_follower._native`: the Python skin over `lf-sim` and `lf-core`. Docstrings here are
+//! the Python API's; `python/leader_follower/` re-exports them with typed wrappers.
+
+mod laws;
+mod runs;
+
+use pyo3::prelude::*;
+
+/// The native module.
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<runs::PyScenario>()?;
+    m.add_function(wrap_pyfunction!(runs::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(runs::simulate_many, m)?)?;
+    m.add_function(wrap_pyfunction!(runs::builtin_scenarios, m)?)?;
+    m.add_function(wrap_pyfunction!(laws::relative, m)?)?;
+    m.add_function(wrap_pyfunction!(laws::b_inverse, m)?)?;
+    m.add_function(wrap_pyfunction!(laws::follower_law, m)?)?;
+    m.add_function(wrap_pyfunction!(laws::leader_law, m)?)?;
+    m.add_function(wrap_pyfunction!(laws::wheel_speeds, m)?)?;
+    m.add_function(wrap_pyfunction!(laws::saturate, m)?)?;
+    m.add("AX12W_NO_LOAD_SPEED", lf_core::AX12W_NO_LOAD_SPEED)?;
+    m.add("CSV_COLUMNS", lf_sim::COLUMNS.to_vec())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,316 @@
+//! Scenarios and runs: `Scenario`, `simulate`, `simulate_many` (rayon, GIL released).
+
+use lf_sim::{Run, Sample, Scenario, ScenarioFile, SimError, Summary};
+use numpy::IntoPyArray;
+use numpy::ndarray::{Array1, Array2, Array3};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use rayon::prelude::*;
+
+fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// A validated scenario: the paper's experiments by name, or any TOML scenario file.
+#[pyclass(name = "Scenario", module = "leader_follower._native", frozen)]
+#[derive(Clone)]
+pub struct PyScenario {
+    inner: Scenario,
+}
+
+#[pymethods]
+impl PyScenario {
+    /// Loads a built-in scenario by name (see `builtin_scenarios()`) or a `.toml` file by path.
+    /// Raises ValueError naming the file, line and field of a bad value.
+    #[staticmethod]
+    fn load(name_or_path: &str) -> PyResult<Self> {
+        Scenario::load(name_or_path).map(|inner| Self { inner }).map_err(value_error)
+    }
+
+    /// Parses a scenario from TOML text; `origin` names it in error messages.
+    #[staticmethod]
+    #[pyo3(signature = (text, origin = "<string>"))]
+    fn from_toml(text: &str, origin: &str) -> PyResult<Self> {
+        Scenario::from_toml(text, origin).map(|inner| Self { inner }).map_err(value_error)
+    }
+
+    /// The scenario as TOML (the file format of `scenarios/`).
+    fn to_toml(&self) -> String {
+        self.inner.file.to_toml()
+    }
+
+    /// A copy with overrides applied and validated, e.g. `with_overrides(k_d=0.5, d_bar=0.4)`.
+    #[pyo3(signature = (**overrides))]
+    fn with_overrides(&self, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let inner = configure(&self.inner, true, None, None, overrides, false)?;
+        Ok(Self { inner })
+    }
+
+    /// Short name.
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.name().to_string()
+    }
+
+    /// Control period T, s.
+    #[getter]
+    fn period(&self) -> f64 {
+        self.inner.period_secs
+    }
+
+    /// Simulated time, s.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration_secs
+    }
+
+    /// Number of samples `k` with `k T <= duration`.
+    #[getter]
+    fn sample_count(&self) -> usize {
+        self.inner.sample_count()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Scenario({:?}, period={}, duration={}, samples={})",
+            self.inner.name(),
+            self.inner.period_secs,
+            self.inner.duration_secs,
+            self.inner.sample_count()
+        )
+    }
+}
+
+/// The built-in scenarios as `(name, description)` pairs.
+#[pyfunction]
+pub fn builtin_scenarios() -> Vec<(String, String)> {
+    lf_sim::BUILTIN
+        .iter()
+        .map(|(name, src)| {
+            let description = ScenarioFile::from_toml(src).map(|f| f.description).unwrap_or_default();
+            ((*name).to_string(), description)
+        })
+        .collect()
+}
+
+/// A Python value as TOML, for an override; `key` names it in errors.
+fn to_toml(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
+    if obj.is_instance_of::<PyBool>() {
+        return Ok(toml::Value::Boolean(obj.extract()?));
+    }
+    if obj.is_instance_of::<PyInt>() {
+        return Ok(toml::Value::Integer(obj.extract()?));
+    }
+    if obj.is_instance_of::<PyFloat>() {
+        return Ok(toml::Value::Float(obj.extract()?));
+    }
+    if obj.is_instance_of::<PyString>() {
+        return Ok(toml::Value::String(obj.extract()?));
+    }
+    if let Ok(d) = obj.cast::<PyDict>() {
+        let mut table = toml::Table::new();
+        for (k, v) in d.iter() {
+            let k: String = k.extract().map_err(|_| value_error(format!("override {key}: keys must be strings")))?;
+            let v = to_toml(&v, key)?;
+            table.insert(k, v);
+        }
+        return Ok(toml::Value::Table(table));
+    }
+    if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() || obj.hasattr("tolist")? {
+        let items = if obj.hasattr("tolist")? { obj.call_method0("tolist")? } else { obj.clone() };
+        if items.is_instance_of::<PyList>() || items.is_instance_of::<PyTuple>() {
+            let mut out = Vec::new();
+            for item in items.try_iter()? {
+                out.push(to_toml(&item?, key)?);
+            }
+            return Ok(toml::Value::Array(out));
+        }
+        return to_toml(&items, key);
+    }
+    Err(value_error(format!(
+        "override {key}: cannot use a value of type {}",
+        obj.get_type().name()?
+    )))
+}
+
+/// The scenario after the keyword arguments of `simulate`.
+pub fn configure(
+    base: &Scenario,
+    noise: bool,
+    duration: Option<f64>,
+    period: Option<f64>,
+    overrides: Option<&Bound<'_, PyDict>>,
+    set_noise: bool,
+) -> PyResult<Scenario> {
+    for (name, v) in [("duration", duration), ("period", period)] {
+        if let Some(x) = v
+            && (!x.is_finite() || x < 0.0 || (name == "period" && x == 0.0))
+        {
+            return Err(value_error(format!("{name} must be positive and finite (got {x})")));
+        }
+    }
+    let mut edits: Vec<(String, toml::Value)> = Vec::new();
+    if let Some(d) = overrides {
+        for (k, v) in d.iter() {
+            let k: String = k.extract()?;
+            let value = to_toml(&v, &k)?;
+            edits.push((k, value));
+        }
+    }
+    // `mode` first, so that `d_bar` and `alpha_bar` apply to the new formation.
+    edits.sort_by_key(|(k, _)| k != "mode");
+    base.with(|f: &mut ScenarioFile| {
+        for (k, v) in edits {
+            f.apply_override(&k, v)?;
+        }
+        if let Some(d) = duration {
+            f.duration_secs = d;
+        }
+        if let Some(p) = period {
+            f.period_secs = p;
+        }
+        if set_noise && !noise {
+            f.noise.enabled = false;
+        }
+        Ok::<(), SimError>(())
+    })
+    .map_err(value_error)
+}
+
+/// A built-in name, a path (str or os.PathLike) or a `Scenario`.
+fn base_scenario(scenario: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+    if let Ok(s) = scenario.cast::<PyScenario>() {
+        return Ok(s.get().inner.clone());
+    }
+    let text: String = if scenario.is_instance_of::<PyString>() {
+        scenario.extract()?
+    } else if scenario.hasattr("__fspath__")? {
+        scenario.call_method0("__fspath__")?.extract()?
+    } else {
+        return Err(value_error(format!(
+            "scenario: expected a built-in name, a .toml path or a Scenario, got {}",
+            scenario.get_type().name()?
+        )));
+    };
+    Scenario::load(&text).map_err(value_error)
+}
+
+fn rows<const C: usize>(samples: &[Sample], f: impl Fn(&Sample) -> [f64; C]) -> Array2<f64> {
+    let flat: Vec<f64> = samples.iter().flat_map(&f).collect();
+    Array2::from_shape_vec((samples.len(), C), flat).unwrap_or_else(|_| Array2::zeros((0, C)))
+}
+
+type Column = (&'static str, fn(&Sample) -> [f64; 3]);
+
+/// The (N, 3) arrays of a run, by name.
+const COLUMNS3: [Column; 11] = [
+    ("leader", |s| s.leader.to_array()),
+    ("follower", |s| s.follower.to_array()),
+    ("measured_leader", |s| s.measured_leader.to_array()),
+    ("measured_follower", |s| s.measured_follower.to_array()),
+    ("leader_target", |s| s.leader_target.to_array()),
+    ("eta", |s| s.eta.to_array()),
+    ("eta_ref", |s| s.eta_ref.to_array()),
+    ("errors", |s| s.error.to_array()),
+    ("u_leader", |s| s.u_leader.to_array()),
+    ("u_follower", |s| s.u_follower.to_array()),
+    ("follower_desired", |s| lf_sim::desired_follower(s).to_array()),
+];
+
+fn summary_dict<'py>(py: Python<'py>, run: &Run) -> PyResult<Bound<'py, PyAny>> {
+    let json = Summary::of(run).to_json().to_string();
+    py.import("json")?.call_method1("loads", (json,))
+}
+
+fn run_dict<'py>(py: Python<'py>, run: &Run) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let s = &run.samples;
+    d.set_item("name", run.scenario.name())?;
+    d.set_item("seed", run.seed)?;
+    d.set_item("scenario_toml", run.scenario.file.to_toml())?;
+    d.set_item("footprint", run.scenario.footprint().to_vec())?;
+    d.set_item("t", Array1::from_iter(s.iter().map(|x| x.t)).into_pyarray(py))?;
+    for (name, f) in COLUMNS3 {
+        d.set_item(name, rows(s, f).into_pyarray(py))?;
+    }
+    d.set_item("wheels_leader", rows(s, |x| x.wheels_leader).into_pyarray(py))?;
+    d.set_item("wheels_follower", rows(s, |x| x.wheels_follower).into_pyarray(py))?;
+    let saturated: Vec<bool> = s.iter().flat_map(|x| [x.saturated_leader, x.saturated_follower]).collect();
+    let saturated = Array2::from_shape_vec((s.len(), 2), saturated).map_err(value_error)?;
+    d.set_item("saturated", saturated.into_pyarray(py))?;
+    d.set_item("summary", summary_dict(py, run)?)?;
+    d.set_item("stop", run.stop.map(|x| x.to_string()))?;
+    Ok(d)
+}
+
+/// Runs a scenario (a built-in name, a `.toml` path or a `Scenario`) and returns its arrays:
+/// `t` (N), `leader`, `follower`, `measured_leader`, `measured_follower`, `leader_target`,
+/// `follower_desired`, `eta`, `eta_ref`, `errors`, `u_leader`, `u_follower` (N, 3),
+/// `wheels_leader`, `wheels_follower` (N, 4), `saturated` (N, 2), with `summary` (the CLI's
+/// metrics), `stop` (why it ended early, or None), `name`, `seed` and `scenario_toml`.
+/// Overrides (e.g. `k_d`, `d_bar`, `alpha_bar`, `mode`, `sigma_xy`, or `noise__quantum`)
+/// change the scenario first; a bad one raises ValueError.
+#[pyfunction]
+#[pyo3(signature = (scenario, *, noise = true, seed = 0, duration = None, period = None, overrides = None))]
+pub fn simulate<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+    noise: bool,
+    seed: u64,
+    duration: Option<f64>,
+    period: Option<f64>,
+    overrides: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let s = configure(&base_scenario(scenario)?, noise, duration, period, overrides, true)?;
+    let run = py.detach(|| lf_sim::simulate(&s, seed));
+    run_dict(py, &run)
+}
+
+fn stack<const C: usize>(runs: &[Run], n: usize, f: impl Fn(&Sample) -> [f64; C]) -> Array3<f64> {
+    let mut out = Array3::from_elem((runs.len(), n, C), f64::NAN);
+    for (i, run) in runs.iter().enumerate() {
+        for (k, s) in run.samples.iter().enumerate() {
+            for (c, v) in f(s).into_iter().enumerate() {
+                if let Some(slot) = out.get_mut((i, k, c)) {
+                    *slot = v;
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Runs one scenario for each seed, in parallel on all cores with the GIL released, and
+/// returns the arrays of `simulate` stacked to (S, N, 3) or (S, N, 4) (runs that stopped early
+/// are padded with NaN), `t` (N), and `metrics`: one entry per run for each summary value.
+#[pyfunction]
+#[pyo3(signature = (scenario, *, seeds, noise = true, duration = None, period = None, overrides = None))]
+pub fn simulate_many<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+    seeds: Vec<u64>,
+    noise: bool,
+    duration: Option<f64>,
+    period: Option<f64>,
+    overrides: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let s = configure(&base_scenario(scenario)?, noise, duration, period, overrides, true)?;
+    let runs: Vec<Run> = py.detach(|| seeds.par_iter().map(|&seed| lf_sim::simulate(&s, seed)).collect());
+    let n = s.sample_count();
+    let d = PyDict::new(py);
+    d.set_item("name", s.name())?;
+    d.set_item("scenario_toml", s.file.to_toml())?;
+    d.set_item("seeds", Array1::from_vec(seeds).into_pyarray(py))?;
+    let t = Array1::from_iter((0..n).map(|k| k as f64 * s.period_secs));
+    d.set_item("t", t.into_pyarray(py))?;
+    for (name, f) in COLUMNS3 {
+        d.set_item(name, stack(&runs, n, f).into_pyarray(py))?;
+    }
+    d.set_item("wheels_leader", stack(&runs, n, |x| x.wheels_leader).into_pyarray(py))?;
+    d.set_item("wheels_follower", stack(&runs, n, |x| x.wheels_follower).into_pyarray(py))?;
+    let summaries: Vec<serde_json::Value> = runs.iter().map(|r| Summary::of(r).to_json()).collect();
+    let json = serde_json::Value::Array(summaries).to_string();
+    d.set_item("summaries", py.import("json")?.call_method1("loads", (json,))?)?;
+    Ok(d)
+}

@@ -1,0 +1,45 @@
+"""leader-follower: formation control with rigid-body behaviour (González-Sierra et al., 2018).
+
+Simulate the paper's experiments, sweep seeds and parameters in parallel, read MCAP logs,
+apply the control laws to recorded data, and draw the paper's figures::
+
+    import leader_follower as lf
+    run = lf.simulate("experiment1", noise=False)
+    lf.plot.paper_figure(run).savefig("fig5.png")
+"""
+
+from . import plot
+from ._native import (
+    AX12W_NO_LOAD_SPEED,
+    CSV_COLUMNS,
+    Scenario,
+    __version__,
+    b_inverse,
+    builtin_scenarios,
+    follower_law,
+    leader_law,
+    relative,
+    saturate,
+    wheel_speeds,
+)
+from ._run import Batch, Run, read_mcap, simulate, simulate_many
+
+__all__ = [
+    "AX12W_NO_LOAD_SPEED",
+    "CSV_COLUMNS",
+    "Batch",
+    "Run",
+    "Scenario",
+    "__version__",
+    "b_inverse",
+    "builtin_scenarios",
+    "follower_law",
+    "leader_law",
+    "plot",
+    "read_mcap",
+    "relative",
+    "saturate",
+    "simulate",
+    "simulate_many",
+    "wheel_speeds",
+]

@@ -1,0 +1,36 @@
+"""``python -m leader_follower plot <scenario|run.mcap> -o fig.png``: the paper's figure."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from . import plot
+from ._run import read_mcap, simulate
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m leader_follower", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("plot", help="draw the paper's four-panel figure of a scenario or an MCAP log")
+    p.add_argument("source", help="built-in scenario name, scenario .toml, or a .mcap written by lf run")
+    p.add_argument("-o", "--output", required=True, help="image file to write (.png, .pdf, .svg)")
+    p.add_argument("--no-noise", action="store_true", help="measure the true poses (scenarios only)")
+    p.add_argument("--seed", type=int, default=0, help="noise seed (scenarios only)")
+    p.add_argument("--duration", type=float, default=None, help="simulated time, s (scenarios only)")
+    args = parser.parse_args(argv)
+    try:
+        if args.source.endswith(".mcap"):
+            run = read_mcap(args.source)
+        else:
+            run = simulate(args.source, noise=not args.no_noise, seed=args.seed, duration=args.duration)
+        plot.paper_figure(run).savefig(args.output, dpi=120)
+    except (ValueError, OSError) as e:
+        print(f"leader_follower: {e}", file=sys.stderr)
+        return 2
+    print(args.output)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

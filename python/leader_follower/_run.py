@@ -1,0 +1,323 @@
+"""Runs and batches: typed wrappers over the native simulator, and MCAP reading."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import _native
+from ._native import Scenario
+
+#: The (N, 3) arrays of a run, in the order of the paper's vectors.
+ARRAYS3 = (
+    "leader",
+    "follower",
+    "measured_leader",
+    "measured_follower",
+    "leader_target",
+    "follower_desired",
+    "eta",
+    "eta_ref",
+    "errors",
+    "u_leader",
+    "u_follower",
+)
+
+
+@dataclass(frozen=True)
+class Run:
+    """One simulated (or recorded) run: numpy arrays, one row per sample ``t_k = k T``.
+
+    Poses are ``[x, y, theta]`` (m, m, rad) in the world frame: ``leader``/``follower`` the
+    true ones, ``measured_*`` what the motion capture reported, ``leader_target`` the leader's
+    reference, ``follower_desired`` where the formation wants the follower. ``eta``,
+    ``eta_ref``, ``errors`` are ``[d, alpha, theta_F]``, their reference and ``e = eta - eta*``.
+    ``u_*`` are the body twists ``[vx, vy, omega]`` held over ``[t_k, t_{k+1})``;
+    ``wheels_*`` (N, 4) the wheel speeds in rad/s; ``saturated`` (N, 2) whether the wheel limit
+    scaled the leader's / follower's twist. ``summary`` holds the CLI's metrics.
+    """
+
+    name: str
+    seed: int
+    scenario_toml: str
+    footprint: tuple[float, float]
+    t: NDArray[np.float64]
+    leader: NDArray[np.float64]
+    follower: NDArray[np.float64]
+    measured_leader: NDArray[np.float64]
+    measured_follower: NDArray[np.float64]
+    leader_target: NDArray[np.float64]
+    follower_desired: NDArray[np.float64]
+    eta: NDArray[np.float64]
+    eta_ref: NDArray[np.float64]
+    errors: NDArray[np.float64]
+    u_leader: NDArray[np.float64]
+    u_follower: NDArray[np.float64]
+    wheels_leader: NDArray[np.float64]
+    wheels_follower: NDArray[np.float64]
+    saturated: NDArray[np.bool_]
+    summary: dict[str, Any] = field(default_factory=dict)
+    stop: str | None = None
+
+    @classmethod
+    def _from_native(cls, d: dict[str, Any]) -> "Run":
+        d = dict(d)
+        d["footprint"] = tuple(d["footprint"])
+        return cls(**d)
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def csv_table(self) -> NDArray[np.float64]:
+        """The run as the CLI's CSV: (N, 18) in the order of ``CSV_COLUMNS``."""
+        return np.column_stack(
+            [self.t, self.leader, self.follower, self.eta[:, :2], self.errors, self.u_leader, self.u_follower]
+        )
+
+
+def _overrides(kw: dict[str, Any]) -> dict[str, Any] | None:
+    return kw or None
+
+
+def simulate(
+    scenario: str | os.PathLike[str] | Scenario,
+    *,
+    noise: bool = True,
+    seed: int = 0,
+    duration: float | None = None,
+    period: float | None = None,
+    **overrides: Any,
+) -> Run:
+    """Runs a scenario: a built-in name (``"experiment1"``), a ``.toml`` path or a ``Scenario``.
+
+    ``noise=False`` measures the true poses; ``seed`` drives the motion-capture noise;
+    ``duration`` and ``period`` (s) replace the scenario's. Overrides change the scenario
+    first: ``k_d``, ``k_alpha``, ``k_theta``, ``gains``, ``min_distance``, ``d_bar``,
+    ``alpha_bar``, ``mode`` (``"rigid_body"``, ``"marching"``, ``"time_varying"``),
+    ``formation``, ``leader_pose``, ``follower_pose``, ``leader_gains``, ``trajectory``,
+    ``quantum``, ``sigma_xy``, ``sigma_theta``, ``delay_samples``, ``dropout_probability``,
+    ``wheel_speed_limit``, ``saturate``, ``robot``, or any field as a path with ``__``
+    (``noise__sigma_xy=0.0``). Bad input raises ``ValueError``.
+    """
+    d = _native.simulate(
+        scenario, noise=noise, seed=seed, duration=duration, period=period, overrides=_overrides(overrides)
+    )
+    return Run._from_native(d)
+
+
+@dataclass(frozen=True)
+class Batch:
+    """Runs of one scenario over many seeds: arrays stacked to (S, N, 3) / (S, N, 4), padded
+    with NaN after a run that stopped early; ``summaries`` one dict per run."""
+
+    name: str
+    scenario_toml: str
+    seeds: NDArray[np.uint64]
+    t: NDArray[np.float64]
+    arrays: dict[str, NDArray[np.float64]]
+    summaries: list[dict[str, Any]]
+
+    def __getattr__(self, name: str) -> NDArray[np.float64]:
+        arrays = object.__getattribute__(self, "arrays")
+        if name in arrays:
+            return arrays[name]
+        raise AttributeError(name)
+
+    def __len__(self) -> int:
+        return len(self.seeds)
+
+    @property
+    def metrics(self) -> Any:
+        """One row per run: a pandas DataFrame when pandas is installed, else a dict of arrays."""
+        columns: dict[str, list[Any]] = {"seed": [int(s) for s in self.seeds]}
+
+        def put(key: str, value: Any) -> None:
+            columns.setdefault(key, []).append(math.nan if value is None else value)
+
+        for s in self.summaries:
+            put("samples", s["samples"])
+            put("stopped", s["stop"] is not None)
+            for i, c in enumerate(("e_d", "e_alpha", "e_theta")):
+                put(f"final_{c}", s["final_error"][i])
+                put(f"settling_{c}", s["settling_secs"][i])
+            for key in (
+                "rigid_body_spread_mm",
+                "rigid_body_offset_error_mm",
+                "marching_residual_mm",
+                "peak_wheel_leader",
+                "peak_wheel_follower",
+                "saturated_leader",
+                "saturated_follower",
+            ):
+                put(key, s[key])
+        try:
+            import pandas as pd
+        except ImportError:
+            return {k: np.asarray(v) for k, v in columns.items()}
+        return pd.DataFrame(columns)
+
+
+class _Progress:
+    """A progress bar on stderr: tqdm when installed, else a plain text bar."""
+
+    def __init__(self, total: int, enabled: bool) -> None:
+        self.total, self.done, self.enabled, self.bar = total, 0, enabled, None
+        if enabled:
+            try:
+                from tqdm import tqdm
+
+                self.bar = tqdm(total=total, unit="run", desc="simulate_many")
+            except ImportError:
+                self.bar = None
+
+    def update(self, n: int) -> None:
+        self.done += n
+        if not self.enabled:
+            return
+        if self.bar is not None:
+            self.bar.update(n)
+        else:
+            width = 30
+            filled = width * self.done // max(self.total, 1)
+            sys.stderr.write(f"\rsimulate_many [{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total}")
+            sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            if self.bar is not None:
+                self.bar.close()
+            else:
+                sys.stderr.write("\n")
+
+
+def simulate_many(
+    scenario: str | os.PathLike[str] | Scenario,
+    *,
+    seeds: Iterable[int],
+    noise: bool = True,
+    duration: float | None = None,
+    period: float | None = None,
+    progress: bool | None = None,
+    **overrides: Any,
+) -> Batch:
+    """Runs ``scenario`` once per seed, in parallel in Rust with the GIL released; equal to
+    separate ``simulate`` calls with the same seeds. ``progress`` shows a bar on stderr
+    (default: for 2,000 seeds or more when stderr is a terminal). Overrides as in ``simulate``.
+    """
+    seeds = [int(s) for s in seeds]
+    if any(s < 0 for s in seeds):
+        raise ValueError("seeds: must be non-negative integers")
+    if progress is None:
+        progress = len(seeds) >= 2000 and sys.stderr.isatty()
+    chunk = max(256, 64 * (os.cpu_count() or 1)) if progress else max(len(seeds), 1)
+    bar = _Progress(len(seeds), progress)
+    parts: list[dict[str, Any]] = []
+    try:
+        for start in range(0, len(seeds), chunk):
+            part = seeds[start : start + chunk]
+            parts.append(
+                _native.simulate_many(
+                    scenario,
+                    seeds=part,
+                    noise=noise,
+                    duration=duration,
+                    period=period,
+                    overrides=_overrides(overrides),
+                )
+            )
+            bar.update(len(part))
+    finally:
+        bar.close()
+    if not parts:
+        parts.append(
+            _native.simulate_many(
+                scenario, seeds=[], noise=noise, duration=duration, period=period, overrides=_overrides(overrides)
+            )
+        )
+    first = parts[0]
+    arrays = {
+        k: np.concatenate([p[k] for p in parts]) for k in (*ARRAYS3, "wheels_leader", "wheels_follower")
+    }
+    return Batch(
+        name=first["name"],
+        scenario_toml=first["scenario_toml"],
+        seeds=np.concatenate([p["seeds"] for p in parts]),
+        t=first["t"],
+        arrays=arrays,
+        summaries=[s for p in parts for s in p["summaries"]],
+    )
+
+
+_POSES = {
+    "leader": "/leader/true",
+    "follower": "/follower/true",
+    "measured_leader": "/leader/measured",
+    "measured_follower": "/follower/measured",
+    "leader_target": "/leader/target",
+    "follower_desired": "/follower/desired",
+}
+_TWISTS = {"u_leader": "/leader/command", "u_follower": "/follower/command"}
+
+
+def read_mcap(path: str | os.PathLike[str]) -> Run:
+    """Reads a run back from an MCAP written by ``lf run`` (or the Rust writer): the same
+    arrays as ``simulate`` for the same arguments. Raises ``ValueError`` for a file that is not
+    such a log."""
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+
+    topics: dict[str, list[dict[str, Any]]] = {}
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f)
+            meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+            for _, channel, message in reader.iter_messages():
+                if channel.topic != "/tf" and channel.topic != "/scene":
+                    topics.setdefault(channel.topic, []).append(json.loads(message.data))
+    except (McapError, OSError, json.JSONDecodeError) as e:
+        raise ValueError(f"{os.fspath(path)}: not a readable MCAP log: {e}") from e
+    if "scenario" not in meta or "summary" not in meta:
+        raise ValueError(f"{os.fspath(path)}: no scenario metadata; was it written by lf run?")
+    scenario, summary = meta["scenario"], json.loads(meta["summary"]["json"])
+    n = len(topics.get("/formation", []))
+
+    def rows(topic: str, keys: Sequence[str]) -> NDArray[np.float64]:
+        msgs = topics.get(topic, [])
+        return np.array([[m[k] for k in keys] for m in msgs], dtype=np.float64).reshape(len(msgs), len(keys))
+
+    formation = topics.get("/formation", [])
+    arrays: dict[str, Any] = {name: rows(topic, ("x", "y", "theta")) for name, topic in _POSES.items()}
+    arrays.update({name: rows(topic, ("vx", "vy", "omega")) for name, topic in _TWISTS.items()})
+    for name, key, keys in (
+        ("eta", "eta", ("d", "alpha", "theta_f")),
+        ("eta_ref", "eta_ref", ("d", "alpha", "theta_f")),
+        ("errors", "error", ("e_d", "e_alpha", "e_theta")),
+    ):
+        arrays[name] = np.array([[m[key][k] for k in keys] for m in formation], dtype=np.float64).reshape(n, 3)
+    wl, wf = topics.get("/leader/wheels", []), topics.get("/follower/wheels", [])
+    arrays["wheels_leader"] = np.array([m["speeds"] for m in wl], dtype=np.float64).reshape(n, 4)
+    arrays["wheels_follower"] = np.array([m["speeds"] for m in wf], dtype=np.float64).reshape(n, 4)
+    arrays["saturated"] = np.array(
+        [[a["saturated"], b["saturated"]] for a, b in zip(wl, wf)], dtype=np.bool_
+    ).reshape(n, 2)
+    period = float(scenario["period_secs"])
+    footprint = tuple(float(x) for x in json.loads(scenario["footprint"]))
+    name = Scenario.from_toml(scenario["toml"], origin=f"{os.fspath(path)} metadata").name
+    return Run(
+        name=name,
+        seed=int(scenario["seed"]),
+        scenario_toml=scenario["toml"],
+        footprint=(footprint[0], footprint[1]),
+        # t_k = k T, as the simulator computes it (the log time is the same in whole ns).
+        t=np.arange(n, dtype=np.float64) * period,
+        summary=summary,
+        stop=scenario.get("stop") or None,
+        **arrays,
+    )
