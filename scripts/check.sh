@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The one test command: installs what a fresh machine lacks, then runs every check.
-# Format, lints with -D warnings, all Rust tests (release), and the Cortex-M3 build of lf-core.
+# Format, lints with -D warnings, all Rust tests (release), the Cortex-M3 build of lf-core,
+# then the Python package built and installed into .venv and its pytest suite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -22,3 +23,11 @@ cargo test --workspace --release
 
 step "lf-core for the Cortex-M3 (no_std, no allocator)"
 cargo build -p lf-core --release --target thumbv7m-none-eabi
+
+step "python: .venv with the package and its test dependencies (pyproject.toml)"
+[ -x .venv/bin/python ] || python3 -m venv .venv
+.venv/bin/python -m pip install -q --upgrade pip
+.venv/bin/python -m pip install -q ".[test]"
+
+step "pytest"
+.venv/bin/python -m pytest -q python/tests

@@ -3,7 +3,10 @@
 use lf_core::{Follower, Gains, Leader, LeaderGains, Mecanum, Pose, Reference, Relative, Twist};
 use lf_core::{TrajectorySample, WorldVelocity};
 use numpy::ndarray::{Array1, Array2, Array3};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2,
+    PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -13,29 +16,56 @@ fn value_error(e: impl std::fmt::Display) -> PyErr {
 
 /// What an argument is, for an error message: its type, dtype and shape.
 fn describe(obj: &Bound<'_, PyAny>) -> String {
-    let dtype = obj.getattr("dtype").map(|d| d.to_string()).unwrap_or_default();
-    let shape = obj.getattr("shape").map(|d| d.to_string()).unwrap_or_default();
-    let ty = obj.get_type().name().map(|n| n.to_string()).unwrap_or_default();
-    if dtype.is_empty() { ty } else { format!("{ty} of dtype {dtype} and shape {shape}") }
+    let dtype = obj
+        .getattr("dtype")
+        .map(|d| d.to_string())
+        .unwrap_or_default();
+    let shape = obj
+        .getattr("shape")
+        .map(|d| d.to_string())
+        .unwrap_or_default();
+    let ty = obj
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_default();
+    if dtype.is_empty() {
+        ty
+    } else {
+        format!("{ty} of dtype {dtype} and shape {shape}")
+    }
 }
 
 /// Rows of a float64 (N, C) array; the error names the argument.
 fn table<const C: usize>(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; C]>> {
     let arr: PyReadonlyArray2<'_, f64> = obj.extract().map_err(|_| {
-        value_error(format!("{name}: expected a float64 numpy array of shape (N, {C}), got {}", describe(obj)))
+        value_error(format!(
+            "{name}: expected a float64 numpy array of shape (N, {C}), got {}",
+            describe(obj)
+        ))
     })?;
     if arr.shape().get(1) != Some(&C) {
-        return Err(value_error(format!("{name}: expected shape (N, {C}), got {:?}", arr.shape())));
+        return Err(value_error(format!(
+            "{name}: expected shape (N, {C}), got {:?}",
+            arr.shape()
+        )));
     }
     let view = arr.as_array();
-    Ok(view.rows().into_iter().map(|r| std::array::from_fn(|i| r.get(i).copied().unwrap_or(f64::NAN))).collect())
+    Ok(view
+        .rows()
+        .into_iter()
+        .map(|r| std::array::from_fn(|i| r.get(i).copied().unwrap_or(f64::NAN)))
+        .collect())
 }
 
 /// A float64 (N,) array; the error names the argument.
 fn column(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-    let arr: PyReadonlyArray1<'_, f64> = obj
-        .extract()
-        .map_err(|_| value_error(format!("{name}: expected a float64 numpy array of shape (N,), got {}", describe(obj))))?;
+    let arr: PyReadonlyArray1<'_, f64> = obj.extract().map_err(|_| {
+        value_error(format!(
+            "{name}: expected a float64 numpy array of shape (N,), got {}",
+            describe(obj)
+        ))
+    })?;
     Ok(arr.as_array().to_vec())
 }
 
@@ -54,7 +84,11 @@ fn same_length(names: &[&str], lens: &[usize]) -> PyResult<usize> {
 
 fn out3(py: Python<'_>, rows: Vec<[f64; 3]>) -> PyResult<Bound<'_, PyArray2<f64>>> {
     let n = rows.len();
-    Ok(Array2::from_shape_vec((n, 3), rows.into_iter().flatten().collect()).map_err(value_error)?.into_pyarray(py))
+    Ok(
+        Array2::from_shape_vec((n, 3), rows.into_iter().flatten().collect())
+            .map_err(value_error)?
+            .into_pyarray(py),
+    )
 }
 
 fn pose(r: [f64; 3]) -> Pose<f64> {
@@ -73,13 +107,20 @@ pub fn relative<'py>(
     leader: &Bound<'py, PyAny>,
     follower: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let (l, f) = (table::<3>("leader", leader)?, table::<3>("follower", follower)?);
+    let (l, f) = (
+        table::<3>("leader", leader)?,
+        table::<3>("follower", follower)?,
+    );
     same_length(&["leader", "follower"], &[l.len(), f.len()])?;
     let rows = l
         .iter()
         .zip(&f)
         .enumerate()
-        .map(|(i, (a, b))| lf_core::relative(&pose(*a), &pose(*b)).map(|r| r.to_array()).map_err(|e| row_error(i, e)))
+        .map(|(i, (a, b))| {
+            lf_core::relative(&pose(*a), &pose(*b))
+                .map(|r| r.to_array())
+                .map_err(|e| row_error(i, e))
+        })
         .collect::<PyResult<Vec<_>>>()?;
     out3(py, rows)
 }
@@ -126,7 +167,11 @@ pub fn follower_law<'py>(
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let names = ["leader", "follower", "u_leader", "eta_ref", "eta_ref_rate"];
     let args = [leader, follower, u_leader, eta_ref, eta_ref_rate];
-    let t: Vec<Vec<[f64; 3]>> = names.iter().zip(args).map(|(n, a)| table::<3>(n, a)).collect::<PyResult<_>>()?;
+    let t: Vec<Vec<[f64; 3]>> = names
+        .iter()
+        .zip(args)
+        .map(|(n, a)| table::<3>(n, a))
+        .collect::<PyResult<_>>()?;
     let lens: Vec<usize> = t.iter().map(Vec::len).collect();
     let n = same_length(&names, &lens)?;
     let law = Gains::new(gains.0, gains.1, gains.2)
@@ -140,7 +185,9 @@ pub fn follower_law<'py>(
                 Relative::new(rr[i][0], rr[i][1], rr[i][2]),
             );
             let ul = Twist::new(u[i][0], u[i][1], u[i][2]);
-            law.control(&pose(l[i]), &pose(f[i]), &ul, &reference).map(|x| x.to_array()).map_err(|e| row_error(i, e))
+            law.control(&pose(l[i]), &pose(f[i]), &ul, &reference)
+                .map(|x| x.to_array())
+                .map_err(|e| row_error(i, e))
         })
         .collect::<PyResult<Vec<_>>>()?;
     out3(py, rows)
@@ -160,7 +207,10 @@ pub fn leader_law<'py>(
     let p = table::<3>("pose", pose)?;
     let tp = table::<3>("target_pose", target_pose)?;
     let tv = table::<3>("target_velocity", target_velocity)?;
-    same_length(&["pose", "target_pose", "target_velocity"], &[p.len(), tp.len(), tv.len()])?;
+    same_length(
+        &["pose", "target_pose", "target_velocity"],
+        &[p.len(), tp.len(), tv.len()],
+    )?;
     let law = Leader::new(LeaderGains::new(gains.0, gains.1, gains.2).map_err(value_error)?);
     let rows = p
         .iter()
@@ -168,8 +218,13 @@ pub fn leader_law<'py>(
         .zip(&tv)
         .enumerate()
         .map(|(i, ((p, tp), tv))| {
-            let target = TrajectorySample { pose: self::pose(*tp), velocity: WorldVelocity::new(tv[0], tv[1], tv[2]) };
-            law.control(&self::pose(*p), &target).map(|x| x.to_array()).map_err(|e| row_error(i, e))
+            let target = TrajectorySample {
+                pose: self::pose(*tp),
+                velocity: WorldVelocity::new(tv[0], tv[1], tv[2]),
+            };
+            law.control(&self::pose(*p), &target)
+                .map(|x| x.to_array())
+                .map_err(|e| row_error(i, e))
         })
         .collect::<PyResult<Vec<_>>>()?;
     out3(py, rows)
@@ -189,8 +244,13 @@ pub fn wheel_speeds<'py>(
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let u = table::<3>("twist", twist)?;
     let m = base(geometry)?;
-    let flat: Vec<f64> = u.iter().flat_map(|r| m.wheel_speeds(&Twist::new(r[0], r[1], r[2]))).collect();
-    Ok(Array2::from_shape_vec((u.len(), 4), flat).map_err(value_error)?.into_pyarray(py))
+    let flat: Vec<f64> = u
+        .iter()
+        .flat_map(|r| m.wheel_speeds(&Twist::new(r[0], r[1], r[2])))
+        .collect();
+    Ok(Array2::from_shape_vec((u.len(), 4), flat)
+        .map_err(value_error)?
+        .into_pyarray(py))
 }
 
 /// Scales each twist (N, 3) so that no wheel exceeds `limit` (rad/s), keeping its direction.
@@ -203,18 +263,26 @@ pub fn saturate<'py>(
     twist: &Bound<'py, PyAny>,
     limit: f64,
     geometry: (f64, f64, f64),
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
+) -> PyResult<(
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<bool>>,
+)> {
     let u = table::<3>("twist", twist)?;
     let m = base(geometry)?;
     let sat = u
         .iter()
         .enumerate()
-        .map(|(i, r)| m.saturate(&Twist::new(r[0], r[1], r[2]), limit).map_err(|e| row_error(i, e)))
+        .map(|(i, r)| {
+            m.saturate(&Twist::new(r[0], r[1], r[2]), limit)
+                .map_err(|e| row_error(i, e))
+        })
         .collect::<PyResult<Vec<_>>>()?;
     let twists = out3(py, sat.iter().map(|s| s.twist.to_array()).collect())?;
     let wheels: Vec<f64> = sat.iter().flat_map(|s| s.wheels).collect();
-    let wheels = Array2::from_shape_vec((sat.len(), 4), wheels).map_err(value_error)?.into_pyarray(py);
+    let wheels = Array2::from_shape_vec((sat.len(), 4), wheels)
+        .map_err(value_error)?
+        .into_pyarray(py);
     let acted = Array1::from_iter(sat.iter().map(|s| s.acted)).into_pyarray(py);
     Ok((twists, wheels, acted))
 }
-

@@ -25,14 +25,18 @@ impl PyScenario {
     /// Raises ValueError naming the file, line and field of a bad value.
     #[staticmethod]
     fn load(name_or_path: &str) -> PyResult<Self> {
-        Scenario::load(name_or_path).map(|inner| Self { inner }).map_err(value_error)
+        Scenario::load(name_or_path)
+            .map(|inner| Self { inner })
+            .map_err(value_error)
     }
 
     /// Parses a scenario from TOML text; `origin` names it in error messages.
     #[staticmethod]
     #[pyo3(signature = (text, origin = "<string>"))]
     fn from_toml(text: &str, origin: &str) -> PyResult<Self> {
-        Scenario::from_toml(text, origin).map(|inner| Self { inner }).map_err(value_error)
+        Scenario::from_toml(text, origin)
+            .map(|inner| Self { inner })
+            .map_err(value_error)
     }
 
     /// The scenario as TOML (the file format of `scenarios/`).
@@ -88,7 +92,9 @@ pub fn builtin_scenarios() -> Vec<(String, String)> {
     lf_sim::BUILTIN
         .iter()
         .map(|(name, src)| {
-            let description = ScenarioFile::from_toml(src).map(|f| f.description).unwrap_or_default();
+            let description = ScenarioFile::from_toml(src)
+                .map(|f| f.description)
+                .unwrap_or_default();
             ((*name).to_string(), description)
         })
         .collect()
@@ -111,14 +117,20 @@ fn to_toml(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
     if let Ok(d) = obj.cast::<PyDict>() {
         let mut table = toml::Table::new();
         for (k, v) in d.iter() {
-            let k: String = k.extract().map_err(|_| value_error(format!("override {key}: keys must be strings")))?;
+            let k: String = k
+                .extract()
+                .map_err(|_| value_error(format!("override {key}: keys must be strings")))?;
             let v = to_toml(&v, key)?;
             table.insert(k, v);
         }
         return Ok(toml::Value::Table(table));
     }
     if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() || obj.hasattr("tolist")? {
-        let items = if obj.hasattr("tolist")? { obj.call_method0("tolist")? } else { obj.clone() };
+        let items = if obj.hasattr("tolist")? {
+            obj.call_method0("tolist")?
+        } else {
+            obj.clone()
+        };
         if items.is_instance_of::<PyList>() || items.is_instance_of::<PyTuple>() {
             let mut out = Vec::new();
             for item in items.try_iter()? {
@@ -147,7 +159,9 @@ pub fn configure(
         if let Some(x) = v
             && (!x.is_finite() || x < 0.0 || (name == "period" && x == 0.0))
         {
-            return Err(value_error(format!("{name} must be positive and finite (got {x})")));
+            return Err(value_error(format!(
+                "{name} must be positive and finite (got {x})"
+            )));
         }
     }
     let mut edits: Vec<(String, toml::Value)> = Vec::new();
@@ -215,7 +229,9 @@ const COLUMNS3: [Column; 11] = [
     ("errors", |s| s.error.to_array()),
     ("u_leader", |s| s.u_leader.to_array()),
     ("u_follower", |s| s.u_follower.to_array()),
-    ("follower_desired", |s| lf_sim::desired_follower(s).to_array()),
+    ("follower_desired", |s| {
+        lf_sim::desired_follower(s).to_array()
+    }),
 ];
 
 fn summary_dict<'py>(py: Python<'py>, run: &Run) -> PyResult<Bound<'py, PyAny>> {
@@ -230,13 +246,25 @@ fn run_dict<'py>(py: Python<'py>, run: &Run) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("seed", run.seed)?;
     d.set_item("scenario_toml", run.scenario.file.to_toml())?;
     d.set_item("footprint", run.scenario.footprint().to_vec())?;
-    d.set_item("t", Array1::from_iter(s.iter().map(|x| x.t)).into_pyarray(py))?;
+    d.set_item(
+        "t",
+        Array1::from_iter(s.iter().map(|x| x.t)).into_pyarray(py),
+    )?;
     for (name, f) in COLUMNS3 {
         d.set_item(name, rows(s, f).into_pyarray(py))?;
     }
-    d.set_item("wheels_leader", rows(s, |x| x.wheels_leader).into_pyarray(py))?;
-    d.set_item("wheels_follower", rows(s, |x| x.wheels_follower).into_pyarray(py))?;
-    let saturated: Vec<bool> = s.iter().flat_map(|x| [x.saturated_leader, x.saturated_follower]).collect();
+    d.set_item(
+        "wheels_leader",
+        rows(s, |x| x.wheels_leader).into_pyarray(py),
+    )?;
+    d.set_item(
+        "wheels_follower",
+        rows(s, |x| x.wheels_follower).into_pyarray(py),
+    )?;
+    let saturated: Vec<bool> = s
+        .iter()
+        .flat_map(|x| [x.saturated_leader, x.saturated_follower])
+        .collect();
     let saturated = Array2::from_shape_vec((s.len(), 2), saturated).map_err(value_error)?;
     d.set_item("saturated", saturated.into_pyarray(py))?;
     d.set_item("summary", summary_dict(py, run)?)?;
@@ -262,7 +290,14 @@ pub fn simulate<'py>(
     period: Option<f64>,
     overrides: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let s = configure(&base_scenario(scenario)?, noise, duration, period, overrides, true)?;
+    let s = configure(
+        &base_scenario(scenario)?,
+        noise,
+        duration,
+        period,
+        overrides,
+        true,
+    )?;
     let run = py.detach(|| lf_sim::simulate(&s, seed));
     run_dict(py, &run)
 }
@@ -295,8 +330,20 @@ pub fn simulate_many<'py>(
     period: Option<f64>,
     overrides: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let s = configure(&base_scenario(scenario)?, noise, duration, period, overrides, true)?;
-    let runs: Vec<Run> = py.detach(|| seeds.par_iter().map(|&seed| lf_sim::simulate(&s, seed)).collect());
+    let s = configure(
+        &base_scenario(scenario)?,
+        noise,
+        duration,
+        period,
+        overrides,
+        true,
+    )?;
+    let runs: Vec<Run> = py.detach(|| {
+        seeds
+            .par_iter()
+            .map(|&seed| lf_sim::simulate(&s, seed))
+            .collect()
+    });
     let n = s.sample_count();
     let d = PyDict::new(py);
     d.set_item("name", s.name())?;
@@ -307,10 +354,19 @@ pub fn simulate_many<'py>(
     for (name, f) in COLUMNS3 {
         d.set_item(name, stack(&runs, n, f).into_pyarray(py))?;
     }
-    d.set_item("wheels_leader", stack(&runs, n, |x| x.wheels_leader).into_pyarray(py))?;
-    d.set_item("wheels_follower", stack(&runs, n, |x| x.wheels_follower).into_pyarray(py))?;
+    d.set_item(
+        "wheels_leader",
+        stack(&runs, n, |x| x.wheels_leader).into_pyarray(py),
+    )?;
+    d.set_item(
+        "wheels_follower",
+        stack(&runs, n, |x| x.wheels_follower).into_pyarray(py),
+    )?;
     let summaries: Vec<serde_json::Value> = runs.iter().map(|r| Summary::of(r).to_json()).collect();
     let json = serde_json::Value::Array(summaries).to_string();
-    d.set_item("summaries", py.import("json")?.call_method1("loads", (json,))?)?;
+    d.set_item(
+        "summaries",
+        py.import("json")?.call_method1("loads", (json,))?,
+    )?;
     Ok(d)
 }

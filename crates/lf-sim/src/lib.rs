@@ -20,7 +20,7 @@ pub use mcap_log::{
 pub use metrics::{SETTLING_TOLERANCE, Summary, follower_in_leader_frame, settling_times};
 pub use noise::MotionCapture;
 pub use scenario::{
-    BUILTIN, FollowerFile, OVERRIDES, FormationFile, GainsFile, LeaderFile, Noise, NoiseFile, ProfileFile,
-    RobotFile, Scenario, ScenarioFile, TrajectoryFile,
+    BUILTIN, FollowerFile, FormationFile, GainsFile, LeaderFile, Noise, NoiseFile, OVERRIDES,
+    ProfileFile, RobotFile, Scenario, ScenarioFile, TrajectoryFile,
 };
 pub use sim::{Run, Sample, Simulator, Stop, simulate};

@@ -6,6 +6,7 @@ use crate::foxglove::{
     ArrowPrimitive, Color, CubePrimitive, FrameTransform, FrameTransforms, LinePrimitive, Pose,
     SceneEntity, SceneUpdate, SpherePrimitive, TextPrimitive, Time, Vector3, nanos, schema_bytes,
 };
+use crate::metrics::Summary;
 use crate::sim::{Run, Sample};
 use lf_core::Trajectory;
 use schemars::JsonSchema;
@@ -282,8 +283,14 @@ pub fn write_mcap<W: Write + Seek>(sink: W, run: &Run) -> Result<(), SimError> {
     let mut meta = BTreeMap::new();
     meta.insert("toml".to_string(), run.scenario.file.to_toml());
     meta.insert("seed".to_string(), run.seed.to_string());
-    meta.insert("period_secs".to_string(), format!("{:?}", run.scenario.period_secs));
-    meta.insert("footprint".to_string(), format!("{:?}", run.scenario.footprint()));
+    meta.insert(
+        "period_secs".to_string(),
+        format!("{:?}", run.scenario.period_secs),
+    );
+    meta.insert(
+        "footprint".to_string(),
+        format!("{:?}", run.scenario.footprint()),
+    );
     meta.insert(
         "stop".to_string(),
         run.stop.map(|s| s.to_string()).unwrap_or_default(),
@@ -292,6 +299,14 @@ pub fn write_mcap<W: Write + Seek>(sink: W, run: &Run) -> Result<(), SimError> {
         .write_metadata(&mcap::records::Metadata {
             name: "scenario".into(),
             metadata: meta,
+        })
+        .map_err(out)?;
+    let mut summary = BTreeMap::new();
+    summary.insert("json".to_string(), Summary::of(run).to_json().to_string());
+    log.writer
+        .write_metadata(&mcap::records::Metadata {
+            name: "summary".into(),
+            metadata: summary,
         })
         .map_err(out)?;
 

@@ -58,8 +58,14 @@ fn contains_integer(v: &toml::Value) -> bool {
 fn integers_to_floats(v: toml::Value) -> toml::Value {
     match v {
         toml::Value::Integer(i) => toml::Value::Float(i as f64),
-        toml::Value::Array(a) => toml::Value::Array(a.into_iter().map(integers_to_floats).collect()),
-        toml::Value::Table(t) => toml::Value::Table(t.into_iter().map(|(k, v)| (k, integers_to_floats(v))).collect()),
+        toml::Value::Array(a) => {
+            toml::Value::Array(a.into_iter().map(integers_to_floats).collect())
+        }
+        toml::Value::Table(t) => toml::Value::Table(
+            t.into_iter()
+                .map(|(k, v)| (k, integers_to_floats(v)))
+                .collect(),
+        ),
         other => other,
     }
 }
@@ -462,13 +468,16 @@ impl ScenarioFile {
     /// wants a float is taken as that float.
     pub fn set(&mut self, path: &str, value: toml::Value) -> Result<(), SimError> {
         match self.try_set(path, value.clone()) {
-            Err(e) if contains_integer(&value) => self.try_set(path, integers_to_floats(value)).map_err(|_| e),
+            Err(e) if contains_integer(&value) => {
+                self.try_set(path, integers_to_floats(value)).map_err(|_| e)
+            }
             other => other,
         }
     }
 
     fn try_set(&mut self, path: &str, value: toml::Value) -> Result<(), SimError> {
-        let mut root = toml::Value::try_from(&*self).map_err(|e| SimError::field(path, e.to_string()))?;
+        let mut root =
+            toml::Value::try_from(&*self).map_err(|e| SimError::field(path, e.to_string()))?;
         let mut node = &mut root;
         let keys: Vec<&str> = path.split('.').collect();
         for (i, key) in keys.iter().enumerate() {
@@ -492,7 +501,9 @@ impl ScenarioFile {
     /// Switches the formation's mode, keeping its distance (and angle, for a rigid body).
     pub fn set_mode(&mut self, mode: &str) -> Result<(), SimError> {
         let distance = match &self.formation {
-            FormationFile::RigidBody { distance, .. } | FormationFile::Marching { distance } => *distance,
+            FormationFile::RigidBody { distance, .. } | FormationFile::Marching { distance } => {
+                *distance
+            }
             FormationFile::TimeVarying { distance, .. } => distance.mean,
         };
         let angle = match &self.formation {
@@ -503,8 +514,14 @@ impl ScenarioFile {
             "rigid_body" => FormationFile::RigidBody { distance, angle },
             "marching" => FormationFile::Marching { distance },
             "time_varying" => FormationFile::TimeVarying {
-                distance: ProfileFile { mean: distance, ..ProfileFile::default() },
-                angle: ProfileFile { mean: angle, ..ProfileFile::default() },
+                distance: ProfileFile {
+                    mean: distance,
+                    ..ProfileFile::default()
+                },
+                angle: ProfileFile {
+                    mean: angle,
+                    ..ProfileFile::default()
+                },
                 heading_offset: ProfileFile::default(),
             },
             other => {
@@ -738,7 +755,10 @@ impl Scenario {
     /// The robots' wheel footprint `[2(L + r), 2(l + r)]`, m: the box drawn for each robot.
     pub fn footprint(&self) -> [f64; 2] {
         let b = &self.base;
-        [2.0 * (b.half_length() + b.wheel_radius()), 2.0 * (b.half_width() + b.wheel_radius())]
+        [
+            2.0 * (b.half_length() + b.wheel_radius()),
+            2.0 * (b.half_width() + b.wheel_radius()),
+        ]
     }
 
     /// The scenario's name.

@@ -1,0 +1,110 @@
+"""Type stubs of the native module (built from crates/lf-py); the docstrings mirror the Rust."""
+
+import os
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__version__: str
+#: No-load speed of the Dynamixel AX-12W in wheel mode at 12 V, rad/s (470 rev/min).
+AX12W_NO_LOAD_SPEED: float
+#: The CSV columns of SPEC §6, in order.
+CSV_COLUMNS: list[str]
+
+class Scenario:
+    """A validated scenario: the paper's experiments by name, or any TOML scenario file."""
+
+    @staticmethod
+    def load(name_or_path: str) -> Scenario:
+        """Loads a built-in scenario by name (see `builtin_scenarios()`) or a `.toml` file by
+        path. Raises ValueError naming the file, line and field of a bad value."""
+    @staticmethod
+    def from_toml(text: str, origin: str = "<string>") -> Scenario:
+        """Parses a scenario from TOML text; `origin` names it in error messages."""
+    def to_toml(self) -> str:
+        """The scenario as TOML (the file format of `scenarios/`)."""
+    def with_overrides(self, **overrides: Any) -> Scenario:
+        """A copy with overrides applied and validated, e.g. `with_overrides(k_d=0.5, d_bar=0.4)`."""
+    @property
+    def name(self) -> str:
+        """Short name."""
+    @property
+    def period(self) -> float:
+        """Control period T, s."""
+    @property
+    def duration(self) -> float:
+        """Simulated time, s."""
+    @property
+    def sample_count(self) -> int:
+        """Number of samples `k` with `k T <= duration`."""
+
+def builtin_scenarios() -> list[tuple[str, str]]:
+    """The built-in scenarios as `(name, description)` pairs."""
+
+def simulate(
+    scenario: str | os.PathLike[str] | Scenario,
+    *,
+    noise: bool = True,
+    seed: int = 0,
+    duration: float | None = None,
+    period: float | None = None,
+    overrides: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Runs a scenario and returns its arrays by name (see `leader_follower.Run`)."""
+
+def simulate_many(
+    scenario: str | os.PathLike[str] | Scenario,
+    *,
+    seeds: list[int],
+    noise: bool = True,
+    duration: float | None = None,
+    period: float | None = None,
+    overrides: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Runs one scenario per seed in parallel with the GIL released; stacked arrays."""
+
+def relative(leader: NDArray[np.float64], follower: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Relative coordinates `eta = [d, alpha, theta_F]`, eq. (2), of leader and follower poses
+    (N, 3) each; alpha wrapped to (-pi, pi]."""
+
+def b_inverse(alpha: NDArray[np.float64], distance: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The closed-form inverse of B(alpha, d), eq. (5), for arrays alpha and d (N,): (N, 3, 3)."""
+
+def follower_law(
+    leader: NDArray[np.float64],
+    follower: NDArray[np.float64],
+    u_leader: NDArray[np.float64],
+    eta_ref: NDArray[np.float64],
+    eta_ref_rate: NDArray[np.float64],
+    *,
+    gains: tuple[float, float, float],
+    min_distance: float = 0.05,
+) -> NDArray[np.float64]:
+    """The follower law, eq. (6)-(7), row by row: poses, the leader's twist and the reference
+    `eta_ref`, `eta_ref_rate` (N, 3) each, gains `(k_d, k_alpha, k_theta)`. Returns u_F (N, 3).
+    A row the law refuses (too close, non-finite) raises ValueError naming the row."""
+
+def leader_law(
+    pose: NDArray[np.float64],
+    target_pose: NDArray[np.float64],
+    target_velocity: NDArray[np.float64],
+    *,
+    gains: tuple[float, float, float] = (0.1, 0.1, 0.02),
+) -> NDArray[np.float64]:
+    """The leader's tracking law, row by row: its pose, the target pose and the target's world
+    velocity `[vx, vy, omega]` (N, 3) each, gains `(k_x, k_y, k_theta)`. Returns u_L (N, 3)."""
+
+def wheel_speeds(
+    twist: NDArray[np.float64], *, geometry: tuple[float, float, float] = (0.10, 0.05, 0.0275)
+) -> NDArray[np.float64]:
+    """Wheel speeds (N, 4), rad/s, of body twists (N, 3), eq. (14); `geometry = (L, l, r)` in m."""
+
+def saturate(
+    twist: NDArray[np.float64],
+    *,
+    limit: float = ...,
+    geometry: tuple[float, float, float] = (0.10, 0.05, 0.0275),
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+    """Scales each twist (N, 3) so that no wheel exceeds `limit` (rad/s), keeping its direction.
+    Returns `(twists (N, 3), wheel speeds (N, 4), acted (N,) bool)`."""

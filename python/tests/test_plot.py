@@ -1,0 +1,45 @@
+"""The paper's figure: four panels with the run's data, written as PNG."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import leader_follower as lf  # noqa: E402
+
+
+def test_paper_figure_has_four_panels_with_the_runs_data(tmp_path):
+    run = lf.simulate("experiment1", noise=False)
+    fig = lf.plot.paper_figure(run)
+    axes = fig.get_axes()
+    assert len(axes) == 4
+    for ax in axes:
+        full = [line for line in ax.get_lines() if len(line.get_xdata()) == len(run)]
+        assert len(full) >= 3, ax.get_title()
+    # (c) holds the three errors exactly.
+    errors = [line for line in axes[2].get_lines() if len(line.get_xdata()) == len(run)]
+    for i, line in enumerate(errors):
+        assert (line.get_ydata() == run.errors[:, i]).all()
+    # (a) draws 4 instants × 2 robots as rectangles.
+    assert len(axes[0].patches) == 8
+    out = tmp_path / "fig.png"
+    fig.savefig(out)
+    data = out.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+
+
+def test_module_cli_plots_scenarios_and_logs(tmp_path, cli_mcap):
+    out = tmp_path / "a.png"
+    done = subprocess.run([sys.executable, "-m", "leader_follower", "plot", "experiment2", "-o", str(out)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert out.read_bytes()[:4] == b"\x89PNG"
+    log = cli_mcap("experiment1", "--duration", "20")
+    out2 = tmp_path / "b.png"
+    done = subprocess.run([sys.executable, "-m", "leader_follower", "plot", str(log), "-o", str(out2)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    bad = subprocess.run([sys.executable, "-m", "leader_follower", "plot", "nope", "-o", str(out2)], capture_output=True, text=True)
+    assert bad.returncode == 2 and "unknown scenario 'nope'" in bad.stderr

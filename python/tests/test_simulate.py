@@ -1,0 +1,145 @@
+"""Python runs equal the CLI's, batches equal single runs, MCAP logs read back exactly."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import leader_follower as lf
+
+ARRAYS = (
+    "t",
+    "leader",
+    "follower",
+    "measured_leader",
+    "measured_follower",
+    "leader_target",
+    "follower_desired",
+    "eta",
+    "eta_ref",
+    "errors",
+    "u_leader",
+    "u_follower",
+    "wheels_leader",
+    "wheels_follower",
+    "saturated",
+)
+
+
+def test_noise_free_run_equals_the_cli_csv(cli_csv):
+    run = lf.simulate("experiment1", noise=False)
+    header, values = cli_csv("experiment1", "--no-noise")
+    assert header == lf.CSV_COLUMNS
+    assert values.shape == (513, 18)
+    np.testing.assert_array_equal(run.csv_table(), values)
+
+
+def test_noisy_run_with_a_seed_equals_the_cli_csv(cli_csv):
+    run = lf.simulate("experiment2", seed=7, duration=30.0, period=0.05)
+    _, values = cli_csv("experiment2", "--seed", "7", "--duration", "30", "--period", "0.05")
+    assert len(run) == 601
+    np.testing.assert_array_equal(run.csv_table(), values)
+    # The noise is on: measured and true poses differ.
+    assert not np.array_equal(run.measured_leader, run.leader)
+
+
+def test_simulate_many_equals_separate_runs():
+    batch = lf.simulate_many("experiment1", seeds=[1, 2, 3], duration=20.0)
+    assert len(batch) == 3
+    for i, seed in enumerate((1, 2, 3)):
+        run = lf.simulate("experiment1", seed=seed, duration=20.0)
+        for name in ARRAYS[1:-1]:
+            np.testing.assert_array_equal(getattr(batch, name)[i], getattr(run, name), err_msg=name)
+        assert batch.summaries[i] == run.summary
+    np.testing.assert_array_equal(batch.t, run.t)
+    assert not np.array_equal(batch.errors[0], batch.errors[1])
+    metrics = batch.metrics
+    assert list(metrics["seed"]) == [1, 2, 3]
+    assert len(metrics["final_e_d"]) == 3
+
+
+def test_simulate_many_releases_the_gil():
+    counter = 0
+    stop = False
+
+    def spin() -> None:
+        nonlocal counter
+        while not stop:
+            counter += 1
+
+    thread = threading.Thread(target=spin)
+    thread.start()
+    time.sleep(0.05)
+    before = counter
+    lf.simulate_many("experiment1", seeds=range(3000), progress=False)
+    during = counter - before
+    stop = True
+    thread.join()
+    # With the GIL held for the whole batch the thread could not count at all meanwhile.
+    assert during > 10_000, f"the Python thread advanced only {during} steps"
+
+
+def test_progress_bar_goes_to_stderr(capsys):
+    batch = lf.simulate_many("experiment1", seeds=range(600), duration=5.0, progress=True)
+    assert len(batch) == 600
+    err = capsys.readouterr().err
+    assert "600" in err
+
+
+def test_read_mcap_round_trip(cli_mcap):
+    path = cli_mcap("experiment1", "--seed", "4", "--duration", "25")
+    recorded = lf.read_mcap(path)
+    run = lf.simulate("experiment1", seed=4, duration=25.0)
+    for name in ARRAYS:
+        np.testing.assert_array_equal(getattr(recorded, name), getattr(run, name), err_msg=name)
+    assert recorded.summary == run.summary
+    assert (recorded.name, recorded.seed, recorded.footprint) == (run.name, run.seed, run.footprint)
+    assert recorded.scenario_toml == run.scenario_toml
+
+
+def test_scenario_objects_and_overrides():
+    s = lf.Scenario.load("experiment1").with_overrides(k_d=1, d_bar=0.5, sigma_xy=0.0)
+    assert s.sample_count == 513
+    run = lf.simulate(s, noise=False, duration=60.0)
+    assert abs(run.eta_ref[0, 0] - 0.5) < 1e-15
+    marching = lf.simulate("experiment1", noise=False, mode="marching", d_bar=0.3)
+    np.testing.assert_allclose(marching.eta_ref[:, 1], marching.eta_ref[:, 2])
+    assert lf.simulate("experiment1", noise__quantum=0.01).summary["samples"] == 513
+    again = lf.Scenario.from_toml(s.to_toml())
+    assert again.to_toml() == s.to_toml()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"scenario": "no-such-scenario"}, "unknown scenario 'no-such-scenario'"),
+        ({"scenario": "experiment1", "k_d": -1.0}, "follower.gains.k_d: must be positive"),
+        ({"scenario": "experiment1", "k_q": 1.0}, "unknown override 'k_q'"),
+        ({"scenario": "experiment1", "mode": "flying"}, "unknown mode 'flying'"),
+        ({"scenario": "experiment1", "leader_pose": [0.0, 0.0]}, "leader_pose"),
+        ({"scenario": "experiment1", "d_bar": object()}, "override d_bar: cannot use a value of type object"),
+        ({"scenario": "experiment1", "period": 0.0}, "period must be positive"),
+        ({"scenario": "experiment1", "duration": -1.0}, "duration must be positive"),
+        ({"scenario": 3}, "scenario: expected a built-in name"),
+    ],
+)
+def test_bad_input_raises_value_error(kwargs, message):
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        lf.simulate(**kwargs)
+
+
+def test_bad_scenario_file_names_file_line_and_field(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text(lf.Scenario.load("experiment1").to_toml().replace("k_alpha = 0.07", "k_alpha = -0.07"))
+    with pytest.raises(ValueError, match=r"bad\.toml:\d+: follower\.gains\.k_alpha: must be positive"):
+        lf.simulate(path)
+
+
+def test_a_stopped_run_reports_why():
+    run = lf.simulate("experiment1", noise=False, d_bar=0.06, min_distance=0.1)
+    assert run.stop is not None and run.stop.startswith("controller refused at t = ")
+    assert 0 < len(run) < 513
+    assert run.summary["stop"] == run.stop
