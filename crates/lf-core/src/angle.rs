@@ -5,15 +5,28 @@ use crate::types::Real;
 
 /// Wraps an angle to `(−π, π]` (radians).
 ///
+/// Differences of wrapped angles lie within `3π`, so one conditional shift serves the
+/// control path; larger angles take the general `round` (as costly as the law's `atan2`).
 /// Non-finite input gives a non-finite output (never a panic).
 #[inline]
 pub fn wrap_angle<T: Real>(angle: T) -> T {
-    let two_pi = T::two_pi();
-    let mut wrapped = angle - two_pi * (angle / two_pi).round();
-    if wrapped <= -T::pi() {
-        wrapped += two_pi;
-    } else if wrapped > T::pi() {
+    let (pi, two_pi) = (T::pi(), T::two_pi());
+    let three_pi = pi + two_pi;
+    let mut wrapped = if angle.abs() <= three_pi {
+        angle
+    } else {
+        angle - two_pi * (angle / two_pi).round()
+    };
+    if wrapped > pi {
         wrapped -= two_pi;
+    } else if wrapped <= -pi {
+        wrapped += two_pi;
+    }
+    // A value within 3π may need a second shift (e.g. 2.9π → 0.9π after one).
+    if wrapped > pi {
+        wrapped -= two_pi;
+    } else if wrapped <= -pi {
+        wrapped += two_pi;
     }
     wrapped
 }
@@ -37,6 +50,19 @@ mod tests {
         assert_abs_diff_eq!(wrap_angle(7.0), 7.0 - 2.0 * PI, epsilon = TOL);
         assert_abs_diff_eq!(wrap_angle(-7.0), -7.0 + 2.0 * PI, epsilon = TOL);
         assert_abs_diff_eq!(wrap_angle(100.0 * PI + 0.25), 0.25, epsilon = 1e-10);
+    }
+
+    #[test]
+    fn every_branch_lands_in_the_interval() {
+        let mut x = -40.0;
+        while x < 40.0 {
+            let w = wrap_angle(x);
+            assert!(w > -PI && w <= PI, "{x} → {w}");
+            // Same angle: the difference is a whole number of turns.
+            let turns = (x - w) / (2.0 * PI);
+            assert_abs_diff_eq!(turns, turns.round(), epsilon = 1e-9);
+            x += 0.0137;
+        }
     }
 
     #[test]

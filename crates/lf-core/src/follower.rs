@@ -85,6 +85,7 @@ impl<T: Real> Follower<T> {
     }
 
     /// Follower twist that linearizes the relative dynamics, eq. (6)-(7).
+    #[inline]
     pub fn control(
         &self,
         leader: &Pose<T>,
@@ -100,6 +101,7 @@ impl<T: Real> Follower<T> {
     /// `p_d = η̇* − K e`, so that the closed loop is `ė = −K e`, eq. (9).
     ///
     /// Refuses non-finite input and a distance below the minimum with a typed error.
+    #[inline]
     pub fn step(
         &self,
         leader: &Pose<T>,
@@ -107,10 +109,32 @@ impl<T: Real> Follower<T> {
         u_leader: &Twist<T>,
         reference: &Reference<T>,
     ) -> Result<FollowerStep<T>, Error> {
-        u_leader.check_finite("leader twist")?;
-        reference.eta.check_finite("reference")?;
-        reference.eta_rate.check_finite("reference rate")?;
-        let g = Geometry::new(leader, follower, self.min_distance)?;
+        // Every input reaches the command (IEEE arithmetic keeps NaN and infinities, even
+        // through the zero entries of A), so one check of the result replaces fifteen of the
+        // inputs on the fast path; `diagnose` names the culprit on the slow one.
+        let step = match Geometry::new_finite(leader, follower, self.min_distance) {
+            Ok(g) => self.law(&g, u_leader, reference),
+            Err(e) => {
+                self.diagnose(leader, follower, u_leader, reference)?;
+                return Err(e);
+            }
+        };
+        if step.twist.is_finite() && step.error.is_finite() {
+            Ok(step)
+        } else {
+            self.diagnose(leader, follower, u_leader, reference)?;
+            Err(Error::NonFinite("follower twist"))
+        }
+    }
+
+    /// The law proper, on a geometry of finite poses.
+    #[inline]
+    fn law(
+        &self,
+        g: &Geometry<T>,
+        u_leader: &Twist<T>,
+        reference: &Reference<T>,
+    ) -> FollowerStep<T> {
         let eta = g.relative;
         let error = Relative::new(
             eta.distance - reference.eta.distance,
@@ -124,11 +148,28 @@ impl<T: Real> Follower<T> {
             reference.eta_rate.theta_f - self.gains.k_theta * error.theta_f,
         );
         let u = g.b_inverse() * (g.a() * u_leader.to_vector() - p_d);
-        Ok(FollowerStep {
+        FollowerStep {
             twist: Twist::from_vector(&u),
             relative: eta,
             error,
-        })
+        }
+    }
+
+    /// The first non-finite input, as an error (the slow path of [`Follower::step`]).
+    #[cold]
+    fn diagnose(
+        &self,
+        leader: &Pose<T>,
+        follower: &Pose<T>,
+        u_leader: &Twist<T>,
+        reference: &Reference<T>,
+    ) -> Result<(), Error> {
+        u_leader.check_finite("leader twist")?;
+        reference.eta.check_finite("reference")?;
+        reference.eta_rate.check_finite("reference rate")?;
+        leader.check_finite("leader pose")?;
+        follower.check_finite("follower pose")?;
+        Ok(())
     }
 }
 

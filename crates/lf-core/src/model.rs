@@ -75,12 +75,26 @@ impl<T: Real> Geometry<T> {
     /// The geometry of a leader and a follower pose, eq. (2).
     ///
     /// Refuses non-finite poses and a distance that is zero or below `min_distance` (m).
+    #[inline]
     pub fn new(leader: &Pose<T>, follower: &Pose<T>, min_distance: T) -> Result<Self, Error> {
         leader.check_finite("leader pose")?;
         follower.check_finite("follower pose")?;
+        Self::new_finite(leader, follower, min_distance)
+    }
+
+    /// [`Geometry::new`] for callers that check finiteness themselves: a non-finite pose gives
+    /// a non-finite geometry (or `TooClose` with a NaN distance), never a panic.
+    #[inline]
+    pub(crate) fn new_finite(
+        leader: &Pose<T>,
+        follower: &Pose<T>,
+        min_distance: T,
+    ) -> Result<Self, Error> {
         let dx = leader.x - follower.x;
         let dy = leader.y - follower.y;
-        let d = dx.hypot(dy);
+        // √(d_x² + d_y²) rather than `hypot`: the platform's correctly rounded hypot costs as
+        // much as a third of the law, and its overflow guard only matters beyond 1e154 m.
+        let d = (dx * dx + dy * dy).sqrt();
         if !(d > T::zero() && d >= min_distance) {
             return Err(Error::TooClose {
                 distance: to_f64(d),

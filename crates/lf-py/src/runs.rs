@@ -6,7 +6,6 @@ use numpy::ndarray::{Array1, Array2, Array3};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
-use rayon::prelude::*;
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -338,12 +337,7 @@ pub fn simulate_many<'py>(
         overrides,
         true,
     )?;
-    let runs: Vec<Run> = py.detach(|| {
-        seeds
-            .par_iter()
-            .map(|&seed| lf_sim::simulate(&s, seed))
-            .collect()
-    });
+    let runs: Vec<Run> = py.detach(|| lf_sim::simulate_many(&s, &seeds));
     let n = s.sample_count();
     let d = PyDict::new(py);
     d.set_item("name", s.name())?;

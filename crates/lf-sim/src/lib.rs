@@ -23,4 +23,4 @@ pub use scenario::{
     BUILTIN, FollowerFile, FormationFile, GainsFile, LeaderFile, Noise, NoiseFile, OVERRIDES,
     ProfileFile, RobotFile, Scenario, ScenarioFile, TrajectoryFile,
 };
-pub use sim::{Run, Sample, Simulator, Stop, simulate};
+pub use sim::{Run, Sample, Simulator, Stop, simulate, simulate_many};

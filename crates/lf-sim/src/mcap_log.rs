@@ -260,7 +260,11 @@ fn transform(t: f64, child: &str, p: &lf_core::Pose<f64>) -> FrameTransform {
 /// Writes a run as MCAP into `sink` and finishes the file (summary and footer written).
 pub fn write_mcap<W: Write + Seek>(sink: W, run: &Run) -> Result<(), SimError> {
     let writer = mcap::WriteOptions::new()
+        // zstd level 1 on the calling thread: 5x smaller than raw JSON at about the cost of
+        // serializing it; the default level and worker threads cost half again as much.
         .compression(Some(mcap::Compression::Zstd))
+        .compression_threads(0)
+        .compression_level(1)
         .library(concat!("lf-sim ", env!("CARGO_PKG_VERSION")))
         .create(sink)
         .map_err(out)?;

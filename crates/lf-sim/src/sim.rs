@@ -195,3 +195,13 @@ pub fn simulate(scenario: &Scenario, seed: u64) -> Run {
         stop,
     }
 }
+
+/// Runs one scenario once per seed, in parallel on all cores (rayon); the runs are in the
+/// order of `seeds` and each equals `simulate(scenario, seed)`.
+pub fn simulate_many(scenario: &Scenario, seeds: &[u64]) -> Vec<Run> {
+    use rayon::prelude::*;
+    seeds
+        .par_iter()
+        .map(|&seed| simulate(scenario, seed))
+        .collect()
+}

@@ -1,0 +1,96 @@
+//! Instruction counts of the follower law against its baselines, for a comparison that the
+//! shared, noisy machine cannot disturb: run it under callgrind and read each `run_*`
+//! function's inclusive count (`benches/callgrind.sh` does both).
+//!
+//!     valgrind --tool=callgrind target/release/examples/control_cost
+
+#[path = "../benches/support/baselines.rs"]
+mod baselines;
+
+use leader_follower::core::{Follower, Gains, Pose, Reference, Twist};
+use std::hint::black_box;
+
+/// Calls of each variant.
+pub const CALLS: u32 = 100_000;
+
+fn inputs(k: u32) -> (Pose<f64>, Pose<f64>, Twist<f64>, Reference<f64>) {
+    // Experiment 1's initial state, nudged per call so nothing is hoisted out of the loop.
+    let leader = Pose::new(0.460 + f64::from(k % 97) * 1e-4, -0.027, -0.3909);
+    let follower = Pose::new(0.349, -0.297, -0.7115);
+    let u_l = Twist::new(0.1328, 0.1337, -0.3377);
+    (
+        leader,
+        follower,
+        u_l,
+        Reference::rigid_body(0.35, 0.0, leader.theta, u_l.omega),
+    )
+}
+
+#[inline(never)]
+fn run_closed_form(law: &Follower<f64>) -> f64 {
+    (0..CALLS)
+        .map(|k| {
+            let (l, f, u, r) = inputs(k);
+            law.control(black_box(&l), black_box(&f), black_box(&u), black_box(&r))
+                .map_or(0.0, |t| t.vx)
+        })
+        .sum()
+}
+
+#[inline(never)]
+fn run_baseline_direct_transcription(k: [f64; 3]) -> f64 {
+    (0..CALLS)
+        .map(|i| {
+            let (l, f, u, r) = inputs(i);
+            baselines::direct_transcription(
+                black_box(&l),
+                black_box(&f),
+                black_box(&u),
+                black_box(&r),
+                k,
+            )
+            .map_or(0.0, |t| t.vx)
+        })
+        .sum()
+}
+
+#[inline(never)]
+fn run_baseline_shared_trig_general_inverse(k: [f64; 3]) -> f64 {
+    (0..CALLS)
+        .map(|i| {
+            let (l, f, u, r) = inputs(i);
+            baselines::shared_trig_general_inverse(
+                black_box(&l),
+                black_box(&f),
+                black_box(&u),
+                black_box(&r),
+                k,
+            )
+            .map_or(0.0, |t| t.vx)
+        })
+        .sum()
+}
+
+#[inline(never)]
+fn run_inputs_only() -> f64 {
+    (0..CALLS)
+        .map(|k| {
+            let (l, f, u, r) = inputs(k);
+            black_box((l, f, u, r)).0.x
+        })
+        .sum()
+}
+
+fn main() {
+    let k = [0.4, 0.07, 0.07];
+    let Ok(law) = Gains::new(k[0], k[1], k[2]).and_then(|g| Follower::new(g, 0.05)) else {
+        return;
+    };
+    let sums = [
+        run_closed_form(&law),
+        run_baseline_direct_transcription(k),
+        run_baseline_shared_trig_general_inverse(k),
+        run_inputs_only(),
+    ];
+    println!("{CALLS} calls each; checksums {sums:?}");
+}
