@@ -14,21 +14,7 @@ use std::time::Duration;
 
 #[path = "support/baselines.rs"]
 mod baselines;
-use baselines::{direct_transcription, shared_trig_general_inverse};
-
-/// Experiment 1's initial state with a plausible leader command (from the simulator's first
-/// sample).
-fn inputs() -> (Pose<f64>, Pose<f64>, Twist<f64>, Reference<f64>) {
-    let leader = Pose::new(0.460, -0.027, -0.3909);
-    let follower = Pose::new(0.349, -0.297, -0.7115);
-    let u_l = Twist::new(0.1328, 0.1337, -0.3377);
-    (
-        leader,
-        follower,
-        u_l,
-        Reference::rigid_body(0.35, 0.0, leader.theta, u_l.omega),
-    )
-}
+use baselines::{direct_transcription, inputs, shared_trig_general_inverse};
 
 fn configure(group: &mut BenchmarkGroup<'_, WallTime>) {
     group
@@ -38,7 +24,7 @@ fn configure(group: &mut BenchmarkGroup<'_, WallTime>) {
 }
 
 fn follower_law(c: &mut Criterion) {
-    let (leader, follower, u_l, r) = inputs();
+    let (leader, follower, u_l, r) = inputs(0.0);
     let k = [0.4, 0.07, 0.07];
     let law = Follower::new(Gains::new(k[0], k[1], k[2]).unwrap(), 0.05).unwrap();
     // The three compute the same command (1e-12), or the comparison means nothing.
@@ -105,7 +91,7 @@ fn follower_law(c: &mut Criterion) {
 }
 
 fn other_laws(c: &mut Criterion) {
-    let (leader, follower, u_l, _) = inputs();
+    let (leader, follower, u_l, _) = inputs(0.0);
     let leader_law = Leader::new(LeaderGains::paper());
     let follower_law = Follower::new(Gains::new(0.4, 0.07, 0.07).unwrap(), 0.05).unwrap();
     let formation = Formation::rigid_body(0.35, 0.0).unwrap();

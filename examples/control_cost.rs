@@ -14,16 +14,7 @@ use std::hint::black_box;
 pub const CALLS: u32 = 100_000;
 
 fn inputs(k: u32) -> (Pose<f64>, Pose<f64>, Twist<f64>, Reference<f64>) {
-    // Experiment 1's initial state, nudged per call so nothing is hoisted out of the loop.
-    let leader = Pose::new(0.460 + f64::from(k % 97) * 1e-4, -0.027, -0.3909);
-    let follower = Pose::new(0.349, -0.297, -0.7115);
-    let u_l = Twist::new(0.1328, 0.1337, -0.3377);
-    (
-        leader,
-        follower,
-        u_l,
-        Reference::rigid_body(0.35, 0.0, leader.theta, u_l.omega),
-    )
+    baselines::inputs(f64::from(k % 97) * 1e-4)
 }
 
 #[inline(never)]

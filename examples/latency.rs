@@ -4,40 +4,16 @@
 //! allocations during the timed loop (there must be none).
 //!
 //!     cargo run --release --example latency [-- SAMPLES]
-#![allow(unsafe_code)] // a GlobalAlloc impl is unsafe by definition; it only counts and forwards.
-
 use leader_follower::core::{
     AX12W_NO_LOAD_SPEED, Circle, Follower, Formation, Gains, Leader, LeaderGains, Mecanum, Pose,
     Trajectory,
 };
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::hint::black_box;
 use std::process::ExitCode;
 use std::time::Instant;
 
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: lf_testkit::Counting = lf_testkit::Counting;
 
 const PERIOD_SECS: f64 = 0.117;
 
@@ -58,7 +34,7 @@ fn main() -> ExitCode {
     let mut follower = Pose::new(0.349, -0.297, -0.7115);
     let mut nanos: Vec<u32> = Vec::with_capacity(samples);
 
-    let before = ALLOCATIONS.with(Cell::get);
+    let before = lf_testkit::allocations();
     for k in 0..samples {
         let start = Instant::now();
         let t = k as f64 * PERIOD_SECS;
@@ -91,7 +67,7 @@ fn main() -> ExitCode {
         }
         nanos.push(u32::try_from(elapsed.as_nanos()).unwrap_or(u32::MAX));
     }
-    let allocations = ALLOCATIONS.with(Cell::get) - before;
+    let allocations = lf_testkit::allocations() - before;
 
     nanos.sort_unstable();
     let pick = |q: f64| nanos[((nanos.len() as f64 - 1.0) * q).round() as usize];

@@ -5,6 +5,20 @@
 use leader_follower::core::{Geometry, Pose, Reference, Twist, wrap_angle};
 use nalgebra::{Matrix3, Vector3};
 
+/// Experiment 1's initial state with the leader's first command (from the simulator), the
+/// leader's x nudged by `nudge` m so that a loop cannot hoist the law out.
+pub fn inputs(nudge: f64) -> (Pose<f64>, Pose<f64>, Twist<f64>, Reference<f64>) {
+    let leader = Pose::new(0.460 + nudge, -0.027, -0.3909);
+    let follower = Pose::new(0.349, -0.297, -0.7115);
+    let u_l = Twist::new(0.1328, 0.1337, -0.3377);
+    (
+        leader,
+        follower,
+        u_l,
+        Reference::rigid_body(0.35, 0.0, leader.theta, u_l.omega),
+    )
+}
+
 /// Baseline 1: eq. (2), (5)-(7) transcribed directly: `α` from `atan2`, `γ` from it, each
 /// sine and cosine on its own, `A` and `B` built as matrices, `B` inverted in general.
 pub fn direct_transcription(

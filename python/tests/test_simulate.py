@@ -9,24 +9,9 @@ import numpy as np
 import pytest
 
 import leader_follower as lf
+from leader_follower._run import ARRAYS3
 
-ARRAYS = (
-    "t",
-    "leader",
-    "follower",
-    "measured_leader",
-    "measured_follower",
-    "leader_target",
-    "follower_desired",
-    "eta",
-    "eta_ref",
-    "errors",
-    "u_leader",
-    "u_follower",
-    "wheels_leader",
-    "wheels_follower",
-    "saturated",
-)
+ARRAYS = ("t", *ARRAYS3, "wheels_leader", "wheels_follower", "saturated")
 
 
 def test_noise_free_run_equals_the_cli_csv(cli_csv):

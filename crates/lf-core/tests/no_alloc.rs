@@ -1,44 +1,12 @@
 //! The closed loop allocates nothing: 10,000 samples of the leader law, the follower law, the
 //! wheel speeds with saturation and both exact pose updates under a counting global allocator.
-#![allow(unsafe_code)] // a GlobalAlloc impl is unsafe by definition; it only counts and forwards.
-
 use lf_core::{
     AX12W_NO_LOAD_SPEED, Circle, Follower, Formation, Gains, Leader, LeaderGains, Mecanum, Pose,
     Trajectory,
 };
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-struct Counting;
-
-thread_local! {
-    // Per thread, so that the test harness's own threads do not count; const-initialized,
-    // so reading it never allocates.
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(Cell::get)
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: lf_testkit::Counting = lf_testkit::Counting;
 
 #[test]
 fn ten_thousand_closed_loop_steps_allocate_nothing() {
@@ -52,7 +20,7 @@ fn ten_thousand_closed_loop_steps_allocate_nothing() {
     let mut follower = Pose::new(0.349, -0.297, -0.7115);
     let mut saturated = 0_usize;
 
-    let before = allocations();
+    let before = lf_testkit::allocations();
     for k in 0..10_000 {
         let t = f64::from(k) * period;
         let u_l = leader_law.control(&leader, &path.sample(t)).unwrap();
@@ -66,7 +34,7 @@ fn ten_thousand_closed_loop_steps_allocate_nothing() {
         leader = leader.advance(&s_l.twist, period);
         follower = follower.advance(&s_f.twist, period);
     }
-    let after = allocations();
+    let after = lf_testkit::allocations();
 
     assert_eq!(after - before, 0, "the closed loop allocated");
     // The loop really ran: after 1,170 s the follower holds the formation distance.
