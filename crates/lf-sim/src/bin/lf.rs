@@ -50,7 +50,8 @@ struct RunArgs {
     csv: Option<PathBuf>,
 }
 
-/// Why `lf` failed: bad input (exit 2) or a failure while running or writing (exit 1).
+/// Why `lf` failed: bad input, including an output path that cannot be created (exit 2), or
+/// a failure while writing (exit 1).
 enum Failure {
     Input(String),
     Run(String),
@@ -85,7 +86,7 @@ fn positive_flag(name: &str, v: Option<f64>, allow_zero: bool) -> Result<Option<
 fn create(path: &Path) -> Result<BufWriter<File>, Failure> {
     File::create(path)
         .map(BufWriter::new)
-        .map_err(|e| Failure::Run(format!("cannot create {}: {e}", path.display())))
+        .map_err(|e| Failure::Input(format!("cannot create {}: {e}", path.display())))
 }
 
 fn run(args: &RunArgs) -> Result<bool, Failure> {
@@ -104,17 +105,19 @@ fn run(args: &RunArgs) -> Result<bool, Failure> {
         }
         Ok(())
     })?;
-    let run = simulate(&scenario, args.seed);
-
-    if let Some(path) = &args.csv {
-        write_csv(create(path)?, &run.samples)
-            .map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))?;
-    }
+    // Open both outputs before running, so that a bad path fails fast as bad input.
     let mcap = args
         .mcap
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("{}.mcap", scenario.name())));
-    write_mcap(create(&mcap)?, &run)?;
+    let csv_file = args.csv.as_deref().map(create).transpose()?;
+    let mcap_file = create(&mcap)?;
+    let run = simulate(&scenario, args.seed);
+    if let (Some(file), Some(path)) = (csv_file, &args.csv) {
+        write_csv(file, &run.samples)
+            .map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))?;
+    }
+    write_mcap(mcap_file, &run)?;
 
     println!(
         "scenario          {} ({})",

@@ -1,0 +1,126 @@
+//! The `lf` binary: exit codes, one clear line on bad input, the summary and the files.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn lf(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_lf"))
+        .args(args)
+        .output()
+        .expect("lf runs")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("lf-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn list_names_the_built_ins() {
+    let out = lf(&["list"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    for name in ["experiment1", "experiment2", "flexible"] {
+        assert!(text.lines().any(|l| l.starts_with(name)), "{text}");
+    }
+}
+
+#[test]
+fn run_writes_csv_and_mcap_and_prints_the_summary() {
+    let (csv, mcap) = (tmp("e1.csv"), tmp("e1.mcap"));
+    let out = lf(&[
+        "run",
+        "experiment1",
+        "--no-noise",
+        "--duration",
+        "180",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--mcap",
+        mcap.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("samples           1539"), "{text}");
+    // The Theorem 2 residual is printed in mm and is below 0.1 mm after 180 s.
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("theorem 2"))
+        .expect("theorem 2 line");
+    let spread: f64 = line
+        .split("spread ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(spread < 0.1, "{line}");
+    assert!(
+        text.contains("saturated samples: leader 0, follower 0"),
+        "{text}"
+    );
+    let csv_text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(csv_text.lines().count(), 1540);
+    assert!(csv_text.starts_with("t,x_l,y_l,theta_l,x_f,y_f,theta_f,d,alpha,e_d,e_alpha,e_theta,vx_l,vy_l,w_l,vx_f,vy_f,w_f\n"));
+    assert!(std::fs::metadata(&mcap).unwrap().len() > 100_000);
+}
+
+#[test]
+fn bad_input_exits_2_with_one_line() {
+    let bad_toml = tmp("bad.toml");
+    std::fs::write(&bad_toml, "name = \"x\"\nperiod_secs = -1.0\n").unwrap();
+    for args in [
+        vec!["run", "no-such"],
+        vec!["run", "experiment1", "--period", "-1"],
+        vec!["run", "experiment1", "--duration", "nan"],
+        vec!["run", bad_toml.to_str().unwrap()],
+        vec!["run", "experiment1", "--mcap", "/nonexistent-dir/x.mcap"],
+    ] {
+        let out = lf(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.starts_with("lf: "), "{err}");
+    }
+}
+
+#[test]
+fn a_stopped_run_exits_1_and_keeps_its_logs() {
+    let scenario = tmp("close.toml");
+    let source = include_str!("../../../scenarios/experiment1.toml")
+        .replace("distance = 0.35", "distance = 0.06")
+        .replace(
+            "gains = { k_d = 0.4, k_alpha = 0.07, k_theta = 0.07 }",
+            "gains = { k_d = 0.4, k_alpha = 0.07, k_theta = 0.07 }\nmin_distance = 0.1",
+        );
+    std::fs::write(&scenario, source).unwrap();
+    let (csv, mcap) = (tmp("close.csv"), tmp("close.mcap"));
+    let out = lf(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+        "--mcap",
+        mcap.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.starts_with("lf: controller refused at t = "), "{err}");
+    let rows = std::fs::read_to_string(&csv).unwrap().lines().count() - 1;
+    assert!(
+        rows > 0 && err.contains(&format!("the logs hold the {rows} samples")),
+        "{err}"
+    );
+    let bytes = std::fs::read(&mcap).unwrap();
+    assert!(
+        mcap::Summary::read(&bytes).unwrap().is_some(),
+        "the MCAP is finished"
+    );
+}
