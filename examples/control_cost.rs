@@ -1,6 +1,7 @@
 //! Instruction counts of the follower law against its baselines, for a comparison that the
 //! shared, noisy machine cannot disturb: run it under callgrind and read each `run_*`
-//! function's inclusive count (`benches/callgrind.sh` does both).
+//! function's inclusive count (`benches/callgrind.sh` does both). Run natively, it prints the
+//! best wall time of each, with inputs that change from call to call.
 //!
 //!     valgrind --tool=callgrind target/release/examples/control_cost
 
@@ -10,8 +11,10 @@ mod baselines;
 use leader_follower::core::{Follower, Gains, Pose, Reference, Twist};
 use std::hint::black_box;
 
-/// Calls of each variant.
+/// Calls of each variant per repeat.
 pub const CALLS: u32 = 100_000;
+/// Repeats of each variant (the best wall time is printed; callgrind counts all of them).
+pub const REPEATS: u32 = 5;
 
 fn inputs(k: u32) -> (Pose<f64>, Pose<f64>, Twist<f64>, Reference<f64>) {
     baselines::inputs(f64::from(k % 97) * 1e-4)
@@ -77,11 +80,30 @@ fn main() {
     let Ok(law) = Gains::new(k[0], k[1], k[2]).and_then(|g| Follower::new(g, 0.05)) else {
         return;
     };
-    let sums = [
-        run_closed_form(&law),
-        run_baseline_direct_transcription(k),
-        run_baseline_shared_trig_general_inverse(k),
-        run_inputs_only(),
+    // Under callgrind the counts are what to read; natively, the best of five wall times.
+    let time = |f: &dyn Fn() -> f64| {
+        (0..REPEATS)
+            .map(|_| {
+                let start = std::time::Instant::now();
+                black_box(f());
+                start.elapsed().as_secs_f64() * 1e9 / f64::from(CALLS)
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let rows: [(&str, &dyn Fn() -> f64); 4] = [
+        ("closed_form", &|| run_closed_form(&law)),
+        ("baseline_direct_transcription", &|| {
+            run_baseline_direct_transcription(k)
+        }),
+        ("baseline_shared_trig_general_inverse", &|| {
+            run_baseline_shared_trig_general_inverse(k)
+        }),
+        ("inputs_only", &run_inputs_only),
     ];
-    println!("{CALLS} calls each; checksums {sums:?}");
+    for (name, f) in rows {
+        println!(
+            "{name:<40} {:6.1} ns/call (best of {REPEATS} × {CALLS})",
+            time(f)
+        );
+    }
 }

@@ -109,22 +109,11 @@ impl<T: Real> Follower<T> {
         u_leader: &Twist<T>,
         reference: &Reference<T>,
     ) -> Result<FollowerStep<T>, Error> {
-        // Every input reaches the command (IEEE arithmetic keeps NaN and infinities, even
-        // through the zero entries of A), so one check of the result replaces fifteen of the
-        // inputs on the fast path; `diagnose` names the culprit on the slow one.
-        let step = match Geometry::new_finite(leader, follower, self.min_distance) {
-            Ok(g) => self.law(&g, u_leader, reference),
-            Err(e) => {
-                self.diagnose(leader, follower, u_leader, reference)?;
-                return Err(e);
-            }
-        };
-        if step.twist.is_finite() && step.error.is_finite() {
-            Ok(step)
-        } else {
-            self.diagnose(leader, follower, u_leader, reference)?;
-            Err(Error::NonFinite("follower twist"))
-        }
+        u_leader.check_finite("leader twist")?;
+        reference.eta.check_finite("reference")?;
+        reference.eta_rate.check_finite("reference rate")?;
+        let g = Geometry::new(leader, follower, self.min_distance)?;
+        Ok(self.law(&g, u_leader, reference))
     }
 
     /// The law proper, on a geometry of finite poses.
@@ -153,23 +142,6 @@ impl<T: Real> Follower<T> {
             relative: eta,
             error,
         }
-    }
-
-    /// The first non-finite input, as an error (the slow path of [`Follower::step`]).
-    #[cold]
-    fn diagnose(
-        &self,
-        leader: &Pose<T>,
-        follower: &Pose<T>,
-        u_leader: &Twist<T>,
-        reference: &Reference<T>,
-    ) -> Result<(), Error> {
-        u_leader.check_finite("leader twist")?;
-        reference.eta.check_finite("reference")?;
-        reference.eta_rate.check_finite("reference rate")?;
-        leader.check_finite("leader pose")?;
-        follower.check_finite("follower pose")?;
-        Ok(())
     }
 }
 

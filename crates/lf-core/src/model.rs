@@ -8,7 +8,7 @@ use nalgebra::Matrix3;
 /// The rotation `R(θ)` of eq. (1), mapping a body twist to a world velocity.
 #[rustfmt::skip]
 pub fn rotation<T: Real>(theta: T) -> Matrix3<T> {
-    let (s, c) = theta.sin_cos();
+    let (s, c) = theta.sincos();
     let (o, i) = (T::zero(), T::one());
     Matrix3::new(
         c, -s, o,
@@ -103,15 +103,15 @@ impl<T: Real> Geometry<T> {
         }
         // Bearing φ = atan2(d_y, d_x) as a unit vector.
         let (cos_phi, sin_phi) = (dx / d, dy / d);
-        let (sin_f, cos_f) = follower.theta.sin_cos();
-        let (sin_l, cos_l) = leader.theta.sin_cos();
+        let (sin_f, cos_f) = follower.theta.sincos();
+        let (sin_l, cos_l) = leader.theta.sincos();
         // α = θ_F − φ and γ = θ_L − φ by angle subtraction.
         let cos_alpha = cos_f * cos_phi + sin_f * sin_phi;
         let sin_alpha = sin_f * cos_phi - cos_f * sin_phi;
         let cos_gamma = cos_l * cos_phi + sin_l * sin_phi;
         let sin_gamma = sin_l * cos_phi - cos_l * sin_phi;
         // atan2 of a unit vector lies in [−π, π]; map −π to π for (−π, π].
-        let mut alpha = sin_alpha.atan2(cos_alpha);
+        let mut alpha = sin_alpha.arctan2(cos_alpha);
         if alpha <= -T::pi() {
             alpha = T::pi();
         }
@@ -166,7 +166,7 @@ fn sinc<T: Real>(x: T) -> T {
     if x2 < lit(1e-6) {
         T::one() - x2 / lit(6.0) * (T::one() - x2 / lit(20.0))
     } else {
-        x.sin() / x
+        x.sine() / x
     }
 }
 
@@ -179,7 +179,7 @@ impl<T: Real> Pose<T> {
     #[inline]
     pub fn advance(&self, u: &Twist<T>, h: T) -> Pose<T> {
         let half_turn = u.omega * h * lit(0.5);
-        let (s, c) = (self.theta + half_turn).sin_cos();
+        let (s, c) = (self.theta + half_turn).sincos();
         let k = h * sinc(half_turn);
         Pose::new(
             self.x + k * (c * u.vx - s * u.vy),

@@ -43,7 +43,7 @@ impl<T: Real> Reference<T> {
 /// The follower's steady-state position in the leader's frame under Theorem 2:
 /// `R(θ_L)ᵀ (p_F − p_L) = [−d̄ cos ᾱ, d̄ sin ᾱ]` (m), the rigid-body identity (11) = (13).
 pub fn rigid_body_offset<T: Real>(distance: T, angle: T) -> [T; 2] {
-    let (s, c) = angle.sin_cos();
+    let (s, c) = angle.sincos();
     [-distance * c, distance * s]
 }
 
@@ -81,7 +81,7 @@ impl<T: Real> Profile<T> {
     /// Value and rate at time `t` (s).
     pub fn at(&self, t: T) -> (T, T) {
         let w = T::two_pi() / self.period_secs;
-        let (s, c) = (w * t + self.phase).sin_cos();
+        let (s, c) = (w * t + self.phase).sincos();
         (self.mean + self.amplitude * s, self.amplitude * w * c)
     }
 }

@@ -32,7 +32,7 @@ fn headed<T: Real>(p: [T; 2], v: [T; 2], a: [T; 2], offset: T) -> TrajectorySamp
         T::zero()
     };
     TrajectorySample {
-        pose: Pose::new(p[0], p[1], vy.atan2(vx) + offset),
+        pose: Pose::new(p[0], p[1], vy.arctan2(vx) + offset),
         velocity: WorldVelocity::new(vx, vy, rate),
     }
 }
@@ -89,7 +89,7 @@ impl<T: Real> Circle<T> {
 impl<T: Real> Trajectory<T> for Circle<T> {
     fn sample(&self, t: T) -> TrajectorySample<T> {
         let w = T::two_pi() / self.period_secs;
-        let (s, c) = (w * t + self.phase).sin_cos();
+        let (s, c) = (w * t + self.phase).sincos();
         let r = self.radius;
         headed(
             [self.center[0] + r * s, self.center[1] + r * c],
@@ -180,8 +180,8 @@ impl<T: Real> Trajectory<T> for FigureEight<T> {
         let w = T::two_pi() / self.period_secs;
         let two: T = crate::types::lit(2.0);
         let four: T = crate::types::lit(4.0);
-        let (s1, c1) = (w * t).sin_cos();
-        let (s2, c2) = (two * w * t).sin_cos();
+        let (s1, c1) = (w * t).sincos();
+        let (s2, c2) = (two * w * t).sincos();
         let (a, b) = (self.half_width, self.half_height);
         headed(
             [self.center[0] + a * s1, self.center[1] + b * s2],

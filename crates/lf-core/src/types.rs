@@ -5,8 +5,48 @@ use crate::error::{Error, finite};
 use nalgebra::{RealField, Vector3};
 
 /// The scalar of every type here: `f32` on a microcontroller, `f64` on a host.
-pub trait Real: RealField + Copy {}
-impl<T: RealField + Copy> Real for T {}
+///
+/// The transcendental functions of the control path come from the `libm` crate on every
+/// target: the same bits on a host as on the Cortex-M3, and faster than glibc's on the bench
+/// machine (`BENCHMARKS.md`). The names differ from `RealField`'s so that calls are unambiguous.
+pub trait Real: RealField + Copy {
+    /// `(sin x, cos x)`, sharing one argument reduction.
+    fn sincos(self) -> (Self, Self);
+    /// The four-quadrant arctangent of `self / x`, in `[−π, π]`.
+    fn arctan2(self, x: Self) -> Self;
+    /// `sin x`.
+    fn sine(self) -> Self;
+}
+
+impl Real for f64 {
+    #[inline]
+    fn sincos(self) -> (f64, f64) {
+        libm::sincos(self)
+    }
+    #[inline]
+    fn arctan2(self, x: f64) -> f64 {
+        libm::atan2(self, x)
+    }
+    #[inline]
+    fn sine(self) -> f64 {
+        libm::sin(self)
+    }
+}
+
+impl Real for f32 {
+    #[inline]
+    fn sincos(self) -> (f32, f32) {
+        libm::sincosf(self)
+    }
+    #[inline]
+    fn arctan2(self, x: f32) -> f32 {
+        libm::atan2f(self, x)
+    }
+    #[inline]
+    fn sine(self) -> f32 {
+        libm::sinf(self)
+    }
+}
 
 /// A constant of the paper in the scalar type `T` (exact for `f64`, rounded for `f32`).
 #[inline]
@@ -120,7 +160,7 @@ impl<T: Real> Twist<T> {
     /// World-frame velocity of this body twist at heading `theta`: `ξ̇ = R(θ) u`, eq. (1).
     #[inline]
     pub fn to_world(&self, theta: T) -> WorldVelocity<T> {
-        let (s, c) = theta.sin_cos();
+        let (s, c) = theta.sincos();
         WorldVelocity::new(
             c * self.vx - s * self.vy,
             s * self.vx + c * self.vy,
@@ -139,7 +179,7 @@ impl<T: Real> WorldVelocity<T> {
     /// Body twist of this world velocity at heading `theta`: `u = R(θ)ᵀ ξ̇`, eq. (1) inverted.
     #[inline]
     pub fn to_body(&self, theta: T) -> Twist<T> {
-        let (s, c) = theta.sin_cos();
+        let (s, c) = theta.sincos();
         Twist::new(
             c * self.vx + s * self.vy,
             -s * self.vx + c * self.vy,
