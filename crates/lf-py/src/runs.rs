@@ -191,6 +191,24 @@ pub fn configure(
     .map_err(value_error)
 }
 
+/// The scenario a run asks for: `scenario` as given, then the keyword arguments.
+fn prepare(
+    scenario: &Bound<'_, PyAny>,
+    noise: bool,
+    duration: Option<f64>,
+    period: Option<f64>,
+    overrides: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Scenario> {
+    configure(
+        &base_scenario(scenario)?,
+        noise,
+        duration,
+        period,
+        overrides,
+        true,
+    )
+}
+
 /// A built-in name, a path (str or os.PathLike) or a `Scenario`.
 fn base_scenario(scenario: &Bound<'_, PyAny>) -> PyResult<Scenario> {
     if let Ok(s) = scenario.cast::<PyScenario>() {
@@ -289,14 +307,7 @@ pub fn simulate<'py>(
     period: Option<f64>,
     overrides: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let s = configure(
-        &base_scenario(scenario)?,
-        noise,
-        duration,
-        period,
-        overrides,
-        true,
-    )?;
+    let s = prepare(scenario, noise, duration, period, overrides)?;
     let run = py.detach(|| lf_sim::simulate(&s, seed));
     run_dict(py, &run)
 }
@@ -329,14 +340,7 @@ pub fn simulate_many<'py>(
     period: Option<f64>,
     overrides: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let s = configure(
-        &base_scenario(scenario)?,
-        noise,
-        duration,
-        period,
-        overrides,
-        true,
-    )?;
+    let s = prepare(scenario, noise, duration, period, overrides)?;
     let runs: Vec<Run> = py.detach(|| lf_sim::simulate_many(&s, &seeds));
     let n = s.sample_count();
     let d = PyDict::new(py);
