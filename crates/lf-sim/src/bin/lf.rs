@@ -42,7 +42,7 @@ struct RunArgs {
     /// Measure the true poses (no quantization, jitter, delay or dropouts).
     #[arg(long)]
     no_noise: bool,
-    /// MCAP log path (default: <scenario name>.mcap in the current directory).
+    /// MCAP log path (default: NAME.mcap in the current directory, NAME the scenario's name).
     #[arg(long, value_name = "PATH")]
     mcap: Option<PathBuf>,
     /// Also write the samples as CSV (SPEC §6 columns).
