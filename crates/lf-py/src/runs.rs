@@ -228,7 +228,10 @@ fn base_scenario(scenario: &Bound<'_, PyAny>) -> PyResult<Scenario> {
 }
 
 fn rows<const C: usize>(samples: &[Sample], f: impl Fn(&Sample) -> [f64; C]) -> Array2<f64> {
-    let flat: Vec<f64> = samples.iter().flat_map(&f).collect();
+    let mut flat = Vec::with_capacity(samples.len() * C);
+    for s in samples {
+        flat.extend_from_slice(&f(s));
+    }
     Array2::from_shape_vec((samples.len(), C), flat).unwrap_or_else(|_| Array2::zeros((0, C)))
 }
 
@@ -251,9 +254,37 @@ const COLUMNS3: [Column; 11] = [
     }),
 ];
 
+/// A JSON value as the Python object `json.loads` would give, without the text round trip.
+fn to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    use serde_json::Value;
+    Ok(match v {
+        Value::Null => py.None().into_bound(py),
+        Value::Bool(b) => PyBool::new(py, *b).to_owned().into_any(),
+        Value::Number(n) => match (n.as_i64(), n.as_u64()) {
+            (Some(i), _) => i.into_pyobject(py)?.into_any(),
+            (None, Some(u)) => u.into_pyobject(py)?.into_any(),
+            _ => n.as_f64().unwrap_or(f64::NAN).into_pyobject(py)?.into_any(),
+        },
+        Value::String(s) => PyString::new(py, s).into_any(),
+        Value::Array(items) => {
+            let items = items
+                .iter()
+                .map(|x| to_py(py, x))
+                .collect::<PyResult<Vec<_>>>()?;
+            PyList::new(py, items)?.into_any()
+        }
+        Value::Object(map) => {
+            let d = PyDict::new(py);
+            for (k, x) in map {
+                d.set_item(k, to_py(py, x)?)?;
+            }
+            d.into_any()
+        }
+    })
+}
+
 fn summary_dict<'py>(py: Python<'py>, run: &Run) -> PyResult<Bound<'py, PyAny>> {
-    let json = Summary::of(run).to_json().to_string();
-    py.import("json")?.call_method1("loads", (json,))
+    to_py(py, &Summary::of(run).to_json())
 }
 
 fn run_dict<'py>(py: Python<'py>, run: &Run) -> PyResult<Bound<'py, PyDict>> {
@@ -360,11 +391,10 @@ pub fn simulate_many<'py>(
         "wheels_follower",
         stack(&runs, n, |x| x.wheels_follower).into_pyarray(py),
     )?;
-    let summaries: Vec<serde_json::Value> = runs.iter().map(|r| Summary::of(r).to_json()).collect();
-    let json = serde_json::Value::Array(summaries).to_string();
-    d.set_item(
-        "summaries",
-        py.import("json")?.call_method1("loads", (json,))?,
-    )?;
+    let summaries = runs
+        .iter()
+        .map(|r| summary_dict(py, r))
+        .collect::<PyResult<Vec<_>>>()?;
+    d.set_item("summaries", PyList::new(py, summaries)?)?;
     Ok(d)
 }
