@@ -48,7 +48,9 @@ fn max_after(samples: &[Sample], t0: f64, f: impl Fn(&Sample) -> f64) -> f64 {
 #[test]
 fn errors_decay_exponentially_in_continuous_time() {
     // With T = 1 ms the sampled loop approaches eq. (9): e(t) = e(0) exp(−K t).
-    for name in ["experiment1", "experiment2"] {
+    // `flexible` (beyond the paper): with η̇* fed forward, a time-varying reference obeys the
+    // same linear error dynamics.
+    for name in ["experiment1", "experiment2", "flexible"] {
         let r = run(name, false, 20.0, Some(0.001));
         let k = gains(&r);
         let e0 = r.samples[0].error.to_array();
@@ -209,4 +211,41 @@ fn golden_csv_of_experiment1_is_reproduced() {
             assert!((a - b).abs() <= 1e-12, "golden {a} vs {b}");
         }
     }
+}
+
+/// Flexible formation at the paper's period: the sample-and-hold lag of a moving reference,
+/// `e ≈ (T / 2k) η̈*` per component (rad or m), bounded here with margin.
+const FLEXIBLE_TRACKING_TOL: f64 = 0.01;
+
+#[test]
+fn flexible_formation_tracks_its_moving_reference() {
+    let worst_after_60s = |period: f64| {
+        let r = run("flexible", false, 120.0, Some(period));
+        max_after(&r.samples, 60.0, |s| {
+            s.error
+                .distance
+                .abs()
+                .max(s.error.alpha.abs())
+                .max(s.error.theta_f.abs())
+        })
+    };
+    let r = run("flexible", false, 120.0, None);
+    // The reference really moves: d* sweeps 0.30–0.50 m.
+    let d_ref: Vec<f64> = r.samples.iter().map(|s| s.eta_ref.distance).collect();
+    let (lo, hi) = d_ref
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &d| (a.min(d), b.max(d)));
+    assert!(lo < 0.31 && hi > 0.49, "d* spans only {lo}..{hi}");
+    let (at_t, at_half_t) = (worst_after_60s(0.117), worst_after_60s(0.0585));
+    eprintln!("flexible: max |e| after 60 s = {at_t:e} at T, {at_half_t:e} at T/2");
+    assert!(
+        at_t < FLEXIBLE_TRACKING_TOL,
+        "flexible: |e| after 60 s reaches {at_t:e}"
+    );
+    // The lag is first order in T: halving the period about halves it.
+    let ratio = at_t / at_half_t;
+    assert!(
+        (1.6..2.4).contains(&ratio),
+        "halving T divided the lag by {ratio}"
+    );
 }
