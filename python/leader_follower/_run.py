@@ -318,6 +318,6 @@ def read_mcap(path: str | os.PathLike[str]) -> Run:
         # t_k = k T, as the simulator computes it (the log time is the same in whole ns).
         t=np.arange(n, dtype=np.float64) * period,
         summary=summary,
-        stop=scenario.get("stop") or None,
+        stop=summary.get("stop"),
         **arrays,
     )

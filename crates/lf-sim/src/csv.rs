@@ -34,21 +34,42 @@ pub fn row(s: &Sample) -> [f64; 18] {
     ]
 }
 
-/// Writes the header and every sample. Floats use Rust's shortest representation that
+/// A CSV log written one sample at a time. Floats use Rust's shortest representation that
 /// reads back to the same bits (`{:?}`), so the file is exact. Hand-written rather than the
 /// `csv` crate: one fixed header of plain floats needs no quoting or escaping.
-pub fn write_csv<W: Write>(mut out: W, samples: &[Sample]) -> io::Result<()> {
-    writeln!(out, "{}", COLUMNS.join(","))?;
-    for s in samples {
-        let mut first = true;
-        for v in row(s) {
-            if !first {
-                out.write_all(b",")?;
-            }
-            first = false;
-            write!(out, "{v:?}")?;
-        }
-        out.write_all(b"\n")?;
+pub struct CsvWriter<W: Write> {
+    out: W,
+}
+
+impl<W: Write> CsvWriter<W> {
+    /// Starts the file with its header.
+    pub fn new(mut out: W) -> io::Result<Self> {
+        writeln!(out, "{}", COLUMNS.join(","))?;
+        Ok(Self { out })
     }
-    out.flush()
+
+    /// Writes one sample's row.
+    pub fn write(&mut self, s: &Sample) -> io::Result<()> {
+        for (i, v) in row(s).iter().enumerate() {
+            if i > 0 {
+                self.out.write_all(b",")?;
+            }
+            write!(self.out, "{v:?}")?;
+        }
+        self.out.write_all(b"\n")
+    }
+
+    /// Flushes the file.
+    pub fn finish(mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+}
+
+/// Writes the header and every sample.
+pub fn write_csv<W: Write>(out: W, samples: &[Sample]) -> io::Result<()> {
+    let mut csv = CsvWriter::new(out)?;
+    for s in samples {
+        csv.write(s)?;
+    }
+    csv.finish()
 }

@@ -11,13 +11,13 @@ mod noise;
 mod scenario;
 mod sim;
 
-pub use crate::csv::{COLUMNS, row, write_csv};
+pub use crate::csv::{COLUMNS, CsvWriter, row, write_csv};
 pub use error::SimError;
 pub use mcap_log::{
-    CHANNELS, ErrorMsg, EtaMsg, FormationMsg, Pose2D, TwistMsg, WheelsMsg, desired_follower,
-    expected_message_count, write_mcap,
+    CHANNELS, ErrorMsg, EtaMsg, FormationMsg, McapLog, Pose2D, TwistMsg, WheelsMsg,
+    desired_follower, expected_message_count, scene_stride, write_mcap,
 };
-pub use metrics::{SETTLING_TOLERANCE, Summary, follower_in_leader_frame, settling_times};
+pub use metrics::{SETTLING_TOLERANCE, Summarizer, Summary, follower_in_leader_frame};
 pub use noise::MotionCapture;
 pub use scenario::{
     BUILTIN, FollowerFile, FormationFile, GainsFile, LeaderFile, Noise, NoiseFile, OVERRIDES,

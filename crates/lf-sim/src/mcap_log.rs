@@ -7,6 +7,7 @@ use crate::foxglove::{
     SceneEntity, SceneUpdate, SpherePrimitive, TextPrimitive, Time, Vector3, nanos, schema_bytes,
 };
 use crate::metrics::Summary;
+use crate::scenario::Scenario;
 use crate::sim::{Run, Sample};
 use lf_core::Trajectory;
 use schemars::JsonSchema;
@@ -194,8 +195,8 @@ fn schema_for(name: &str) -> Vec<u8> {
 
 /// The robot drawn as a box of its wheel footprint, `2(L + r)` by `2(l + r)`, with a heading
 /// arrow and a label, locked to its frame.
-fn body(run: &Run, frame: &str, color: Color) -> SceneEntity {
-    let [length, width] = run.scenario.footprint();
+fn body(scenario: &Scenario, frame: &str, color: Color) -> SceneEntity {
+    let [length, width] = scenario.footprint();
     let mut e = SceneEntity::new(0.0, frame, &format!("{frame}_body"), true);
     e.cubes.push(CubePrimitive {
         pose: Pose::planar(0.0, 0.0, BODY_HEIGHT / 2.0, 0.0),
@@ -257,85 +258,104 @@ fn transform(t: f64, child: &str, p: &lf_core::Pose<f64>) -> FrameTransform {
     }
 }
 
-/// Writes a run as MCAP into `sink` and finishes the file (summary and footer written).
-pub fn write_mcap<W: Write + Seek>(sink: W, run: &Run) -> Result<(), SimError> {
-    let writer = mcap::WriteOptions::new()
-        // zstd level 1 on the calling thread: 5x smaller than raw JSON at about the cost of
-        // serializing it; the default level and worker threads cost half again as much.
-        .compression(Some(mcap::Compression::Zstd))
-        .compression_threads(0)
-        .compression_level(1)
-        .library(concat!("lf-sim ", env!("CARGO_PKG_VERSION")))
-        .create(sink)
-        .map_err(out)?;
-    let mut log = Log {
-        writer,
-        ids: BTreeMap::new(),
-        sequence: 0,
-    };
-    for (topic, schema) in CHANNELS {
-        let schema_id = log
-            .writer
-            .add_schema(schema, "jsonschema", &schema_for(schema))
+/// An MCAP log being written one sample at a time, so that a long run streams to disk.
+pub struct McapLog<W: Write + Seek> {
+    log: Log<W>,
+    /// The sample of the last scene update, where the next trail segments start.
+    previous: Option<Sample>,
+    /// Samples written so far.
+    count: usize,
+    /// Samples between scene updates, [`scene_stride`].
+    scene_stride: usize,
+}
+
+/// Samples between `/scene` updates for a control period: the scene is updated at most every
+/// 50 ms of simulated time, so every sample at the paper's 117 ms.
+pub fn scene_stride(period_secs: f64) -> usize {
+    ((0.05 / period_secs).ceil() as usize).max(1)
+}
+
+impl<W: Write + Seek> McapLog<W> {
+    /// Starts a log of a run of `scenario` with noise `seed`: schemas, channels, the scenario
+    /// as metadata, and the static scene at `t = 0`.
+    pub fn create(sink: W, scenario: &Scenario, seed: u64) -> Result<Self, SimError> {
+        let writer = mcap::WriteOptions::new()
+            // zstd level 1 on the calling thread: 5x smaller than raw JSON at about the cost
+            // of serializing it; the default level and worker threads cost half again as much.
+            .compression(Some(mcap::Compression::Zstd))
+            .compression_threads(0)
+            .compression_level(1)
+            .library(concat!("lf-sim ", env!("CARGO_PKG_VERSION")))
+            .create(sink)
             .map_err(out)?;
-        let id = log
-            .writer
-            .add_channel(schema_id, topic, "json", &BTreeMap::new())
+        let mut log = Log {
+            writer,
+            ids: BTreeMap::new(),
+            sequence: 0,
+        };
+        for (topic, schema) in CHANNELS {
+            let schema_id = log
+                .writer
+                .add_schema(schema, "jsonschema", &schema_for(schema))
+                .map_err(out)?;
+            let id = log
+                .writer
+                .add_channel(schema_id, topic, "json", &BTreeMap::new())
+                .map_err(out)?;
+            log.ids.insert(topic, id);
+        }
+        let meta = BTreeMap::from([
+            ("toml".to_string(), scenario.file.to_toml()),
+            ("seed".to_string(), seed.to_string()),
+            (
+                "period_secs".to_string(),
+                format!("{:?}", scenario.period_secs),
+            ),
+            (
+                "footprint".to_string(),
+                format!("{:?}", scenario.footprint()),
+            ),
+        ]);
+        log.writer
+            .write_metadata(&mcap::records::Metadata {
+                name: "scenario".into(),
+                metadata: meta,
+            })
             .map_err(out)?;
-        log.ids.insert(topic, id);
+
+        // Static scene at t = 0: the leader's reference path and both bodies.
+        let path_points = (0..=(scenario.duration_secs * 10.0).ceil() as usize)
+            .map(|i| {
+                point(
+                    &scenario
+                        .path
+                        .sample((i as f64 * 0.1).min(scenario.duration_secs))
+                        .pose,
+                )
+            })
+            .collect();
+        let mut path = SceneEntity::new(0.0, "world", "leader_reference_path", false);
+        path.lines.push(line(0, path_points, PATH_COLOR, 0.006));
+        let statics = SceneUpdate {
+            deletions: Vec::new(),
+            entities: vec![
+                path,
+                body(scenario, "leader", LEADER_COLOR),
+                body(scenario, "follower", FOLLOWER_COLOR),
+            ],
+        };
+        log.put("/scene", 0.0, &statics)?;
+        Ok(Self {
+            log,
+            previous: None,
+            count: 0,
+            scene_stride: scene_stride(scenario.period_secs),
+        })
     }
-    let mut meta = BTreeMap::new();
-    meta.insert("toml".to_string(), run.scenario.file.to_toml());
-    meta.insert("seed".to_string(), run.seed.to_string());
-    meta.insert(
-        "period_secs".to_string(),
-        format!("{:?}", run.scenario.period_secs),
-    );
-    meta.insert(
-        "footprint".to_string(),
-        format!("{:?}", run.scenario.footprint()),
-    );
-    meta.insert(
-        "stop".to_string(),
-        run.stop.map(|s| s.to_string()).unwrap_or_default(),
-    );
-    log.writer
-        .write_metadata(&mcap::records::Metadata {
-            name: "scenario".into(),
-            metadata: meta,
-        })
-        .map_err(out)?;
-    let mut summary = BTreeMap::new();
-    summary.insert("json".to_string(), Summary::of(run).to_json().to_string());
-    log.writer
-        .write_metadata(&mcap::records::Metadata {
-            name: "summary".into(),
-            metadata: summary,
-        })
-        .map_err(out)?;
 
-    // Static scene at t = 0: the leader's reference path and both bodies.
-    let s = &run.scenario;
-    let path_points = (0..=(s.duration_secs * 10.0).ceil() as usize)
-        .map(|i| {
-            let p = s.path.sample((i as f64 * 0.1).min(s.duration_secs)).pose;
-            point(&p)
-        })
-        .collect();
-    let mut path = SceneEntity::new(0.0, "world", "leader_reference_path", false);
-    path.lines.push(line(0, path_points, PATH_COLOR, 0.006));
-    let statics = SceneUpdate {
-        deletions: Vec::new(),
-        entities: vec![
-            path,
-            body(run, "leader", LEADER_COLOR),
-            body(run, "follower", FOLLOWER_COLOR),
-        ],
-    };
-    log.put("/scene", 0.0, &statics)?;
-
-    let mut previous: Option<&Sample> = None;
-    for sample in &run.samples {
+    /// Writes one sample on every channel.
+    pub fn write(&mut self, sample: &Sample) -> Result<(), SimError> {
+        let log = &mut self.log;
         let t = sample.t;
         let desired = desired_follower(sample);
         log.put(
@@ -350,58 +370,61 @@ pub fn write_mcap<W: Write + Seek>(sink: W, run: &Run) -> Result<(), SimError> {
                 ],
             },
         )?;
-        let mut entities = Vec::with_capacity(3);
-        let mut target = SceneEntity::new(t, "world", "follower_desired", false);
-        target.spheres.push(SpherePrimitive {
-            pose: Pose::planar(desired.x, desired.y, 0.02, desired.theta),
-            size: Vector3 {
-                x: 0.04,
-                y: 0.04,
-                z: 0.04,
-            },
-            color: Color {
-                a: 0.5,
-                ..FOLLOWER_COLOR
-            },
-        });
-        entities.push(target);
-        if let Some(p) = previous {
-            // Trails grow by one segment per sample (unique ids, kept forever), so the log
-            // stays linear in the run's length.
-            for (name, a, b, color) in [
-                ("leader", p.leader, sample.leader, LEADER_COLOR),
-                ("follower", p.follower, sample.follower, FOLLOWER_COLOR),
-            ] {
-                let mut seg = SceneEntity::new(
-                    t,
-                    "world",
-                    &format!("{name}_trail_{:06}", (t * 1e3).round()),
-                    false,
-                );
-                seg.lines
-                    .push(line(2, vec![point(&a), point(&b)], color, 0.004));
-                entities.push(seg);
+        // The scene at most every 50 ms of simulated time (every sample at the paper's
+        // 117 ms): at 1 ms it would be 20 times the data for nothing a viewer can see.
+        if self.count.is_multiple_of(self.scene_stride) {
+            let mut entities = Vec::with_capacity(3);
+            let mut target = SceneEntity::new(t, "world", "follower_desired", false);
+            target.spheres.push(SpherePrimitive {
+                pose: Pose::planar(desired.x, desired.y, 0.02, desired.theta),
+                size: Vector3 {
+                    x: 0.04,
+                    y: 0.04,
+                    z: 0.04,
+                },
+                color: Color {
+                    a: 0.5,
+                    ..FOLLOWER_COLOR
+                },
+            });
+            entities.push(target);
+            if let Some(p) = &self.previous {
+                // Trails grow by one segment per scene update (unique ids, kept forever), so the log
+                // stays linear in the run's length.
+                for (name, a, b, color) in [
+                    ("leader", p.leader, sample.leader, LEADER_COLOR),
+                    ("follower", p.follower, sample.follower, FOLLOWER_COLOR),
+                ] {
+                    let id = format!("{name}_trail_{:06}", (t * 1e3).round());
+                    let mut seg = SceneEntity::new(t, "world", &id, false);
+                    seg.lines
+                        .push(line(2, vec![point(&a), point(&b)], color, 0.004));
+                    entities.push(seg);
+                }
             }
+            log.put(
+                "/scene",
+                t,
+                &SceneUpdate {
+                    deletions: Vec::new(),
+                    entities,
+                },
+            )?;
+            self.previous = Some(*sample);
         }
-        log.put(
-            "/scene",
-            t,
-            &SceneUpdate {
-                deletions: Vec::new(),
-                entities,
-            },
-        )?;
+        self.count += 1;
+        let error = ErrorMsg {
+            e_d: sample.error.distance,
+            e_alpha: sample.error.alpha,
+            e_theta: sample.error.theta_f,
+        };
         log.put(
             "/formation",
             t,
             &FormationMsg {
                 eta: eta(&sample.eta),
                 eta_ref: eta(&sample.eta_ref),
-                error: ErrorMsg {
-                    e_d: sample.error.distance,
-                    e_alpha: sample.error.alpha,
-                    e_theta: sample.error.theta_f,
-                },
+                error,
             },
         )?;
         log.put("/leader/command", t, &twist(&sample.u_leader))?;
@@ -428,13 +451,36 @@ pub fn write_mcap<W: Write + Seek>(sink: W, run: &Run) -> Result<(), SimError> {
         log.put("/follower/measured", t, &pose2d(&sample.measured_follower))?;
         log.put("/leader/target", t, &pose2d(&sample.leader_target))?;
         log.put("/follower/desired", t, &pose2d(&desired))?;
-        previous = Some(sample);
+        Ok(())
     }
-    log.writer.finish().map_err(out)?;
-    Ok(())
+
+    /// Writes the run's summary (with why it stopped, if it did) as metadata and finishes the
+    /// file: summary section and footer, so that readers see a complete log.
+    pub fn finish(mut self, summary: &Summary) -> Result<(), SimError> {
+        let meta = BTreeMap::from([("json".to_string(), summary.to_json().to_string())]);
+        self.log
+            .writer
+            .write_metadata(&mcap::records::Metadata {
+                name: "summary".into(),
+                metadata: meta,
+            })
+            .map_err(out)?;
+        self.log.writer.finish().map_err(out)?;
+        Ok(())
+    }
 }
 
-/// Messages per sample (one per channel) and the one static scene at `t = 0`.
-pub fn expected_message_count(samples: usize) -> usize {
-    samples * CHANNELS.len() + 1
+/// Writes a finished run as MCAP into `sink` and finishes the file.
+pub fn write_mcap<W: Write + Seek>(sink: W, run: &Run) -> Result<(), SimError> {
+    let mut log = McapLog::create(sink, &run.scenario, run.seed)?;
+    for sample in &run.samples {
+        log.write(sample)?;
+    }
+    log.finish(&Summary::of(run))
+}
+
+/// Messages in the log of `samples` samples at `period_secs`: one per channel and sample, but
+/// `/scene` only every [`scene_stride`] samples, plus the static scene at `t = 0`.
+pub fn expected_message_count(samples: usize, period_secs: f64) -> usize {
+    samples * (CHANNELS.len() - 1) + samples.div_ceil(scene_stride(period_secs)) + 1
 }

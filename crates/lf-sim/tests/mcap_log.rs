@@ -39,7 +39,7 @@ fn round_trip_counts_channels_and_messages() {
     let stats = summary.stats.expect("statistics");
     assert_eq!(
         stats.message_count as usize,
-        expected_message_count(run.samples.len())
+        expected_message_count(run.samples.len(), run.scenario.period_secs)
     );
     assert_eq!(run.samples.len(), 103); // t_k = k · 0.117 ≤ 12 s
 
@@ -133,4 +133,38 @@ fn foxglove_messages_satisfy_the_official_schemas() {
         );
     }
     assert_eq!(checked.len(), 2, "expected /tf and /scene, saw {checked:?}");
+}
+
+#[test]
+fn the_scene_is_thinned_to_twenty_hertz_at_short_periods() {
+    let s = Scenario::builtin("experiment1")
+        .unwrap()
+        .unwrap()
+        .with(|f| {
+            f.period_secs = 0.01;
+            f.duration_secs = 5.0;
+            Ok(())
+        })
+        .unwrap();
+    let run = simulate(&s, 0);
+    assert_eq!(run.samples.len(), 501);
+    assert_eq!(lf_sim::scene_stride(0.01), 5);
+    let mut out = Cursor::new(Vec::new());
+    write_mcap(&mut out, &run).unwrap();
+    let bytes = out.into_inner();
+    let (mut scenes, mut formations) = (0, 0);
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        match m.unwrap().channel.topic.as_str() {
+            "/scene" => scenes += 1,
+            "/formation" => formations += 1,
+            _ => {}
+        }
+    }
+    // Every sample on the plot channels; the scene every 50 ms plus the static one.
+    assert_eq!((formations, scenes), (501, 101 + 1));
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    assert_eq!(
+        summary.stats.unwrap().message_count as usize,
+        expected_message_count(501, 0.01)
+    );
 }

@@ -128,6 +128,6 @@ fn a_refused_run_keeps_complete_logs() {
     let summary = mcap::Summary::read(mcap.get_ref()).unwrap().unwrap();
     assert_eq!(
         summary.stats.unwrap().message_count as usize,
-        expected_message_count(run.samples.len())
+        expected_message_count(run.samples.len(), run.scenario.period_secs)
     );
 }

@@ -1,7 +1,10 @@
 //! `lf`: list and run leader-follower scenarios, writing CSV and Foxglove-ready MCAP logs.
 
 use clap::{Parser, Subcommand};
-use lf_sim::{BUILTIN, Scenario, ScenarioFile, SimError, Summary, simulate, write_csv, write_mcap};
+use indicatif::{ProgressBar, ProgressStyle};
+use lf_sim::{
+    BUILTIN, CsvWriter, McapLog, Scenario, ScenarioFile, SimError, Simulator, Summarizer,
+};
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
@@ -89,6 +92,25 @@ fn create(path: &Path) -> Result<BufWriter<File>, Failure> {
         .map_err(|e| Failure::Input(format!("cannot create {}: {e}", path.display())))
 }
 
+fn csv_name(args: &RunArgs) -> String {
+    args.csv
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_default()
+}
+
+/// A bar on stderr for runs long enough to wait for (indicatif hides it off a terminal).
+fn progress_bar(samples: usize) -> ProgressBar {
+    if samples < 100_000 {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(samples as u64);
+    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} samples, {eta} left") {
+        bar.set_style(style);
+    }
+    bar
+}
+
 fn run(args: &RunArgs) -> Result<bool, Failure> {
     let duration = positive_flag("duration", args.duration, true)?;
     let period = positive_flag("period", args.period, false)?;
@@ -105,19 +127,54 @@ fn run(args: &RunArgs) -> Result<bool, Failure> {
         }
         Ok(())
     })?;
-    // Open both outputs before running, so that a bad path fails fast as bad input.
+    // Open both outputs before running, so that a bad path fails fast as bad input; then
+    // stream: each sample goes to the files and the summary as it is made, so a long run
+    // needs no memory for its samples and shows a progress bar.
     let mcap = args
         .mcap
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("{}.mcap", scenario.name())));
-    let csv_file = args.csv.as_deref().map(create).transpose()?;
-    let mcap_file = create(&mcap)?;
-    let run = simulate(&scenario, args.seed);
-    if let (Some(file), Some(path)) = (csv_file, &args.csv) {
-        write_csv(file, &run.samples)
-            .map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))?;
+    let csv_failed =
+        |e: std::io::Error| Failure::Run(format!("cannot write {}: {e}", csv_name(args)));
+    let mut csv = match args.csv.as_deref() {
+        Some(path) => Some(CsvWriter::new(create(path)?).map_err(csv_failed)?),
+        None => None,
+    };
+    let mut log = McapLog::create(create(&mcap)?, &scenario, args.seed)?;
+    let mut sim = Simulator::new(&scenario, args.seed);
+    let mut summarizer = Summarizer::new(&scenario);
+    let bar = progress_bar(sim.sample_count());
+    let (mut stop, mut failure) = (None, None);
+    while let Some(step) = sim.step() {
+        let sample = match step {
+            Ok(sample) => sample,
+            Err(s) => {
+                stop = Some(s);
+                break;
+            }
+        };
+        summarizer.push(&sample);
+        let written = csv
+            .as_mut()
+            .map_or(Ok(()), |c| c.write(&sample))
+            .map_err(csv_failed)
+            .and_then(|()| log.write(&sample).map_err(Failure::from));
+        if let Err(e) = written {
+            failure = Some(e);
+            break;
+        }
+        bar.inc(1);
     }
-    write_mcap(mcap_file, &run)?;
+    bar.finish_and_clear();
+    // Finish both files even after a failure of one of them: each holds what it received.
+    let summary = summarizer.finish(stop);
+    let csv_done = csv.map_or(Ok(()), |c| c.finish().map_err(csv_failed));
+    let mcap_done = log.finish(&summary).map_err(Failure::from);
+    if let Some(f) = failure {
+        return Err(f);
+    }
+    csv_done?;
+    mcap_done?;
 
     println!(
         "scenario          {} ({})",
@@ -131,15 +188,15 @@ fn run(args: &RunArgs) -> Result<bool, Failure> {
         if scenario.noise.enabled { "on" } else { "off" },
         args.seed
     );
-    print!("{}", Summary::of(&run));
+    print!("{summary}");
     if let Some(path) = &args.csv {
         println!("csv               {}", path.display());
     }
     println!("mcap              {}", mcap.display());
-    if let Some(stop) = run.stop {
+    if let Some(stop) = stop {
         eprintln!(
             "lf: {stop}; the logs hold the {} samples before it",
-            run.samples.len()
+            summary.samples
         );
         return Ok(false);
     }
