@@ -20,50 +20,29 @@ fn inputs(k: u32) -> (Pose<f64>, Pose<f64>, Twist<f64>, Reference<f64>) {
     baselines::inputs(f64::from(k % 97) * 1e-4)
 }
 
-#[inline(never)]
-fn run_closed_form(law: &Follower<f64>) -> f64 {
-    (0..CALLS)
-        .map(|k| {
-            let (l, f, u, r) = inputs(k);
-            law.control(black_box(&l), black_box(&f), black_box(&u), black_box(&r))
-                .map_or(0.0, |t| t.vx)
-        })
-        .sum()
+/// One `#[inline(never)]` loop of `CALLS` calls per variant, so that callgrind names each.
+macro_rules! harness {
+    ($name:ident($($arg:ident: $ty:ty),*), |$l:ident, $f:ident, $u:ident, $r:ident| $call:expr) => {
+        #[inline(never)]
+        fn $name($($arg: $ty),*) -> f64 {
+            (0..CALLS)
+                .map(|k| {
+                    let ($l, $f, $u, $r) = inputs(k);
+                    let ($l, $f, $u, $r) = (black_box(&$l), black_box(&$f), black_box(&$u), black_box(&$r));
+                    $call.map_or(0.0, |t: Twist<f64>| t.vx)
+                })
+                .sum()
+        }
+    };
 }
 
-#[inline(never)]
-fn run_baseline_direct_transcription(k: [f64; 3]) -> f64 {
-    (0..CALLS)
-        .map(|i| {
-            let (l, f, u, r) = inputs(i);
-            baselines::direct_transcription(
-                black_box(&l),
-                black_box(&f),
-                black_box(&u),
-                black_box(&r),
-                k,
-            )
-            .map_or(0.0, |t| t.vx)
-        })
-        .sum()
-}
-
-#[inline(never)]
-fn run_baseline_shared_trig_general_inverse(k: [f64; 3]) -> f64 {
-    (0..CALLS)
-        .map(|i| {
-            let (l, f, u, r) = inputs(i);
-            baselines::shared_trig_general_inverse(
-                black_box(&l),
-                black_box(&f),
-                black_box(&u),
-                black_box(&r),
-                k,
-            )
-            .map_or(0.0, |t| t.vx)
-        })
-        .sum()
-}
+harness!(run_closed_form(law: &Follower<f64>), |l, f, u, r| law.control(l, f, u, r).ok());
+harness!(run_baseline_direct_transcription(k: [f64; 3]), |l, f, u, r| {
+    baselines::direct_transcription(l, f, u, r, k)
+});
+harness!(run_baseline_shared_trig_general_inverse(k: [f64; 3]), |l, f, u, r| {
+    baselines::shared_trig_general_inverse(l, f, u, r, k)
+});
 
 #[inline(never)]
 fn run_inputs_only() -> f64 {
