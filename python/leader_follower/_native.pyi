@@ -62,7 +62,9 @@ def simulate_many(
     period: float | None = None,
     overrides: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """Runs one scenario per seed in parallel with the GIL released; stacked arrays."""
+    """Runs one scenario per seed in parallel with the GIL released: the arrays of `simulate`
+    stacked to (S, N, 3) or (S, N, 4), NaN-padded after a run that stopped early, with `t`,
+    `seeds` and `summaries` (one summary per run, in order)."""
 
 def relative(leader: NDArray[np.float64], follower: NDArray[np.float64]) -> NDArray[np.float64]:
     """Relative coordinates `eta = [d, alpha, theta_F]`, eq. (2), of leader and follower poses

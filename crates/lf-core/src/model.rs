@@ -79,17 +79,6 @@ impl<T: Real> Geometry<T> {
     pub fn new(leader: &Pose<T>, follower: &Pose<T>, min_distance: T) -> Result<Self, Error> {
         leader.check_finite("leader pose")?;
         follower.check_finite("follower pose")?;
-        Self::new_finite(leader, follower, min_distance)
-    }
-
-    /// [`Geometry::new`] for callers that check finiteness themselves: a non-finite pose gives
-    /// a non-finite geometry (or `TooClose` with a NaN distance), never a panic.
-    #[inline]
-    pub(crate) fn new_finite(
-        leader: &Pose<T>,
-        follower: &Pose<T>,
-        min_distance: T,
-    ) -> Result<Self, Error> {
         let dx = leader.x - follower.x;
         let dy = leader.y - follower.y;
         // √(d_x² + d_y²) rather than `hypot`: the platform's correctly rounded hypot costs as

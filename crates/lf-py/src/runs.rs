@@ -359,7 +359,7 @@ fn stack<const C: usize>(runs: &[Run], n: usize, f: impl Fn(&Sample) -> [f64; C]
 
 /// Runs one scenario for each seed, in parallel on all cores with the GIL released, and
 /// returns the arrays of `simulate` stacked to (S, N, 3) or (S, N, 4) (runs that stopped early
-/// are padded with NaN), `t` (N), and `metrics`: one entry per run for each summary value.
+/// are padded with NaN), `t` (N), `seeds`, and `summaries`: the summary of each run, in order.
 #[pyfunction]
 #[pyo3(signature = (scenario, *, seeds, noise = true, duration = None, period = None, overrides = None))]
 pub fn simulate_many<'py>(
