@@ -36,9 +36,10 @@ fn whole_run(c: &mut Criterion) {
     group.bench_function("experiment1_noisy_with_mcap", |b| {
         b.iter(|| {
             let run = simulate(black_box(&noisy), 0);
-            let mut out = Cursor::new(Vec::with_capacity(1 << 20));
-            write_mcap(&mut out, &run).unwrap();
-            out.into_inner().len()
+            write_mcap(Cursor::new(Vec::with_capacity(1 << 20)), &run)
+                .unwrap()
+                .into_inner()
+                .len()
         })
     });
     group.finish();

@@ -1,7 +1,7 @@
 """Type stubs of the native module (built from crates/lf-py); the docstrings mirror the Rust."""
 
 import os
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -141,6 +141,23 @@ def simulate(
     overrides: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Runs a scenario and returns its arrays by name (see `leader_follower.Run`)."""
+
+def simulate_logged(
+    scenario: str | os.PathLike[str] | Scenario,
+    *,
+    noise: bool = True,
+    seed: int = 0,
+    duration: float | None = None,
+    period: float | None = None,
+    overrides: dict[str, Any] | None = None,
+    mcap: str | None = None,
+    live: str | None = None,
+    speed: str = "1",
+    wait: bool = True,
+    ready: Callable[[str, str], None] | None = None,
+) -> dict[str, Any]:
+    """`simulate`, logged through the Foxglove SDK to an MCAP file and/or a live WebSocket
+    server (see `leader_follower.simulate`)."""
 
 def simulate_many(
     scenario: str | os.PathLike[str] | Scenario,

@@ -8,7 +8,7 @@ import os
 import sys
 from struct import error as struct_error
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -166,6 +166,11 @@ def simulate(
     seed: int = 0,
     duration: float | None = None,
     period: float | None = None,
+    mcap: str | os.PathLike[str] | None = None,
+    live: bool | str = False,
+    speed: float | str = 1.0,
+    wait: bool = True,
+    on_live: Callable[[str, str], None] | None = None,
     **overrides: Any,
 ) -> "Run | FormationRun":
     """Runs a scenario: a built-in name (``"experiment1"``), a ``.toml`` path or a ``Scenario``.
@@ -180,11 +185,44 @@ def simulate(
     ``quantum``, ``sigma_xy``, ``sigma_theta``, ``delay_samples``, ``dropout_probability``,
     ``wheel_speed_limit``, ``saturate``, ``robot``, or any field as a path with ``__``
     (``noise__sigma_xy=0.0``). Bad input raises ``ValueError``.
+
+    Logs, through the Foxglove SDK, as ``lf run`` writes them: ``mcap="run.mcap"`` writes the
+    MCAP (byte for byte the CLI's); ``live=True`` (127.0.0.1:8765) or ``live="HOST:PORT"``
+    serves the run to the Foxglove app while it runs, paced at ``speed`` simulated seconds
+    per second (``"max"``: unpaced), after a client has subscribed if ``wait``.
+    ``on_live(ws_url, app_url)`` is called once the server listens (default: print the link
+    to stderr). The server stops when the call returns; Ctrl-C raises ``KeyboardInterrupt``
+    and finishes the MCAP as an interrupted run's. The arrays returned are ``simulate``'s.
     """
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
         raise ValueError(f"seed: must be a non-negative integer (got {seed!r})")
-    d = _native.simulate(
-        scenario, noise=noise, seed=int(seed), duration=duration, period=period, overrides=_overrides(overrides)
+    if mcap is None and live is False:
+        d = _native.simulate(
+            scenario, noise=noise, seed=int(seed), duration=duration, period=period, overrides=_overrides(overrides)
+        )
+        return _run_of(d)
+    if live is True:
+        live = "127.0.0.1:8765"
+    elif live is not False and not isinstance(live, str):
+        raise ValueError(f"live: True, False or 'HOST:PORT' (got {live!r})")
+    if isinstance(speed, bool) or not isinstance(speed, (int, float, str)):
+        raise ValueError(f"speed: a positive number or 'max' (got {speed!r})")
+
+    def announce(ws_url: str, app_url: str) -> None:
+        print(f"leader_follower: serving {ws_url}; open {app_url}", file=sys.stderr, flush=True)
+
+    d = _native.simulate_logged(
+        scenario,
+        noise=noise,
+        seed=int(seed),
+        duration=duration,
+        period=period,
+        overrides=_overrides(overrides),
+        mcap=None if mcap is None else os.fspath(mcap),
+        live=None if live is False else live,
+        speed=str(speed),
+        wait=wait,
+        ready=on_live or announce,
     )
     return _run_of(d)
 
@@ -396,6 +434,44 @@ _TWISTS = {"u_leader": "/leader/command", "u_follower": "/follower/command"}
 _EDGE = "/follower/formation"
 
 
+def _as_dict(message: Any) -> Any:
+    """A decoded protobuf message as the dict its JSON would be, every field present (proto3
+    leaves out fields at their default, which the readers below expect)."""
+    out: dict[str, Any] = {}
+    for field in message.DESCRIPTOR.fields:
+        value = getattr(message, field.name)
+        repeated = field.is_repeated if hasattr(field, "is_repeated") else field.label == field.LABEL_REPEATED
+        if field.message_type is not None:
+            out[field.name] = [_as_dict(v) for v in value] if repeated else _as_dict(value)
+        else:
+            out[field.name] = list(value) if repeated else value
+    return out
+
+
+class _Decoders:
+    """Message decoders by channel: protobuf (what ``lf run`` writes, through the Foxglove
+    SDK) with the schema the log embeds, or JSON (logs written before it)."""
+
+    def __init__(self) -> None:
+        from mcap_protobuf.decoder import DecoderFactory
+
+        self._factory = DecoderFactory()
+        self._by_channel: dict[int, Any] = {}
+
+    def decode(self, channel: Any, schema: Any, data: bytes) -> Any:
+        decode = self._by_channel.get(channel.id)
+        if decode is None:
+            if channel.message_encoding == "json":
+                decode = json.loads
+            else:
+                proto = self._factory.decoder_for(channel.message_encoding, schema)
+                if proto is None:
+                    raise ValueError(f"{channel.topic}: cannot decode {channel.message_encoding!r} messages")
+                decode = lambda data, proto=proto: _as_dict(proto(data))  # noqa: E731
+            self._by_channel[channel.id] = decode
+        return decode(data)
+
+
 def _read_log(path: str | os.PathLike[str]) -> tuple[dict[str, dict[str, str]], dict[str, list[Any]]]:
     """Metadata and the decoded messages by topic (no `/scene`). A complete log is read
     through its index; one cut short (a killed `lf run`: no summary section, maybe half a
@@ -403,9 +479,10 @@ def _read_log(path: str | os.PathLike[str]) -> tuple[dict[str, dict[str, str]], 
     trimmed to the samples that all of them reached."""
     import warnings
 
+    from google.protobuf.message import DecodeError
     from mcap.exceptions import McapError
     from mcap.reader import make_reader
-    from mcap.records import Channel, Message, Metadata
+    from mcap.records import Channel, Message, Metadata, Schema
     from mcap.stream_reader import StreamReader
 
     meta: dict[str, dict[str, str]] = {}
@@ -419,30 +496,34 @@ def _read_log(path: str | os.PathLike[str]) -> tuple[dict[str, dict[str, str]], 
         raise ValueError(f"{os.fspath(path)}: an empty file, not an MCAP log")
     if magic != b"\x89MCAP0\r\n":
         raise ValueError(f"{os.fspath(path)}: not an MCAP file (it does not start with the MCAP magic)")
+    decoders = _Decoders()
     try:
         with open(path, "rb") as f:
             reader = make_reader(f)
             meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-            for _, channel, message in reader.iter_messages():
+            for schema, channel, message in reader.iter_messages():
                 if channel.topic != "/scene":
-                    topics.setdefault(channel.topic, []).append(json.loads(message.data))
+                    topics.setdefault(channel.topic, []).append(decoders.decode(channel, schema, message.data))
         return meta, topics
-    except (OSError, McapError, json.JSONDecodeError, ValueError, EOFError, KeyError, struct_error):
+    except (OSError, McapError, json.JSONDecodeError, DecodeError, ValueError, EOFError, KeyError, struct_error):
         # No usable index (the file opened: its magic was read above): read it record by record.
         pass
-    meta, topics, channels = {}, {}, {}
+    meta, topics, channels, schemas = {}, {}, {}, {}
     ended = "the end"
     try:
         with open(path, "rb") as f:
             for record in StreamReader(f).records:
                 if isinstance(record, Metadata):
                     meta[record.name] = dict(record.metadata)
+                elif isinstance(record, Schema):
+                    schemas[record.id] = record
                 elif isinstance(record, Channel):
-                    channels[record.id] = record.topic
+                    channels[record.id] = record
                 elif isinstance(record, Message):
-                    topic = channels.get(record.channel_id)
-                    if topic is not None and topic != "/scene":
-                        topics.setdefault(topic, []).append(json.loads(record.data))
+                    channel = channels.get(record.channel_id)
+                    if channel is not None and channel.topic != "/scene":
+                        data = decoders.decode(channel, schemas.get(channel.schema_id), record.data)
+                        topics.setdefault(channel.topic, []).append(data)
     except OSError as e:
         raise ValueError(f"{os.fspath(path)}: not a readable MCAP log: {e}") from e
     except Exception as e:  # the cut: a record or a chunk that ends early

@@ -14,6 +14,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<runs::PyScenario>()?;
     m.add_class::<formations::PyFormation>()?;
     m.add_function(wrap_pyfunction!(runs::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(runs::simulate_logged, m)?)?;
     m.add_function(wrap_pyfunction!(runs::simulate_many, m)?)?;
     m.add_function(wrap_pyfunction!(runs::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(runs::sweep_points, m)?)?;

@@ -420,6 +420,107 @@ pub fn simulate<'py>(
     run_dict(py, &run)
 }
 
+/// Runs a scenario as `simulate` does, and logs it through the Foxglove SDK: to an MCAP file
+/// (`mcap`, the same bytes as `lf run --mcap`), to a live WebSocket server (`live`, `HOST:PORT`)
+/// paced at `speed` (`"max"` or a factor of real time), or both. With `wait`, the live run
+/// starts once a client has subscribed; `ready(ws_url, app_url)` is called when the server
+/// listens. The GIL is released while it waits and paces; Ctrl-C (KeyboardInterrupt) stops it,
+/// finishing the MCAP as an interrupted run's.
+#[pyfunction]
+#[pyo3(signature = (scenario, *, noise = true, seed = 0, duration = None, period = None, overrides = None, mcap = None, live = None, speed = "1", wait = true, ready = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_logged<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+    noise: bool,
+    seed: u64,
+    duration: Option<f64>,
+    period: Option<f64>,
+    overrides: Option<&Bound<'py, PyDict>>,
+    mcap: Option<std::path::PathBuf>,
+    live: Option<String>,
+    speed: &str,
+    wait: bool,
+    ready: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let s = prepare(scenario, noise, duration, period, overrides)?;
+    let options = live
+        .as_deref()
+        .map(|addr| lf_sim::LiveOptions::parse(addr, speed))
+        .transpose()
+        .map_err(value_error)?;
+    let file = match &mcap {
+        Some(path) => Some(std::io::BufWriter::new(
+            std::fs::File::create(path).map_err(|e| {
+                PyValueError::new_err(format!("cannot create {}: {e}", path.display()))
+            })?,
+        )),
+        None => None,
+    };
+    let failed = |e: lf_sim::SimError| match &mcap {
+        Some(path) if !e.is_input() => {
+            pyo3::exceptions::PyOSError::new_err(format!("cannot write {}: {e}", path.display()))
+        }
+        _ => value_error(e),
+    };
+    // The run first (microseconds to milliseconds), then its frames paced into the log: the
+    // same frames as `simulate`, whatever the speed.
+    let run = py.detach(|| lf_sim::simulate(&s, seed));
+    let mut log = lf_sim::McapLog::new(file, options.as_ref(), &s, seed).map_err(failed)?;
+    if let (Some(server), Some(ready)) = (log.live(), &ready) {
+        ready.call1((server.ws_url(), server.app_url()))?;
+    }
+    let mut interrupt: Option<PyErr> = None;
+    let mut stop = || {
+        if interrupt.is_none()
+            && let Err(e) = Python::attach(|py| py.check_signals())
+        {
+            interrupt = Some(e);
+        }
+        interrupt.is_some()
+    };
+    let mut summarizer = lf_sim::Summarizer::new(&s);
+    let written = py.detach(|| -> Result<(), lf_sim::SimError> {
+        if let Some(server) = log.live()
+            && wait
+            && !server.wait_for_client(std::time::Duration::from_millis(500), &mut stop)
+        {
+            return Ok(());
+        }
+        for frame in run.frames() {
+            if let Some(server) = log.live()
+                && !server.pace(frame.t, &mut stop)
+            {
+                break;
+            }
+            summarizer.push(&frame);
+            log.write(&frame)?;
+            if stop() {
+                break;
+            }
+        }
+        Ok(())
+    });
+    let mut summary = summarizer.finish(if interrupt.is_none() {
+        run.stop.clone()
+    } else {
+        None
+    });
+    if interrupt.is_some() {
+        summary.interrupted = Some("SIGINT");
+    }
+    let finished = log.finish(&summary);
+    written.map_err(failed)?;
+    let (_, server) = finished.map_err(failed)?;
+    if let Some(server) = server {
+        py.detach(|| server.stop());
+    }
+    if let Some(e) = interrupt {
+        return Err(e);
+    }
+    run_dict(py, &run)
+}
+
 /// (runs, samples, C) from each run's sample-major items, NaN after a run that stopped early.
 fn stack<T, const C: usize>(
     runs: &[Run],

@@ -6,7 +6,7 @@ mod closest;
 mod csv;
 mod error;
 pub mod formations;
-pub mod foxglove;
+pub mod live;
 mod mcap_log;
 mod metrics;
 mod noise;
@@ -16,12 +16,14 @@ pub mod sweep;
 mod topology;
 
 pub use crate::csv::{COLUMNS, CsvWriter, LONG_COLUMNS, LongCsvWriter, row, write_csv};
+pub use closest::Closest;
 pub use error::SimError;
+pub use live::{Live, LiveOptions};
 pub use mcap_log::{
-    CHANNELS, EdgeMsg, ErrorMsg, EtaMsg, FLUSH_INTERVAL_SECS, FormationEdgesMsg, FormationMsg,
-    FormationSummaryMsg, McapLog, PLOT_CHANNEL_ROBOTS, Pose2D, TwistMsg, WheelsMsg,
-    desired_follower, desired_pose, expected_message_count, robot_channels, scene_stride,
-    write_mcap,
+    CHANNELS, Eta, EtaError, FLUSH_INTERVAL_SECS, FollowerFormation, FormationEdge, FormationEdges,
+    FormationSummary, McapLog, PLOT_CHANNEL_ROBOTS, Pose2D, Twist2D, Wheels, chunk_size,
+    desired_follower, desired_pose, expected_message_count, flush_stride, nanos, robot_channels,
+    scene_stride, write_mcap,
 };
 pub use metrics::{
     Approach, EdgeSummary, NOISE_RESERVOIR, NoiseSeen, SETTLING_TOLERANCE, Summarizer, Summary,

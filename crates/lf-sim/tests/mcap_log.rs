@@ -1,12 +1,13 @@
 //! The MCAP log reads back with every channel and message, carries what the samples hold, is
-//! byte-identical for one seed, and its Foxglove-typed messages satisfy Foxglove's own schemas.
+//! byte-identical for one seed, and its messages decode with independent protobuf decoders:
+//! prost's own for Foxglove's types, and mirrors declared here (field numbers as the SDK's
+//! derive assigns them, in declaration order) for the plot channels.
+//! `python/tests/test_mcap.py` checks the same files against Foxglove's official JSON Schemas.
 
-use lf_sim::{
-    CHANNELS, FormationMsg, Scenario, expected_message_count, simulate, write_csv, write_mcap,
-};
+use lf_sim::{CHANNELS, Scenario, expected_message_count, simulate, write_csv, write_mcap};
+use prost::Message;
 use std::collections::BTreeMap;
 use std::io::Cursor;
-use std::path::Path;
 
 fn scenario(noise: bool) -> Scenario {
     Scenario::builtin("experiment1")
@@ -22,9 +23,53 @@ fn scenario(noise: bool) -> Scenario {
 
 fn mcap_bytes(s: &Scenario, seed: u64) -> Vec<u8> {
     let run = simulate(s, seed);
-    let mut out = Cursor::new(Vec::new());
-    write_mcap(&mut out, &run).unwrap();
-    out.into_inner()
+    write_mcap(Cursor::new(Vec::new()), &run)
+        .unwrap()
+        .into_inner()
+}
+
+/// `eta.Eta` / `etaerror.EtaError` decoded independently of the writer.
+#[derive(Clone, PartialEq, prost::Message)]
+struct Triple {
+    #[prost(double, tag = "1")]
+    a: f64,
+    #[prost(double, tag = "2")]
+    b: f64,
+    #[prost(double, tag = "3")]
+    c: f64,
+}
+
+/// `followerformation.FollowerFormation`.
+#[derive(Clone, PartialEq, prost::Message)]
+struct FollowerFormation {
+    #[prost(message, optional, tag = "1")]
+    eta: Option<Triple>,
+    #[prost(message, optional, tag = "2")]
+    eta_ref: Option<Triple>,
+    #[prost(message, optional, tag = "3")]
+    error: Option<Triple>,
+    #[prost(message, optional, tag = "4")]
+    error_true: Option<Triple>,
+}
+
+/// The names of `formationedges.FormationEdges` (prost skips the other fields).
+#[derive(Clone, PartialEq, prost::Message)]
+struct EdgeNames {
+    #[prost(string, tag = "1")]
+    robot: String,
+    #[prost(string, tag = "2")]
+    follows: String,
+}
+
+#[derive(Clone, PartialEq, prost::Message)]
+struct Edges {
+    #[prost(message, repeated, tag = "1")]
+    edges: Vec<EdgeNames>,
+}
+
+fn triple(t: &Option<Triple>) -> [f64; 3] {
+    let t = t.clone().unwrap_or_default();
+    [t.a, t.b, t.c]
 }
 
 #[test]
@@ -43,18 +88,36 @@ fn round_trip_counts_channels_and_messages() {
     );
     assert_eq!(run.samples().len(), 103); // t_k = k · 0.117 ≤ 12 s
 
+    let schemas: BTreeMap<&str, &str> = CHANNELS.into_iter().collect();
     let mut per_topic: BTreeMap<String, usize> = BTreeMap::new();
-    let mut formation = Vec::new();
+    let (mut formation, mut tf) = (Vec::new(), Vec::new());
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
-        assert_eq!(m.channel.message_encoding, "json");
-        assert_eq!(m.channel.schema.as_ref().unwrap().encoding, "jsonschema");
+        let schema = m.channel.schema.as_ref().unwrap();
+        assert_eq!(m.channel.message_encoding, "protobuf");
+        assert_eq!(schema.encoding, "protobuf");
+        assert_eq!(
+            schema.name,
+            schemas[m.channel.topic.as_str()],
+            "{}",
+            m.channel.topic
+        );
+        // The schema is a FileDescriptorSet that defines the message it names.
+        let set = prost_types::FileDescriptorSet::decode(schema.data.as_ref()).unwrap();
+        let (package, name) = schema.name.split_once('.').unwrap();
+        assert!(
+            set.file
+                .iter()
+                .any(|f| f.package() == package && f.message_type.iter().any(|t| t.name() == name))
+        );
         *per_topic.entry(m.channel.topic.clone()).or_default() += 1;
-        if m.channel.topic == "/follower/formation" {
-            formation.push((
+        match m.channel.topic.as_str() {
+            "/follower/formation" => formation.push((
                 m.log_time,
-                serde_json::from_slice::<FormationMsg>(&m.data).unwrap(),
-            ));
+                FollowerFormation::decode(m.data.as_ref()).unwrap(),
+            )),
+            "/tf" => tf.push(foxglove::messages::FrameTransforms::decode(m.data.as_ref()).unwrap()),
+            _ => {}
         }
     }
     for (topic, _) in CHANNELS {
@@ -64,10 +127,41 @@ fn round_trip_counts_channels_and_messages() {
     // Log time is simulation time, and the values are the samples' to the last bit.
     for ((log_time, msg), s) in formation.iter().zip(&run.samples()) {
         assert_eq!(*log_time, (s.t * 1e9).round() as u64);
-        assert_eq!(msg.error.e_d, s.error.distance);
-        assert_eq!(msg.eta.alpha, s.eta.alpha);
-        assert_eq!(msg.eta_ref.theta_f, s.eta_ref.theta_f);
+        assert_eq!(
+            triple(&msg.error),
+            [s.error.distance, s.error.alpha, s.error.theta_f]
+        );
+        assert_eq!(
+            triple(&msg.eta),
+            [s.eta.distance, s.eta.alpha, s.eta.theta_f]
+        );
+        assert_eq!(
+            triple(&msg.eta_ref),
+            [s.eta_ref.distance, s.eta_ref.alpha, s.eta_ref.theta_f]
+        );
     }
+    // /tf: leader, follower, the leader's reference, the follower's desired pose.
+    for (msg, s) in tf.iter().zip(&run.samples()) {
+        let names: Vec<&str> = msg
+            .transforms
+            .iter()
+            .map(|t| t.child_frame_id.as_str())
+            .collect();
+        assert_eq!(
+            names,
+            ["leader", "follower", "leader_reference", "follower_desired"]
+        );
+        for (tr, pose) in msg.transforms.iter().zip([s.leader, s.follower]) {
+            let p = tr.translation.unwrap();
+            let q = tr.rotation.unwrap();
+            assert_eq!((p.x, p.y, p.z), (pose.x, pose.y, 0.0));
+            assert_eq!(tr.parent_frame_id, "world");
+            assert!((2.0 * q.z.atan2(q.w) - pose.theta).sin().abs() < 1e-12);
+            let stamp = tr.timestamp.unwrap();
+            assert_eq!(stamp.total_nanos(), (s.t * 1e9).round() as u64);
+        }
+    }
+    assert_eq!(tf.len(), run.samples().len());
 }
 
 #[test]
@@ -85,54 +179,28 @@ fn same_seed_same_bytes() {
 }
 
 #[test]
-fn foxglove_messages_satisfy_the_official_schemas() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/foxglove-schemas");
-    if !dir.is_dir() {
-        eprintln!(
-            "SKIPPED: Foxglove's schemas not found at {} (../shared beside the repo)",
-            dir.display()
-        );
-        return;
-    }
-    let bytes = mcap_bytes(&scenario(true), 1);
-    let mut checked: BTreeMap<String, usize> = BTreeMap::new();
-    for m in mcap::MessageStream::new(&bytes).unwrap() {
-        let m = m.unwrap();
-        let schema_name = &m.channel.schema.as_ref().unwrap().name;
-        let Some(file) = schema_name.strip_prefix("foxglove.") else {
-            continue;
-        };
-        // The static scene (t = 0), the first sample, and one late in the run.
-        let seen = checked.entry(m.channel.topic.clone()).or_default();
-        *seen += 1;
-        if ![1, 2, 50].contains(seen) {
-            continue;
-        }
-        let official: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(dir.join(format!("{file}.json"))).unwrap(),
-        )
+fn the_static_scene_holds_the_bodies_and_the_reference_path() {
+    let bytes = mcap_bytes(&scenario(false), 0);
+    let first = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(Result::unwrap)
+        .find(|m| m.channel.topic == "/scene")
         .unwrap();
-        let validator = jsonschema::validator_for(&official).unwrap();
-        let message: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
-        let errors: Vec<String> = validator
-            .iter_errors(&message)
-            .map(|e| e.to_string())
-            .collect();
-        assert!(
-            errors.is_empty(),
-            "{} message {seen} breaks {file}.json: {errors:?}",
-            m.channel.topic
-        );
-        // The schema the log embeds accepts the message too.
-        let embedded: serde_json::Value =
-            serde_json::from_slice(&m.channel.schema.as_ref().unwrap().data).unwrap();
-        assert!(
-            jsonschema::is_valid(&embedded, &message),
-            "{} fails its embedded schema",
-            m.channel.topic
-        );
-    }
-    assert_eq!(checked.len(), 2, "expected /tf and /scene, saw {checked:?}");
+    assert_eq!(first.log_time, 0);
+    let scene = foxglove::messages::SceneUpdate::decode(first.data.as_ref()).unwrap();
+    let ids: Vec<&str> = scene.entities.iter().map(|e| e.id.as_str()).collect();
+    assert_eq!(
+        ids,
+        ["leader_reference_path", "leader_body", "follower_body"]
+    );
+    let body = &scene.entities[1];
+    assert!(body.frame_locked);
+    assert_eq!(
+        (body.cubes.len(), body.arrows.len(), body.texts.len()),
+        (1, 1, 1)
+    );
+    // Every 0.1 s of the 12 s reference.
+    assert_eq!(scene.entities[0].lines[0].points.len(), 121);
 }
 
 #[test]
@@ -149,9 +217,9 @@ fn the_scene_is_thinned_to_twenty_hertz_at_short_periods() {
     let run = simulate(&s, 0);
     assert_eq!(run.samples().len(), 501);
     assert_eq!(lf_sim::scene_stride(0.01, 2), 5);
-    let mut out = Cursor::new(Vec::new());
-    write_mcap(&mut out, &run).unwrap();
-    let bytes = out.into_inner();
+    let bytes = write_mcap(Cursor::new(Vec::new()), &run)
+        .unwrap()
+        .into_inner();
     let (mut scenes, mut formations) = (0, 0);
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         match m.unwrap().channel.topic.as_str() {
@@ -184,9 +252,9 @@ fn a_thousand_robot_log_is_complete_and_bounded() {
         .unwrap();
     let run = simulate(&s, 0);
     assert!(run.stop.is_none());
-    let mut out = Cursor::new(Vec::new());
-    write_mcap(&mut out, &run).unwrap();
-    let bytes = out.into_inner();
+    let bytes = write_mcap(Cursor::new(Vec::new()), &run)
+        .unwrap()
+        .into_inner();
     let summary = mcap::Summary::read(&bytes)
         .unwrap()
         .expect("summary section");
@@ -198,24 +266,30 @@ fn a_thousand_robot_log_is_complete_and_bounded() {
     );
     assert_eq!(lf_sim::scene_stride(0.117, 1000), 5);
     // Every robot's frame is in /tf; the edges message names all 999 followers.
-    let mut tf_frames = 0;
-    let mut edges = 0;
+    let (mut tf_frames, mut edges) = (0, Vec::new());
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
         if m.log_time == 0 && m.channel.topic == "/tf" {
-            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
-            tf_frames = v["transforms"].as_array().unwrap().len();
+            let v = foxglove::messages::FrameTransforms::decode(m.data.as_ref()).unwrap();
+            tf_frames = v.transforms.len();
         }
         if m.log_time == 0 && m.channel.topic == "/formation/edges" {
-            let v: lf_sim::FormationEdgesMsg = serde_json::from_slice(&m.data).unwrap();
-            edges = v.edges.len();
+            edges = Edges::decode(m.data.as_ref()).unwrap().edges;
         }
     }
-    assert_eq!((tf_frames, edges), (1000 + 1 + 999, 999));
-    // About 2 MB a simulated second (114 MB for the minute, measured in BENCHMARKS.md).
+    assert_eq!((tf_frames, edges.len()), (1000 + 1 + 999, 999));
+    for (i, e) in edges.iter().enumerate() {
+        assert_eq!(e.robot, run.scenario.names[i + 1]);
+        assert_eq!(
+            e.follows,
+            run.scenario.names[run.scenario.edges[i].parent()]
+        );
+    }
+    // About 2.1 MB a simulated second (2.5 MB with the JSON writer before the SDK; the
+    // minute's size is measured in BENCHMARKS.md).
     let per_second = bytes.len() as f64 / 5.0;
     assert!(
-        per_second < 3.0e6,
+        per_second < 2.3e6,
         "{per_second} bytes per simulated second"
     );
 }

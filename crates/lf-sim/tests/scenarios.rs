@@ -125,8 +125,7 @@ fn a_refused_run_keeps_complete_logs() {
         String::from_utf8(csv).unwrap().lines().count(),
         run.samples().len() + 1
     );
-    let mut mcap = Cursor::new(Vec::new());
-    write_mcap(&mut mcap, &run).unwrap();
+    let mcap = write_mcap(Cursor::new(Vec::new()), &run).unwrap();
     let summary = mcap::Summary::read(mcap.get_ref()).unwrap().unwrap();
     assert_eq!(
         summary.stats.unwrap().message_count as usize,

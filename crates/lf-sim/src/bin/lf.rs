@@ -93,6 +93,23 @@ struct RunArgs {
     /// List every edge of a formation in the summary, not only the slowest few.
     #[arg(long)]
     verbose: bool,
+    /// Show the run live in the Foxglove app: serve the log's channels on a WebSocket at
+    /// ADDR (default 127.0.0.1:8765; 0.0.0.0:PORT for other machines), print the link that
+    /// opens the app on it, wait for the app to subscribe, run at --speed, then keep serving
+    /// until Ctrl-C. The MCAP is still written (see --no-mcap).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = lf_sim::live::DEFAULT_ADDR)]
+    live: Option<String>,
+    /// With --live: simulated seconds per second (1 = real time, 0.5 half speed), or `max`
+    /// for as fast as it runs.
+    #[arg(long, value_name = "X|max", default_value = "1", requires = "live")]
+    speed: String,
+    /// With --live: start at once instead of waiting for a client to subscribe (a viewer
+    /// that connects later sees the run from then on).
+    #[arg(long, requires = "live")]
+    no_wait: bool,
+    /// Write no MCAP log (with --live: only watch).
+    #[arg(long, conflicts_with = "mcap")]
+    no_mcap: bool,
 }
 
 #[derive(Clone, Copy, PartialEq, clap::ValueEnum)]
@@ -226,10 +243,19 @@ fn run(args: &RunArgs) -> Result<u8, Failure> {
     // Open both outputs before running, so that a bad path fails fast as bad input; then
     // stream: each sample goes to the files and the summary as it is made, so a long run
     // needs no memory for its samples and shows a progress bar.
-    let mcap = args
-        .mcap
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("{}.mcap", scenario.name())));
+    let mcap = (!args.no_mcap).then(|| {
+        args.mcap
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(format!("{}.mcap", scenario.name())))
+    });
+    let mcap_name = mcap
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_default();
+    let live = match &args.live {
+        Some(addr) => Some(lf_sim::LiveOptions::parse(addr, &args.speed)?),
+        None => None,
+    };
     let csv_failed =
         |e: std::io::Error| Failure::Run(format!("cannot write {}: {e}", csv_name(args)));
     let mut csv = match args.csv.as_deref() {
@@ -241,8 +267,18 @@ fn run(args: &RunArgs) -> Result<u8, Failure> {
         )),
         None => None,
     };
-    let mut log = McapLog::create(create(&mcap)?, &scenario, args.seed)
-        .map_err(|e| Failure::Run(format!("cannot write {}: {e}", mcap.display())))?;
+    let file = match &mcap {
+        Some(path) => Some(create(path)?),
+        None => None,
+    };
+    let mcap_failed = |e: SimError| {
+        if e.is_input() {
+            Failure::Input(e.to_string())
+        } else {
+            Failure::Run(format!("cannot write {mcap_name}: {e}"))
+        }
+    };
+    let mut log = McapLog::new(file, live.as_ref(), &scenario, args.seed).map_err(mcap_failed)?;
     let mut sim = Simulator::new(&scenario, args.seed);
     let mut summarizer = Summarizer::new(&scenario);
     let bar = progress_bar(sim.sample_count());
@@ -253,8 +289,23 @@ fn run(args: &RunArgs) -> Result<u8, Failure> {
         signal_hook::flag::register_usize(s, std::sync::Arc::clone(&signal), s as usize)
             .map_err(|e| Failure::Run(format!("cannot handle signals: {e}")))?;
     }
+    let interrupted = || signal.load(std::sync::atomic::Ordering::Relaxed) != 0;
+    if let Some(live) = log.live() {
+        println!(
+            "live              {} (Foxglove: Open connection > Foxglove WebSocket)",
+            live.ws_url()
+        );
+        println!("open              {}", live.app_url());
+        if !args.no_wait {
+            eprintln!("lf: waiting for Foxglove to connect and subscribe (Ctrl-C to give up)");
+            live.wait_for_client(std::time::Duration::from_millis(500), &mut || interrupted());
+        }
+    }
     let (mut stop, mut failure) = (None, None);
     while let Some(step) = sim.step() {
+        if interrupted() {
+            break;
+        }
         let frame = match step {
             Ok(frame) => frame,
             Err(s) => {
@@ -262,15 +313,17 @@ fn run(args: &RunArgs) -> Result<u8, Failure> {
                 break;
             }
         };
+        if let Some(live) = log.live()
+            && !live.pace(frame.t, &mut || interrupted())
+        {
+            break;
+        }
         summarizer.push(&frame);
         let written = csv
             .as_mut()
             .map_or(Ok(()), |c| c.write(&frame))
             .map_err(csv_failed)
-            .and_then(|()| {
-                log.write(&frame)
-                    .map_err(|e| Failure::Run(format!("cannot write {}: {e}", mcap.display())))
-            });
+            .and_then(|()| log.write(&frame).map_err(mcap_failed));
         if let Err(e) = written {
             failure = Some(e);
             break;
@@ -290,8 +343,10 @@ fn run(args: &RunArgs) -> Result<u8, Failure> {
         _ => Some("SIGTERM"),
     };
     let csv_done = csv.map_or(Ok(()), |c| c.finish().map_err(csv_failed));
-    let mcap_failed = |e: SimError| Failure::Run(format!("cannot write {}: {e}", mcap.display()));
-    let mcap_done = log.finish(&summary).map_err(mcap_failed);
+    let (mcap_done, server) = match log.finish(&summary) {
+        Ok((_, server)) => (Ok(()), server),
+        Err(e) => (Err(mcap_failed(e)), None),
+    };
     if let Some(f) = failure {
         return Err(f);
     }
@@ -323,7 +378,20 @@ fn run(args: &RunArgs) -> Result<u8, Failure> {
     if let Some(path) = &args.csv {
         println!("csv               {}", path.display());
     }
-    println!("mcap              {}", mcap.display());
+    if let Some(path) = &mcap {
+        println!("mcap              {}", path.display());
+    }
+    if let Some(server) = server {
+        // The app keeps what it received only while connected: serve until Ctrl-C.
+        if summary.interrupted.is_none() && stop.is_none() {
+            eprintln!("lf: the run is over; serving it until Ctrl-C");
+            while !interrupted() {
+                std::thread::sleep(std::time::Duration::from_millis(50));
+            }
+            signal.store(0, std::sync::atomic::Ordering::Relaxed);
+        }
+        server.stop();
+    }
     if let Some(stop) = stop {
         eprintln!(
             "lf: {stop}; the logs hold the {} samples before it",

@@ -1,0 +1,182 @@
+"""The logs through the Foxglove SDK: Foxglove's typed messages satisfy Foxglove's official JSON
+Schemas once decoded from protobuf, the live WebSocket server of `lf run --live` speaks the
+Foxglove protocol to a plain `websockets` client and sends the run's first sample, and
+`lf.simulate(..., mcap=...)` writes the CLI's bytes."""
+
+from __future__ import annotations
+
+import asyncio
+import base64
+import json
+import signal
+import struct
+import subprocess
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
+
+import leader_follower as lf
+from leader_follower._run import _as_dict
+
+from conftest import lf_binary
+
+SCHEMAS = Path(__file__).resolve().parents[3] / "shared" / "foxglove-schemas"
+TIMEOUT_S = 60.0
+
+
+def foxglove_json(message) -> object:
+    """A decoded protobuf message in Foxglove's JSON form: every field, and time as
+    ``{sec, nsec}`` where protobuf's well-known types say ``{seconds, nanos}``."""
+    d = _as_dict(message)
+
+    def fix(v):
+        if isinstance(v, dict):
+            if set(v) == {"seconds", "nanos"}:
+                return {"sec": v["seconds"], "nsec": v["nanos"]}
+            return {k: fix(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [fix(x) for x in v]
+        return v
+
+    return fix(d)
+
+
+def test_foxglove_messages_satisfy_the_official_schemas(cli_mcap):
+    import jsonschema
+
+    if not SCHEMAS.is_dir():
+        pytest.skip(f"Foxglove's schemas not found at {SCHEMAS} (../shared beside the repo)")
+    path = cli_mcap("experiment1", "--duration", "12")
+    factory, seen, checked = DecoderFactory(), {}, 0
+    with open(path, "rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages(topics=["/tf", "/scene"]):
+            seen[channel.topic] = seen.get(channel.topic, 0) + 1
+            # The static scene (t = 0), the first sample, and one late in the run.
+            if seen[channel.topic] not in (1, 2, 50):
+                continue
+            assert schema.encoding == "protobuf" and channel.message_encoding == "protobuf"
+            decoded = factory.decoder_for(channel.message_encoding, schema)(message.data)
+            official = json.loads((SCHEMAS / f"{schema.name.removeprefix('foxglove.')}.json").read_text())
+            errors = [e.message for e in jsonschema.Draft202012Validator(official).iter_errors(foxglove_json(decoded))]
+            assert not errors, (channel.topic, seen[channel.topic], errors[:3])
+            checked += 1
+    assert set(seen) == {"/tf", "/scene"} and checked == 6
+
+
+def test_simulate_writes_the_clis_mcap(cli_mcap, tmp_path):
+    cli = cli_mcap("wedge5", "--duration", "5", "--seed", "3")
+    run = lf.simulate("wedge5", duration=5.0, seed=3, mcap=tmp_path / "py.mcap")
+    assert (tmp_path / "py.mcap").read_bytes() == cli.read_bytes()
+    back = lf.read_mcap(tmp_path / "py.mcap")
+    np.testing.assert_array_equal(back.poses, run.poses)
+    np.testing.assert_array_equal(back.errors_true, run.errors_true)
+
+
+async def first_tf(url: str) -> tuple[dict, list[str], object, int]:
+    """Connects as the Foxglove app does, subscribes to /tf, and returns serverInfo, the
+    advertised topics, the first FrameTransforms decoded, and its log time."""
+    import websockets
+
+    async with websockets.connect(url, subprotocols=["foxglove.sdk.v1"], close_timeout=1) as ws:
+        assert ws.subprotocol == "foxglove.sdk.v1"
+        info = json.loads(await ws.recv())
+        assert info["op"] == "serverInfo", info
+        channels: dict[str, dict] = {}
+        while "/tf" not in channels or "/scene" not in channels:
+            msg = json.loads(await ws.recv())
+            if msg["op"] == "advertise":
+                channels.update({c["topic"]: c for c in msg["channels"]})
+        tf = channels["/tf"]
+        await ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": tf["id"]}]}))
+        schema = types.SimpleNamespace(
+            id=tf["id"], name=tf["schemaName"], encoding=tf["schemaEncoding"], data=base64.b64decode(tf["schema"])
+        )
+        decode = DecoderFactory().decoder_for(tf["encoding"], schema)
+        while True:
+            frame = await ws.recv()
+            # Binary "message data": opcode 1, subscription id (u32), log time (u64), payload.
+            if isinstance(frame, bytes) and frame[0] == 1:
+                sub, log_time = struct.unpack_from("<IQ", frame, 1)
+                assert sub == 1
+                return info, sorted(channels), decode(frame[13:]), log_time
+
+
+def test_live_view_serves_the_run_to_a_websocket_client(tmp_path):
+    mcap = tmp_path / "live.mcap"
+    proc = subprocess.Popen(
+        [str(lf_binary()), "run", "experiment1", "--live", "127.0.0.1:0", "--speed", "max", "--mcap", str(mcap)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        line = proc.stdout.readline()
+        assert line.startswith("live"), line
+        url = line.split()[1]
+        assert proc.stdout.readline().split()[1].startswith("https://app.foxglove.dev")
+        info, topics, tf, log_time = asyncio.run(asyncio.wait_for(first_tf(url), TIMEOUT_S))
+        assert info["name"] == "lf experiment1" and "time" in info["capabilities"]
+        assert len(topics) == 15
+        # The first message is the run's first sample, to the last bit.
+        run = lf.simulate("experiment1")
+        assert log_time == 0
+        names = [t.child_frame_id for t in tf.transforms]
+        assert names == ["leader", "follower", "leader_reference", "follower_desired"]
+        for t, pose in zip(tf.transforms, run.poses[0]):
+            assert (t.translation.x, t.translation.y) == (pose[0], pose[1])
+            assert np.isclose(2 * np.arctan2(t.rotation.z, t.rotation.w), pose[2], atol=1e-12)
+        # Unpaced, the run is over at once; the server waits for Ctrl-C and then ends cleanly.
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=TIMEOUT_S)
+        assert proc.returncode == 0, err
+        assert "samples           513" in out
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    # The MCAP written beside the live view is the plain run's.
+    plain = tmp_path / "plain.mcap"
+    subprocess.run([str(lf_binary()), "run", "experiment1", "--mcap", str(plain)], check=True, capture_output=True)
+    assert mcap.read_bytes() == plain.read_bytes()
+    with open(plain, "rb") as f:
+        assert sorted(c.topic for c in make_reader(f).get_summary().channels.values()) == topics
+
+
+def test_python_live_view_with_a_client_in_another_thread():
+    import threading
+
+    urls: list[str] = []
+    got: dict[str, object] = {}
+
+    def client() -> None:
+        while not urls:
+            threading.Event().wait(0.01)
+        got["tf"] = asyncio.run(asyncio.wait_for(first_tf(urls[0]), TIMEOUT_S))
+
+    thread = threading.Thread(target=client, daemon=True)
+    thread.start()
+    run = lf.simulate(
+        "wedge5", duration=3.0, live="127.0.0.1:0", speed="max", on_live=lambda ws, app: urls.append(ws)
+    )
+    thread.join(TIMEOUT_S)
+    _, topics, tf, log_time = got["tf"]
+    assert "/formation/edges" in topics and log_time == 0
+    for t, pose in zip(tf.transforms, run.poses[0]):
+        assert (t.translation.x, t.translation.y) == (pose[0], pose[1])
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--live", "localhost:99999"], "the port is not a number from 0 to 65535"),
+        (["--live", "127.0.0.1:0", "--speed", "0"], "speed: a positive number of simulated seconds per second, or max (got 0)"),
+        (["--speed", "2"], "--live"),
+    ],
+)
+def test_bad_live_flags_are_refused(args, message):
+    r = subprocess.run([str(lf_binary()), "run", "experiment1", "--no-mcap", *args], capture_output=True, text=True)
+    assert r.returncode == 2 and message in r.stderr, r.stderr
