@@ -37,6 +37,8 @@ CLI = [
     ("CLI flags", "a seed range backwards", ["sweep", "experiment1", "--seeds", "3..1"], "lf: --seeds 3..1: expected A..B with 0 <= A < B, or one seed"),
     ("CLI flags", "a --set without values", ["sweep", "experiment1", "--set", "k_d"], "lf: --set k_d: expected FIELD=V1,V2,..."),
     ("CLI flags", "a bad value in a sweep", ["sweep", "experiment1", "--set", "k_d=0.4,-1"], "lf: point 1 (k_d=-1): follower.gains.k_d: must be positive and finite (got -1)"),
+    ("CLI flags", "a live port out of range", ["run", "experiment1", "--no-mcap", "--live", "localhost:99999"], "lf: live address localhost:99999: the port is not a number from 0 to 65535 (expected HOST:PORT, e.g. 127.0.0.1:8765)"),
+    ("CLI flags", "a live speed of zero", ["run", "experiment1", "--no-mcap", "--live", "127.0.0.1:0", "--speed", "0"], "lf: speed: a positive number of simulated seconds per second, or max (got 0)"),
 ]
 
 TOML = [

@@ -169,14 +169,38 @@ def test_python_live_view_with_a_client_in_another_thread():
         assert (t.translation.x, t.translation.y) == (pose[0], pose[1])
 
 
+def test_speed_without_live_and_a_busy_port_are_refused(tmp_path):
+    # (The bad address and speed are in TESTING.md's catalogue, test_catalogue.py.)
+    r = subprocess.run([str(lf_binary()), "run", "experiment1", "--no-mcap", "--speed", "2"], capture_output=True, text=True)
+    assert r.returncode == 2 and "--live" in r.stderr, r.stderr
+    import socket
+
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        r = subprocess.run(
+            [str(lf_binary()), "run", "experiment1", "--no-mcap", "--live", f"127.0.0.1:{port}"],
+            capture_output=True,
+            text=True,
+            timeout=TIMEOUT_S,
+        )
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.startswith(f"lf: live address 127.0.0.1:{port}: cannot start the server:"), r.stderr
+    with pytest.raises(ValueError, match="live: True, False or 'HOST:PORT'"):
+        lf.simulate("experiment1", live=42)
+
+
 @pytest.mark.parametrize(
-    "args, message",
-    [
-        (["--live", "localhost:99999"], "the port is not a number from 0 to 65535"),
-        (["--live", "127.0.0.1:0", "--speed", "0"], "speed: a positive number of simulated seconds per second, or max (got 0)"),
-        (["--speed", "2"], "--live"),
-    ],
+    "file, scenario, kwargs",
+    [("experiment1_6s_seed2_json.mcap", "experiment1", {"duration": 6.0, "seed": 2}), ("wedge5_3s_json.mcap", "wedge5", {"duration": 3.0})],
 )
-def test_bad_live_flags_are_refused(args, message):
-    r = subprocess.run([str(lf_binary()), "run", "experiment1", "--no-mcap", *args], capture_output=True, text=True)
-    assert r.returncode == 2 and message in r.stderr, r.stderr
+def test_logs_of_the_json_writer_still_read(file, scenario, kwargs):
+    """Logs written by `lf run` before the SDK (JSON messages, 7d6a74a) read to the same run."""
+    path = Path(__file__).parent / "data" / file
+    with open(path, "rb") as f:
+        assert {c.message_encoding for c in make_reader(f).get_summary().channels.values()} == {"json"}
+    back, run = lf.read_mcap(path), lf.simulate(scenario, **kwargs)
+    np.testing.assert_array_equal(back.poses, run.poses)
+    np.testing.assert_array_equal(back.errors, run.errors)
+    np.testing.assert_array_equal(back.twists, run.twists)

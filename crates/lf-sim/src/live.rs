@@ -32,7 +32,7 @@ impl LiveOptions {
     pub fn parse(addr: &str, speed: &str) -> Result<Self, SimError> {
         let bad = |why: &str| {
             SimError::Input(format!(
-                "--live {addr}: {why} (expected HOST:PORT, e.g. {DEFAULT_ADDR})"
+                "live address {addr}: {why} (expected HOST:PORT, e.g. {DEFAULT_ADDR})"
             ))
         };
         let (host, port) = match addr.rsplit_once(':') {
