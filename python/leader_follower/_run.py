@@ -448,6 +448,26 @@ def _as_dict(message: Any) -> Any:
     return out
 
 
+class _View:
+    """A decoded protobuf message read like the dict its JSON would be (``m["field"]``),
+    converted only where read: a 1,000-robot ``/tf`` is 2,000 transforms a sample."""
+
+    __slots__ = ("_m",)
+
+    def __init__(self, message: Any) -> None:
+        self._m = message
+
+    def __getitem__(self, key: str) -> Any:
+        value = getattr(self._m, key)
+        if hasattr(value, "DESCRIPTOR"):
+            return _View(value)
+        if hasattr(value, "add"):  # a repeated message field
+            return [_View(v) for v in value]
+        if hasattr(value, "append"):  # a repeated scalar field
+            return list(value)
+        return value
+
+
 class _Decoders:
     """Message decoders by channel: protobuf (what ``lf run`` writes, through the Foxglove
     SDK) with the schema the log embeds, or JSON (logs written before it)."""
@@ -467,7 +487,7 @@ class _Decoders:
                 proto = self._factory.decoder_for(channel.message_encoding, schema)
                 if proto is None:
                     raise ValueError(f"{channel.topic}: cannot decode {channel.message_encoding!r} messages")
-                decode = lambda data, proto=proto: _as_dict(proto(data))  # noqa: E731
+                decode = lambda data, proto=proto: _View(proto(data))  # noqa: E731
             self._by_channel[channel.id] = decode
         return decode(data)
 
@@ -501,7 +521,8 @@ def _read_log(path: str | os.PathLike[str]) -> tuple[dict[str, dict[str, str]], 
         with open(path, "rb") as f:
             reader = make_reader(f)
             meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-            for schema, channel, message in reader.iter_messages():
+            # File order is time order within a topic (the writer logs sample by sample).
+            for schema, channel, message in reader.iter_messages(log_time_order=False):
                 if channel.topic != "/scene":
                     topics.setdefault(channel.topic, []).append(decoders.decode(channel, schema, message.data))
         return meta, topics

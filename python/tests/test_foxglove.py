@@ -11,6 +11,7 @@ import json
 import signal
 import struct
 import subprocess
+import time
 import types
 from pathlib import Path
 
@@ -204,3 +205,34 @@ def test_logs_of_the_json_writer_still_read(file, scenario, kwargs):
     np.testing.assert_array_equal(back.poses, run.poses)
     np.testing.assert_array_equal(back.errors, run.errors)
     np.testing.assert_array_equal(back.twists, run.twists)
+
+
+@pytest.mark.parametrize("wait", [True, False])
+def test_ctrl_c_ends_a_python_live_run_and_finishes_its_mcap(tmp_path, wait):
+    """Waiting for a client, or paced at real time: SIGINT raises KeyboardInterrupt and the
+    MCAP is a finished log of what ran, marked interrupted."""
+    import sys
+
+    mcap = tmp_path / "live.mcap"
+    script = (
+        "import sys, leader_follower as lf\n"
+        "try:\n"
+        f"    lf.simulate('experiment1', live='127.0.0.1:0', wait={wait}, mcap=sys.argv[1],"
+        " on_live=lambda ws, app: print(ws, flush=True))\n"
+        "except KeyboardInterrupt:\n"
+        "    print('KeyboardInterrupt', flush=True)\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", script, str(mcap)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().startswith("ws://127.0.0.1:")
+        # Real time at 117 ms a sample: about five samples in 0.6 s (none while waiting).
+        time.sleep(0.6)
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=TIMEOUT_S)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert "KeyboardInterrupt" in out
+    run = lf.read_mcap(mcap)
+    assert run.summary["interrupted"] == "SIGINT"
+    assert (len(run.t) == 0) if wait else (1 <= len(run.t) <= 20), len(run.t)

@@ -382,8 +382,9 @@ fn run(args: &RunArgs) -> Result<u8, Failure> {
         println!("mcap              {}", path.display());
     }
     if let Some(server) = server {
-        // The app keeps what it received only while connected: serve until Ctrl-C.
-        if summary.interrupted.is_none() && stop.is_none() {
+        // Serve until Ctrl-C: connected viewers stay connected for as long as they look, also
+        // at a run the controller stopped, and one that connects now still gets the scene.
+        if summary.interrupted.is_none() {
             eprintln!("lf: the run is over; serving it until Ctrl-C");
             while !interrupted() {
                 std::thread::sleep(std::time::Duration::from_millis(50));
