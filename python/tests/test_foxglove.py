@@ -77,9 +77,9 @@ def test_simulate_writes_the_clis_mcap(cli_mcap, tmp_path):
     np.testing.assert_array_equal(back.errors_true, run.errors_true)
 
 
-async def first_tf(url: str) -> tuple[dict, list[str], object, int]:
-    """Connects as the Foxglove app does, subscribes to /tf, and returns serverInfo, the
-    advertised topics, the first FrameTransforms decoded, and its log time."""
+async def first_messages(url: str, topic: str = "/tf", count: int = 1) -> tuple[dict, list[str], list[tuple[object, int]]]:
+    """Connects as the Foxglove app does, subscribes to `topic`, and returns serverInfo, the
+    advertised topics, and the first `count` messages on it, decoded, with their log times."""
     import websockets
 
     async with websockets.connect(url, subprotocols=["foxglove.sdk.v1"], close_timeout=1) as ws:
@@ -91,19 +91,27 @@ async def first_tf(url: str) -> tuple[dict, list[str], object, int]:
             msg = json.loads(await ws.recv())
             if msg["op"] == "advertise":
                 channels.update({c["topic"]: c for c in msg["channels"]})
-        tf = channels["/tf"]
-        await ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": tf["id"]}]}))
+        ch = channels[topic]
+        await ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": ch["id"]}]}))
         schema = types.SimpleNamespace(
-            id=tf["id"], name=tf["schemaName"], encoding=tf["schemaEncoding"], data=base64.b64decode(tf["schema"])
+            id=ch["id"], name=ch["schemaName"], encoding=ch["schemaEncoding"], data=base64.b64decode(ch["schema"])
         )
-        decode = DecoderFactory().decoder_for(tf["encoding"], schema)
-        while True:
+        decode = DecoderFactory().decoder_for(ch["encoding"], schema)
+        got: list[tuple[object, int]] = []
+        while len(got) < count:
             frame = await ws.recv()
             # Binary "message data": opcode 1, subscription id (u32), log time (u64), payload.
             if isinstance(frame, bytes) and frame[0] == 1:
                 sub, log_time = struct.unpack_from("<IQ", frame, 1)
                 assert sub == 1
-                return info, sorted(channels), decode(frame[13:]), log_time
+                got.append((decode(frame[13:]), log_time))
+        return info, sorted(channels), got
+
+
+async def first_tf(url: str) -> tuple[dict, list[str], object, int]:
+    """serverInfo, the advertised topics, and the first /tf message with its log time."""
+    info, topics, got = await first_messages(url)
+    return info, topics, got[0][0], got[0][1]
 
 
 def test_live_view_serves_the_run_to_a_websocket_client(tmp_path):
@@ -145,6 +153,29 @@ def test_live_view_serves_the_run_to_a_websocket_client(tmp_path):
     assert mcap.read_bytes() == plain.read_bytes()
     with open(plain, "rb") as f:
         assert sorted(c.topic for c in make_reader(f).get_summary().channels.values()) == topics
+
+
+def test_a_late_viewer_is_sent_the_bodies_and_the_path():
+    proc = subprocess.Popen(
+        [str(lf_binary()), "run", "experiment1", "--live", "127.0.0.1:0", "--no-wait", "--speed", "20", "--no-mcap"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        url = proc.stdout.readline().split()[1]
+        time.sleep(0.5)  # the run is under way: 60 s at 20x is 3 s
+        _, _, got = asyncio.run(asyncio.wait_for(first_messages(url, "/scene", 3), TIMEOUT_S))
+        # The static scene is sent to this client at the frame after it subscribed (or the
+        # one after, if it subscribed while a frame was being logged), at the run's time.
+        static = [(m, t) for m, t in got if [e.id for e in m.entities][:2] == ["leader_reference_path", "leader_body"]]
+        assert len(static) == 1, [[e.id for e in m.entities] for m, _ in got]
+        scene, log_time = static[0]
+        assert log_time > 0 and [e.id for e in scene.entities][2:] == ["follower_body"]
+        assert scene.entities[1].frame_locked
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=TIMEOUT_S)
 
 
 def test_python_live_view_with_a_client_in_another_thread():
