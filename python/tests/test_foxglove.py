@@ -77,9 +77,12 @@ def test_simulate_writes_the_clis_mcap(cli_mcap, tmp_path):
     np.testing.assert_array_equal(back.errors_true, run.errors_true)
 
 
-async def first_messages(url: str, topic: str = "/tf", count: int = 1) -> tuple[dict, list[str], list[tuple[object, int]]]:
+async def first_messages(
+    url: str, topic: str = "/tf", count: int = 1, status: list[dict] | None = None
+) -> tuple[dict, list[str], list[tuple[object, int]]]:
     """Connects as the Foxglove app does, subscribes to `topic`, and returns serverInfo, the
-    advertised topics, and the first `count` messages on it, decoded, with their log times."""
+    advertised topics, and the first `count` messages on it, decoded, with their log times;
+    then, given a `status` list, reads on until the server publishes a status into it."""
     import websockets
 
     async with websockets.connect(url, subprotocols=["foxglove.sdk.v1"], close_timeout=1) as ws:
@@ -105,12 +108,16 @@ async def first_messages(url: str, topic: str = "/tf", count: int = 1) -> tuple[
                 sub, log_time = struct.unpack_from("<IQ", frame, 1)
                 assert sub == 1
                 got.append((decode(frame[13:]), log_time))
+        while status is not None and not status:
+            frame = await ws.recv()
+            if isinstance(frame, str) and json.loads(frame)["op"] == "status":
+                status.append(json.loads(frame))
         return info, sorted(channels), got
 
 
-async def first_tf(url: str) -> tuple[dict, list[str], object, int]:
+async def first_tf(url: str, status: list[dict] | None = None) -> tuple[dict, list[str], object, int]:
     """serverInfo, the advertised topics, and the first /tf message with its log time."""
-    info, topics, got = await first_messages(url)
+    info, topics, got = await first_messages(url, status=status)
     return info, topics, got[0][0], got[0][1]
 
 
@@ -127,8 +134,11 @@ def test_live_view_serves_the_run_to_a_websocket_client(tmp_path):
         assert line.startswith("live"), line
         url = line.split()[1]
         assert proc.stdout.readline().split()[1].startswith("https://app.foxglove.dev")
-        info, topics, tf, log_time = asyncio.run(asyncio.wait_for(first_tf(url), TIMEOUT_S))
+        status: list[dict] = []
+        info, topics, tf, log_time = asyncio.run(asyncio.wait_for(first_tf(url, status), TIMEOUT_S))
         assert info["name"] == "lf experiment1" and "time" in info["capabilities"]
+        # The app is told how the run ended (level 0: info).
+        assert status[0]["level"] == 0 and "the run is over (513 samples, t = 0 … 59.904 s)" in status[0]["message"]
         assert len(topics) == 15
         # The first message is the run's first sample, to the last bit.
         run = lf.simulate("experiment1")

@@ -7,6 +7,7 @@
 
 use crate::error::SimError;
 use crate::scenario::Scenario;
+pub use foxglove::websocket::Status;
 use foxglove::websocket::{Capability, ChannelView, Client, ServerListener};
 use foxglove::{Context, SinkId, WebSocketServer, WebSocketServerHandle};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -204,6 +205,13 @@ impl Live {
                 return false;
             }
             std::thread::sleep((due - now).min(Duration::from_millis(20)));
+        }
+    }
+
+    /// Shows `status` in the connected apps (their problems list): how the run ended, say.
+    pub fn publish_status(&self, status: Status) {
+        if let Some(h) = &self.handle {
+            h.publish_status(status);
         }
     }
 

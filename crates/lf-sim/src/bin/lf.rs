@@ -382,6 +382,21 @@ fn run(args: &RunArgs) -> Result<u8, Failure> {
         println!("mcap              {}", path.display());
     }
     if let Some(server) = server {
+        use lf_sim::live::Status;
+        let what = format!(
+            "{} samples, t = 0 … {:.3} s",
+            summary.samples,
+            summary.samples.saturating_sub(1) as f64 * scenario.period_secs
+        );
+        server.publish_status(match (&stop, summary.interrupted) {
+            (Some(stop), _) => {
+                Status::error(format!("the controller stopped the run: {stop} ({what})"))
+            }
+            (_, Some(signal)) => Status::warning(format!("interrupted by {signal} ({what})")),
+            _ => Status::info(format!(
+                "the run is over ({what}); lf serves it until Ctrl-C"
+            )),
+        });
         // Serve until Ctrl-C: connected viewers stay connected for as long as they look, also
         // at a run the controller stopped, and one that connects now still gets the scene.
         if summary.interrupted.is_none() {
