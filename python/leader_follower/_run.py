@@ -562,7 +562,8 @@ def _read_log(path: str | os.PathLike[str]) -> tuple[dict[str, dict[str, str]], 
 
 
 def read_mcap(path: str | os.PathLike[str]) -> "Run | FormationRun":
-    """Reads a run back from an MCAP written by ``lf run`` (or the Rust writer): for a pair a
+    """Reads a run back from an MCAP written by ``lf run`` or ``simulate(..., mcap=...)``
+    (protobuf through the Foxglove SDK; the JSON logs of earlier versions too): for a pair a
     ``Run`` with the same arrays as ``simulate`` for the same arguments; for a formation a
     ``FormationRun`` (see ``_read_formation`` for what a large log leaves out). Raises
     ``ValueError`` for a file that is not such a log."""
