@@ -483,7 +483,7 @@ pub fn simulate_logged<'py>(
     let written = py.detach(|| -> Result<(), lf_sim::SimError> {
         if let Some(server) = log.live()
             && wait
-            && !server.wait_for_client(std::time::Duration::from_millis(500), &mut stop)
+            && !server.wait_for_client(&mut stop)
         {
             return Ok(());
         }

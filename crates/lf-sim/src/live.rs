@@ -17,6 +17,10 @@ use std::time::{Duration, Instant};
 /// Where the live server listens by default (Foxglove's own default port).
 pub const DEFAULT_ADDR: &str = "127.0.0.1:8765";
 
+/// How long [`Live::wait_for_client`] waits after a client's first subscription for the
+/// rest of them.
+pub const SETTLE: Duration = Duration::from_millis(500);
+
 /// How a run is shown live.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LiveOptions {
@@ -161,17 +165,17 @@ impl Live {
         self.handle.as_ref().map_or(0, |h| h.client_count())
     }
 
-    /// Waits until a client has subscribed to a channel, and then `settle` more for the rest
+    /// Waits until a client has subscribed to a channel, and then [`SETTLE`] more for the rest
     /// of its subscriptions (the app subscribes panel by panel). Returns false if `stop` said
     /// to give up first (checked every 20 ms).
-    pub fn wait_for_client(&self, settle: Duration, stop: &mut dyn FnMut() -> bool) -> bool {
+    pub fn wait_for_client(&self, stop: &mut dyn FnMut() -> bool) -> bool {
         while self.seen.subscriptions.load(Ordering::SeqCst) == 0 {
             if stop() {
                 return false;
             }
             std::thread::sleep(Duration::from_millis(20));
         }
-        let until = Instant::now() + settle;
+        let until = Instant::now() + SETTLE;
         while Instant::now() < until {
             if stop() {
                 return false;

@@ -298,11 +298,12 @@ fn run(args: &RunArgs) -> Result<u8, Failure> {
         println!("open              {}", live.app_url());
         if !args.no_wait {
             eprintln!("lf: waiting for Foxglove to connect and subscribe (Ctrl-C to give up)");
-            live.wait_for_client(std::time::Duration::from_millis(500), &mut || interrupted());
+            live.wait_for_client(&mut || interrupted());
         }
     }
     let (mut stop, mut failure) = (None, None);
     while let Some(step) = sim.step() {
+        // A signal (also one while waiting for a viewer) ends the run before the next sample.
         if interrupted() {
             break;
         }
@@ -329,9 +330,6 @@ fn run(args: &RunArgs) -> Result<u8, Failure> {
             break;
         }
         bar.inc(1);
-        if signal.load(std::sync::atomic::Ordering::Relaxed) != 0 {
-            break;
-        }
     }
     bar.finish_and_clear();
     // Finish both files even after a failure of one of them: each holds what it received.
