@@ -1,5 +1,5 @@
 //! The control step: the follower law against two baselines in one group, so that the gain of
-//! the design is read off one run (SPEC §2: shared trig and the closed-form `B⁻¹`); the f32
+//! the design is read off one run (docs/simulation.md: shared trig and the closed-form `B⁻¹`); the f32
 //! build; the leader law; wheel speeds with saturation; one full closed-loop sample.
 
 use criterion::{

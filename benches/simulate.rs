@@ -2,7 +2,8 @@
 //! MCAP writer into memory; and 1,000 seeds in parallel against the same 1,000 in sequence.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use leader_follower::sim::{Scenario, simulate, simulate_many, write_mcap};
+use leader_follower::sim::{Scenario, simulate, simulate_many};
+use lf_foxglove::write_mcap;
 use std::hint::black_box;
 use std::io::Cursor;
 use std::time::Duration;

@@ -32,7 +32,7 @@ def median_secs(f, repeats: int = REPEATS) -> float:
 
 
 def main() -> None:
-    subprocess.run(["cargo", "build", "--release", "-q", "-p", "lf-sim", "--bin", "lf"], cwd=ROOT, check=True)
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "lf-cli", "--bin", "lf"], cwd=ROOT, check=True)
     lf.sweep("experiment1", seeds=range(200))  # warm up the extension
     cli = median_secs(lambda: subprocess.run([str(LF), "sweep", "experiment1", "--seeds", f"0..{RUNS}", "--out", "/dev/null"], check=True, capture_output=True))
     metrics = median_secs(lambda: lf.sweep("experiment1", seeds=range(RUNS)))

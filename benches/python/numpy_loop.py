@@ -1,4 +1,4 @@
-"""The sampled loop of SPEC §3 in plain numpy, noise-free: the baseline a researcher would
+"""The sampled loop of docs/simulation.md in plain numpy, noise-free: the baseline a researcher would
 otherwise write, and an independent implementation that the Rust simulator must match.
 
 It follows the paper's equations directly (A and B built as matrices, B solved with numpy),
@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-#: The paper's two experiments (SPEC §5).
+#: The paper's two experiments (docs/scenarios.md).
 EXPERIMENTS = {
     "experiment1": dict(
         leader=(0.460, -0.027, -0.3909), follower=(0.349, -0.297, -0.7115), gains=(0.4, 0.07, 0.07), mode="rigid_body"
@@ -33,7 +33,7 @@ def rotation(theta: float) -> np.ndarray:
 
 
 def advance(pose: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
-    """Exact integration of eq. (1) with u held for h seconds (SPEC §2)."""
+    """Exact integration of eq. (1) with u held for h seconds (docs/simulation.md)."""
     x, y, th0 = pose
     vx, vy, w = u
     th1 = th0 + w * h

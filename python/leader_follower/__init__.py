@@ -23,7 +23,9 @@ from ._native import (
     saturate,
     wheel_speeds,
 )
-from ._run import Batch, FormationRun, Run, read_mcap, simulate, simulate_many
+from ._batch import Batch, simulate_many
+from ._mcap import read_mcap
+from ._run import FormationRun, Run, simulate
 from ._sweep import sweep
 
 __all__ = [

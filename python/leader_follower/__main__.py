@@ -7,7 +7,8 @@ import argparse
 import sys
 
 from . import plot
-from ._run import read_mcap, simulate
+from ._mcap import read_mcap
+from ._run import simulate
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -9,7 +9,7 @@ from numpy.typing import NDArray
 __version__: str
 #: No-load speed of the Dynamixel AX-12W in wheel mode at 12 V, rad/s (470 rev/min).
 AX12W_NO_LOAD_SPEED: float
-#: The CSV columns of SPEC §6, in order.
+#: The CSV columns of docs/scenarios.md, in order.
 CSV_COLUMNS: list[str]
 
 class Scenario:
@@ -46,7 +46,7 @@ _Gains = tuple[float, float, float] | dict[str, float]
 _Reference = dict[str, Any] | tuple[str, float] | tuple[str, float, float]
 
 class Formation:
-    """Builders of formations (SPEC §7) as `Scenario`s. Every follower starts at its place in
+    """Builders of formations (docs/formations.md) as `Scenario`s. Every follower starts at its place in
     the tree plus a fixed error pattern of up to `start_error` (metres, radians)."""
 
     @staticmethod

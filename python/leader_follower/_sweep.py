@@ -11,7 +11,7 @@ import numpy as np
 
 from . import _native
 from ._native import Scenario
-from ._run import _Progress
+from ._progress import _Progress
 
 #: Arrays a sweep can keep per run (``keep=("errors",)``); ``"all"`` keeps every one.
 ARRAYS = ("t", "poses", "measured", "twists", "wheels", "errors", "errors_true", "eta", "eta_ref")

@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[2]
 @functools.cache
 def lf_binary() -> Path:
     """The release `lf` binary, brought up to date by cargo once per session."""
-    subprocess.run(["cargo", "build", "--release", "-q", "-p", "lf-sim", "--bin", "lf"], cwd=ROOT, check=True)
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "lf-cli", "--bin", "lf"], cwd=ROOT, check=True)
     return Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "release" / "lf"
 
 

@@ -21,7 +21,7 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 import leader_follower as lf
-from leader_follower._run import _as_dict
+from leader_follower._mcap import _as_dict
 
 from conftest import lf_binary
 
@@ -212,7 +212,7 @@ def test_python_live_view_with_a_client_in_another_thread():
 
 
 def test_speed_without_live_and_a_busy_port_are_refused(tmp_path):
-    # (The bad address and speed are in TESTING.md's catalogue, test_catalogue.py.)
+    # (The bad address and speed are in docs/testing.md's catalogue, test_catalogue.py.)
     r = subprocess.run([str(lf_binary()), "run", "experiment1", "--no-mcap", "--speed", "2"], capture_output=True, text=True)
     assert r.returncode == 2 and "--live" in r.stderr, r.stderr
     import socket

@@ -20,7 +20,7 @@ def first_messages(path: Path) -> tuple[dict[str, object], dict[str, object]]:
     schema in the file)."""
     from mcap_protobuf.decoder import DecoderFactory
 
-    from leader_follower._run import _as_dict
+    from leader_follower._mcap import _as_dict
 
     out: dict[str, object] = {}
     descriptors: dict[str, object] = {}

@@ -1,4 +1,4 @@
-//! Angle wrapping (SPEC §2): relative angles and errors are wrapped before a gain multiplies
+//! Angle wrapping (docs/simulation.md): relative angles and errors are wrapped before a gain multiplies
 //! them; true headings integrate continuously and are never wrapped.
 
 use crate::types::Real;

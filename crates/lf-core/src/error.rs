@@ -19,7 +19,7 @@ pub enum Error {
         minimum: f64,
     },
     /// A formation tree whose robot `robot` names a parent that does not come before it
-    /// (SPEC §7 indexes robots so that `p(i) < i`; a self-loop is `parent == robot`).
+    /// (docs/formations.md indexes robots so that `p(i) < i`; a self-loop is `parent == robot`).
     ParentNotBefore {
         /// The follower's index.
         robot: usize,

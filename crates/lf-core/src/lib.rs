@@ -5,7 +5,7 @@
 //! `model`; the relative model (2)-(5) and the closed-form `B⁻¹` in `model`; the follower law
 //! (6)-(7) in `follower`; Theorem 2 and Corollary 4 in `reference`; the leader's tracking law
 //! in `leader` over the paths of `trajectory`; mecanum wheels, eq. (14), in `mecanum`; N robots
-//! in a formation tree (SPEC §7, the paper's future work) in `tree`.
+//! in a formation tree (docs/formations.md, the paper's future work) in `tree`.
 #![no_std]
 #![cfg_attr(
     not(test),

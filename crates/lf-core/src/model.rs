@@ -39,7 +39,7 @@ pub fn b_matrix<T: Real>(cos_alpha: T, sin_alpha: T, d: T) -> Matrix3<T> {
     )
 }
 
-/// The closed-form inverse of `B(α, d)` (SPEC §2); no general inversion on the control path.
+/// The closed-form inverse of `B(α, d)` (docs/simulation.md); no general inversion on the control path.
 ///
 /// Derivation: the first two rows of `B` are a rotation by `−α` with the second row scaled
 /// by `−1/d`, plus the column `[0, −1, −1]ᵀ`; undoing the scale and the rotation and then
@@ -55,7 +55,7 @@ pub fn b_inverse<T: Real>(cos_alpha: T, sin_alpha: T, d: T) -> Matrix3<T> {
 }
 
 /// The relative state `η` of two poses with the trigonometry that eq. (5)-(6) need, computed
-/// with one `atan2` and two `sin_cos` (SPEC §2: `α = θ_F − φ`, `γ = θ_L − φ`, and `cos φ`,
+/// with one `atan2` and two `sin_cos` (docs/simulation.md: `α = θ_F − φ`, `γ = θ_L − φ`, and `cos φ`,
 /// `sin φ` come from the bearing unit vector).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Geometry<T> {
@@ -183,7 +183,7 @@ pub(crate) fn sinc<T: Real>(x: T) -> T {
 impl<T: Real> Pose<T> {
     /// The pose after holding the body twist `u` for `h` seconds: eq. (1) integrated exactly.
     ///
-    /// With `θ₁ = θ₀ + ω h`, SPEC §2 gives `Δx = (v_x (sin θ₁ − sin θ₀) + v_y (cos θ₁ − cos θ₀)) / ω`;
+    /// With `θ₁ = θ₀ + ω h`, docs/simulation.md gives `Δx = (v_x (sin θ₁ − sin θ₀) + v_y (cos θ₁ − cos θ₀)) / ω`;
     /// by the sum-to-product identities this is the body velocity rotated to the mid-heading
     /// `θ₀ + ω h / 2` and scaled by `h · sinc(ω h / 2)`, which is stable as `ω h → 0`.
     #[inline]
@@ -288,7 +288,7 @@ mod tests {
             let p1 = p0.advance(&Twist::new(vx, vy, omega), h);
             let (t0, t1): (f64, f64) = (p0.theta, p0.theta + omega * h);
             let (dx, dy, tol) = if omega.abs() >= 1e-3 {
-                // SPEC §2's formula, accurate where ω is not small.
+                // The exact formula, accurate where ω is not small.
                 (
                     (vx * (t1.sin() - t0.sin()) + vy * (t1.cos() - t0.cos())) / omega,
                     (-vx * (t1.cos() - t0.cos()) + vy * (t1.sin() - t0.sin())) / omega,

@@ -22,7 +22,7 @@ impl<T: Real> Reference<T> {
     /// Theorem 2: `d* = d̄`, `α* = ᾱ` constant, `θ_F* = θ_L`, so `θ̇_F* = ω_L`.
     ///
     /// `leader_heading` (rad) and `leader_omega` (rad/s) are the measured leader heading and
-    /// the leader's commanded angular velocity of this sample (SPEC §3).
+    /// the leader's commanded angular velocity of this sample (docs/simulation.md).
     pub fn rigid_body(distance: T, angle: T, leader_heading: T, leader_omega: T) -> Self {
         let zero = T::zero();
         Self::new(

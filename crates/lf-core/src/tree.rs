@@ -1,4 +1,4 @@
-//! N robots in a formation tree (SPEC §7), the paper's "generalization for the case of n
+//! N robots in a formation tree (docs/formations.md), the paper's "generalization for the case of n
 //! agents": robot 0 tracks the trajectory with the leader law, every other robot `i` runs the
 //! follower law (6)-(7) with its parent `p(i) < i` in the role of the leader. The two-robot
 //! pair of the paper is the tree with one edge.
@@ -63,7 +63,7 @@ pub struct EdgeState<T> {
 /// Which twist of its parent a follower feeds forward through `A u_{p(i)}` in eq. (6).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ParentTwist<'a, T> {
-    /// The parent's saturated command of this sample (SPEC §7): robots share commands, and
+    /// The parent's saturated command of this sample (docs/formations.md): robots share commands, and
     /// the closed loop of every edge is exactly `ė = −K e`, eq. (9).
     Commanded,
     /// Robots that do not share commands: the parent's twist estimated from its last two
@@ -171,7 +171,7 @@ impl<'a, T: Real> FormationTree<'a, T> {
             .map(|e| e.parent)
     }
 
-    /// One control sample of the whole formation, SPEC §7 steps 2-3: `u_0` from the leader
+    /// One control sample of the whole formation, steps 2-3 of the loop in docs/formations.md: `u_0` from the leader
     /// law on the measured pose of robot 0, then for `i = 1 … N−1` in index order the edge
     /// reference from the measured heading of `p(i)` and the `ω` of its twist, and `u_i` by
     /// eq. (6)-(7) from the measured poses of `p(i)` and `i`; every command driven through
@@ -325,7 +325,7 @@ mod tests {
     #[test]
     fn one_edge_is_the_paper_pair() {
         // The tree with one edge computes exactly what the leader law and `Follower::step`
-        // give by hand, in the same order (SPEC §3), bit for bit.
+        // give by hand, in the same order (docs/simulation.md), bit for bit.
         let edges = [edge(0)];
         let tree = FormationTree::new(&edges).unwrap();
         let leader = Leader::new(LeaderGains::paper());

@@ -1,4 +1,4 @@
-//! Dynamixel Protocol 1.0 for the paper's robots (SPEC §8): instruction packets (PING, READ,
+//! Dynamixel Protocol 1.0 for the paper's robots (docs/robot.md): instruction packets (PING, READ,
 //! WRITE, SYNC WRITE) encoded into caller buffers, a resynchronizing status-packet parser,
 //! the AX-12W control table, and wheel-mode commands from the wheel speeds of eq. (14).
 //! `no_std`, no allocation, never panics: every function returns a typed error instead.

@@ -7,7 +7,7 @@ use lf_sim::{FormationFile, GainsFile, ScenarioFile, TrajectoryFile};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-/// Builders of formations (SPEC §7) as `Scenario`s: `Formation.chain`, `.wedge`, `.lattice`
+/// Builders of formations (docs/formations.md) as `Scenario`s: `Formation.chain`, `.wedge`, `.lattice`
 /// and the general `Formation.from_edges`. Every follower starts at its place in the tree
 /// (from the leader's starting pose) plus a fixed error pattern of up to `start_error`
 /// `(metres, radians)`, so that the law has something to correct.

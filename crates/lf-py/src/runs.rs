@@ -378,7 +378,7 @@ fn run_dict<'py>(py: Python<'py>, run: &Run) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("t", Array1::from_vec(run.t.clone()).into_pyarray(py))?;
     formation_arrays(py, run, &d)?;
     if run.robots() == 2 {
-        // The paper's pair by name (SPEC §6), as before formations existed.
+        // The paper's pair by name (docs/scenarios.md), as before formations existed.
         let s = run.samples();
         for (name, f) in COLUMNS3 {
             d.set_item(name, rows(&s, f).into_pyarray(py))?;
@@ -446,7 +446,7 @@ pub fn simulate_logged<'py>(
     let s = prepare(scenario, noise, duration, period, overrides)?;
     let options = live
         .as_deref()
-        .map(|addr| lf_sim::LiveOptions::parse(addr, speed))
+        .map(|addr| lf_foxglove::LiveOptions::parse(addr, speed))
         .transpose()
         .map_err(value_error)?;
     let file = match &mcap {
@@ -466,7 +466,7 @@ pub fn simulate_logged<'py>(
     // The run first (microseconds to milliseconds), then its frames paced into the log: the
     // same frames as `simulate`, whatever the speed.
     let run = py.detach(|| lf_sim::simulate(&s, seed));
-    let mut log = lf_sim::McapLog::new(file, options.as_ref(), &s, seed).map_err(failed)?;
+    let mut log = lf_foxglove::McapLog::new(file, options.as_ref(), &s, seed).map_err(failed)?;
     if let (Some(server), Some(ready)) = (log.live(), &ready) {
         ready.call1((server.ws_url(), server.app_url()))?;
     }

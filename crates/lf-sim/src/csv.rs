@@ -1,11 +1,11 @@
-//! The CSV logs: SPEC §6 for the paper's pair (one row per sample) and SPEC §7's long format
+//! The CSV logs: the wide format for the paper's pair (one row per sample) and the long format of docs/scenarios.md
 //! for a formation (one row per robot and sample), full precision.
 
 use crate::scenario::Scenario;
 use crate::sim::{Frame, Sample};
 use std::io::{self, Write};
 
-/// The columns, in order (SPEC §6).
+/// The columns, in order (docs/scenarios.md).
 pub const COLUMNS: [&str; 18] = [
     "t", "x_l", "y_l", "theta_l", "x_f", "y_f", "theta_f", "d", "alpha", "e_d", "e_alpha",
     "e_theta", "vx_l", "vy_l", "w_l", "vx_f", "vy_f", "w_f",
@@ -76,13 +76,13 @@ pub fn write_csv<W: Write>(out: W, samples: &[Sample]) -> io::Result<()> {
     csv.finish()
 }
 
-/// The columns of the long format (SPEC §7), in order.
+/// The columns of the long format (docs/formations.md), in order.
 pub const LONG_COLUMNS: [&str; 14] = [
     "t", "robot", "follows", "x", "y", "theta", "d", "alpha", "e_d", "e_alpha", "e_theta", "vx",
     "vy", "w",
 ];
 
-/// The long CSV of SPEC §7 written one frame at a time: a row per robot, in index order, the
+/// The long CSV (docs/scenarios.md) written one frame at a time: a row per robot, in index order, the
 /// leader's edge fields (and `follows`) empty.
 pub struct LongCsvWriter<W: Write> {
     out: W,

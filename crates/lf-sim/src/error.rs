@@ -116,6 +116,20 @@ impl fmt::Display for SimError {
 
 impl std::error::Error for SimError {}
 
+/// `Ok` when `ok`, else the error of the field at `path` with `message`.
+pub(crate) fn check(path: &str, ok: bool, message: impl Into<String>) -> Result<(), SimError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(SimError::field(path, message))
+    }
+}
+
+/// A field error from the core: its dotted path in the file and what is wrong.
+pub(crate) fn field<T>(path: &str, r: Result<T, lf_core::Error>) -> Result<T, SimError> {
+    r.map_err(|e| SimError::field(path, e.to_string()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

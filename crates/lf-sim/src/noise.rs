@@ -1,4 +1,4 @@
-//! The motion-capture model of SPEC §4: the true pose, delayed by whole samples, plus seeded
+//! The motion-capture model of docs/simulation.md: the true pose, delayed by whole samples, plus seeded
 //! Gaussian jitter, positions rounded to the capture grid, and dropped frames that hold the
 //! last pose. One ChaCha8 stream per run; noise off returns the true pose untouched.
 
@@ -45,7 +45,7 @@ impl MotionCapture {
     ///
     /// Per robot and sample, in index order, the stream is drawn in a fixed order (dropout,
     /// then x, y, θ jitter) whatever the parameters, so one seed always gives the same run and
-    /// a two-robot run draws exactly what it drew before N robots existed (SPEC §7).
+    /// a two-robot run draws exactly what it drew before N robots existed (docs/formations.md).
     pub fn measure(&mut self, truth: &[Pose<f64>], out: &mut [Pose<f64>]) {
         if !self.noise.enabled {
             for (o, t) in out.iter_mut().zip(truth) {

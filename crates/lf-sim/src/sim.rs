@@ -1,4 +1,4 @@
-//! The sampled-data loop of SPEC §3 and §7, for a formation tree of N robots (the paper's pair
+//! The sampled-data loop of docs/simulation.md and docs/formations.md, for a formation tree of N robots (the paper's pair
 //! is N = 2): measure every robot at `t_k`, the leader law, each follower's law in index order,
 //! hold every twist over `[t_k, t_{k+1})` and integrate eq. (1) exactly.
 
@@ -9,7 +9,7 @@ use lf_core::{
     WheelSpeeds,
 };
 
-/// One sample `k` of a two-robot run, by name: the paper's pair (SPEC §6).
+/// One sample `k` of a two-robot run, by name: the paper's pair (docs/scenarios.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
     /// `t_k = k T`, s.
@@ -255,7 +255,7 @@ impl<'a> Simulator<'a> {
         }
         let s = self.scenario;
         if self.pending {
-            // SPEC §3 step 4 of the previous sample: hold each twist and integrate exactly.
+            // step 4 of the sampled loop, docs/simulation.md, of the previous sample: hold each twist and integrate exactly.
             for (pose, u) in self.truth.iter_mut().zip(&self.commands) {
                 *pose = pose.advance(&u.twist, s.period_secs);
             }

@@ -1,11 +1,7 @@
 //! Scenario files: the built-ins parse, bad values are refused before a run with the file,
-//! line and field, overrides are checked, and a run the controller stops keeps its logs.
+//! line and field, overrides are checked, and a run the controller stops keeps its samples.
 
-use lf_sim::{
-    Scenario, ScenarioFile, SimError, Summary, expected_message_count, simulate, write_csv,
-    write_mcap,
-};
-use std::io::Cursor;
+use lf_sim::{Scenario, ScenarioFile, SimError, Summary, simulate, write_csv};
 
 const GOOD: &str = r#"name = "t"
 period_secs = 0.117
@@ -118,18 +114,12 @@ fn a_refused_run_keeps_complete_logs() {
     assert!(stop.to_string().starts_with("controller refused at t = "));
     assert_eq!(stop.name, "follower");
     assert_eq!(Summary::of(&run).stop, Some(stop));
-    // Both logs hold every sample before the stop and are complete files.
+    // The CSV holds every sample before the stop (the MCAP: lf-foxglove's tests).
     let mut csv = Vec::new();
     write_csv(&mut csv, &run.samples()).unwrap();
     assert_eq!(
         String::from_utf8(csv).unwrap().lines().count(),
         run.samples().len() + 1
-    );
-    let mcap = write_mcap(Cursor::new(Vec::new()), &run).unwrap();
-    let summary = mcap::Summary::read(mcap.get_ref()).unwrap().unwrap();
-    assert_eq!(
-        summary.stats.unwrap().message_count as usize,
-        expected_message_count(run.len(), run.scenario.period_secs, 2)
     );
 }
 
@@ -147,7 +137,7 @@ fn formation(entries: &[(&str, &str, f64)]) -> String {
 #[test]
 fn followers_are_ordered_parents_first() {
     // Listed child first: repeatedly the first follower in file order whose parent already
-    // has an index (SPEC §7): a, then b (its parent a is placed), c, and d last.
+    // has an index (docs/formations.md): a, then b (its parent a is placed), c, and d last.
     let s = Scenario::from_toml(
         &formation(&[
             ("c", "b", -1.05),

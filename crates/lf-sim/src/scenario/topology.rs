@@ -1,9 +1,9 @@
-//! The tree of a scenario file (SPEC §7): its followers in either form with the field paths
-//! their errors name, and the robot index order, parents first, with every refusal of a bad
-//! tree (names, unknown parents, self-loops, cycles, size).
+//! The tree of a scenario file: its followers in either form with the field paths their errors
+//! name, and the robot index order, parents first, with every refusal of a bad tree (names,
+//! unknown parents, self-loops, cycles, size). The order is described in `docs/formations.md`.
 
-use crate::error::SimError;
-use crate::scenario::{FOLLOWER_NAME, FollowerEntry, LEADER_NAME, MAX_ROBOTS, ScenarioFile, check};
+use super::file::{FOLLOWER_NAME, FollowerEntry, LEADER_NAME, MAX_ROBOTS, ScenarioFile};
+use crate::error::{SimError, check};
 
 impl ScenarioFile {
     /// The followers as `[[followers]]` entries with the field paths their errors name:
@@ -93,7 +93,7 @@ fn plain_name(name: &str) -> bool {
             .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
 }
 
-/// The followers' file indices in robot index order (SPEC §7): repeatedly the first follower
+/// The followers' file indices in robot index order (docs/formations.md): repeatedly the first follower
 /// in file order whose parent already has an index. Refuses bad, reserved and duplicate
 /// names, unknown parents, self-loops, cycles (named) and more than [`MAX_ROBOTS`].
 pub(crate) fn robot_order(entries: &[(FieldPaths, FollowerEntry)]) -> Result<Vec<usize>, SimError> {

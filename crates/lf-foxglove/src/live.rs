@@ -5,11 +5,11 @@
 //! first sample, the caller can [`Live::wait_for_client`] before the first frame; a client that
 //! subscribes to `/scene` later is sent the static scene (bodies, reference path) again.
 
-use crate::error::SimError;
-use crate::scenario::Scenario;
+use crate::messages::PLOT_CHANNEL_ROBOTS;
 pub use foxglove::websocket::Status;
 use foxglove::websocket::{Capability, ChannelView, Client, ServerListener};
 use foxglove::{Context, SinkId, WebSocketServer, WebSocketServerHandle};
+use lf_sim::{Scenario, SimError};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -111,7 +111,7 @@ impl Live {
         let seen = Arc::new(Seen::default());
         // Each client has a queue of messages; a full queue drops the oldest. Unpaced, a run
         // arrives at once, so the queue holds the whole run (up to 2^18 messages).
-        let per_frame = 4 + 6 * scenario.robots().min(crate::mcap_log::PLOT_CHANNEL_ROBOTS);
+        let per_frame = 4 + 6 * scenario.robots().min(PLOT_CHANNEL_ROBOTS);
         let backlog = match options.speed {
             Some(_) => (64 * per_frame).max(1024),
             None => (per_frame * (scenario.sample_count() + 1)).clamp(1024, 1 << 18),

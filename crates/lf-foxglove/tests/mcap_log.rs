@@ -4,7 +4,8 @@
 //! derive assigns them, in declaration order) for the plot channels.
 //! `python/tests/test_mcap.py` checks the same files against Foxglove's official JSON Schemas.
 
-use lf_sim::{CHANNELS, Scenario, expected_message_count, simulate, write_csv, write_mcap};
+use lf_foxglove::{CHANNELS, expected_message_count, write_mcap};
+use lf_sim::{Scenario, simulate, write_csv};
 use prost::Message;
 use std::collections::BTreeMap;
 use std::io::Cursor;
@@ -216,7 +217,7 @@ fn the_scene_is_thinned_to_twenty_hertz_at_short_periods() {
         .unwrap();
     let run = simulate(&s, 0);
     assert_eq!(run.samples().len(), 501);
-    assert_eq!(lf_sim::scene_stride(0.01, 2), 5);
+    assert_eq!(lf_foxglove::scene_stride(0.01, 2), 5);
     let bytes = write_mcap(Cursor::new(Vec::new()), &run)
         .unwrap()
         .into_inner();
@@ -258,13 +259,13 @@ fn a_thousand_robot_log_is_complete_and_bounded() {
     let summary = mcap::Summary::read(&bytes)
         .unwrap()
         .expect("summary section");
-    let plotted = lf_sim::PLOT_CHANNEL_ROBOTS;
+    let plotted = lf_foxglove::PLOT_CHANNEL_ROBOTS;
     assert_eq!(summary.channels.len(), 4 + 6 * plotted - 1);
     assert_eq!(
         summary.stats.unwrap().message_count as usize,
         expected_message_count(run.len(), 0.117, 1000)
     );
-    assert_eq!(lf_sim::scene_stride(0.117, 1000), 5);
+    assert_eq!(lf_foxglove::scene_stride(0.117, 1000), 5);
     // Every robot's frame is in /tf; the edges message names all 999 followers.
     let (mut tf_frames, mut edges) = (0, Vec::new());
     for m in mcap::MessageStream::new(&bytes).unwrap() {
@@ -291,5 +292,25 @@ fn a_thousand_robot_log_is_complete_and_bounded() {
     assert!(
         per_second < 2.3e6,
         "{per_second} bytes per simulated second"
+    );
+}
+
+#[test]
+fn a_refused_run_keeps_a_complete_log() {
+    // The formation asks for 6 cm while the law refuses below 10 cm: the follower closes in
+    // until the law stops the run; the log holds every sample before it and is a whole file.
+    let s = scenario(false)
+        .with(|f| {
+            f.set("formation.distance", toml::Value::Float(0.06))?;
+            f.set("follower.min_distance", toml::Value::Float(0.1))
+        })
+        .unwrap();
+    let run = simulate(&s, 0);
+    assert!(run.stop.is_some(), "the law must refuse");
+    let mcap = write_mcap(Cursor::new(Vec::new()), &run).unwrap();
+    let summary = mcap::Summary::read(mcap.get_ref()).unwrap().unwrap();
+    assert_eq!(
+        summary.stats.unwrap().message_count as usize,
+        expected_message_count(run.len(), run.scenario.period_secs, 2)
     );
 }

@@ -1,0 +1,64 @@
+//! `lf`: list, run and sweep leader-follower scenarios, writing CSV and Foxglove-ready MCAP
+//! logs. The terminal is this crate's: arguments, progress bars, signals and exit codes
+//! (0 success, 1 a run that stopped or an output that failed, 2 bad input, 130 / 143 signals).
+
+mod run;
+mod session;
+mod sweep;
+
+use clap::{Parser, Subcommand};
+use lf_sim::{BUILTIN, ScenarioFile};
+use session::Failure;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "lf",
+    version,
+    about = "Leader-follower formation control with rigid-body behaviour (IFAC 2018)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List the built-in scenarios.
+    List,
+    /// Run a scenario (a built-in name or a .toml file), write its logs and print a summary.
+    Run(run::RunArgs),
+    /// Run a scenario over a grid of parameters × seeds; one CSV row of metrics per run.
+    Sweep(sweep::SweepArgs),
+}
+
+/// `lf list`: each built-in scenario with its description.
+fn list() -> Result<u8, Failure> {
+    for (name, source) in BUILTIN {
+        let description = ScenarioFile::from_toml(source)
+            .map(|f| f.description)
+            .unwrap_or_default();
+        println!("{name:<14} {description}");
+    }
+    Ok(0)
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::List => list(),
+        Command::Run(args) => run::run(args),
+        Command::Sweep(args) => sweep::sweep(args),
+    };
+    match result {
+        Ok(code) => ExitCode::from(code),
+        Err(Failure::Input(m)) => {
+            eprintln!("lf: {m}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Run(m)) => {
+            eprintln!("lf: {m}");
+            ExitCode::from(1)
+        }
+    }
+}

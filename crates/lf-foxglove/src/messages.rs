@@ -1,0 +1,212 @@
+//! The messages of a run's log: the plot channels' own types (protobuf through the SDK's
+//! `#[derive(foxglove::Encode)]`, schemas embedded in the file), the list of channels, and the
+//! conversions from `lf-core`'s types. Log time is simulation time, in whole nanoseconds.
+
+use foxglove::Encode;
+use foxglove::messages::Timestamp;
+use serde::{Deserialize, Serialize};
+
+/// A planar pose `[x, y, θ]` (m, m, rad), schema `pose2d.Pose2D`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, Encode)]
+pub struct Pose2D {
+    /// x, m.
+    pub x: f64,
+    /// y, m.
+    pub y: f64,
+    /// Heading, rad.
+    pub theta: f64,
+}
+
+/// A body twist (m/s, m/s, rad/s), schema `twist2d.Twist2D`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, Encode)]
+pub struct Twist2D {
+    /// v_x, m/s.
+    pub vx: f64,
+    /// v_y, m/s.
+    pub vy: f64,
+    /// ω, rad/s.
+    pub omega: f64,
+}
+
+/// `η` or `η*` (m, rad, rad).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, Encode)]
+pub struct Eta {
+    /// d, m.
+    pub d: f64,
+    /// α, rad.
+    pub alpha: f64,
+    /// θ_F, rad.
+    pub theta_f: f64,
+}
+
+/// `e = η − η*` (m, rad, rad).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, Encode)]
+pub struct EtaError {
+    /// e_d, m.
+    pub e_d: f64,
+    /// e_α, rad.
+    pub e_alpha: f64,
+    /// e_θ, rad.
+    pub e_theta: f64,
+}
+
+/// A follower's relative state, its reference and the error, schema
+/// `followerformation.FollowerFormation` (`/{name}/formation`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, Encode)]
+pub struct FollowerFormation {
+    /// η from the measured poses.
+    pub eta: Eta,
+    /// η*.
+    pub eta_ref: Eta,
+    /// e, measured (what the law used).
+    pub error: EtaError,
+    /// e from the true poses (`metrics::true_error`).
+    pub error_true: EtaError,
+}
+
+pub(crate) fn eta_error(e: &lf_core::Relative<f64>) -> EtaError {
+    EtaError {
+        e_d: e.distance,
+        e_alpha: e.alpha,
+        e_theta: e.theta_f,
+    }
+}
+
+/// Wheel speeds (rad/s) and whether the limit scaled the twist, schema `wheels.Wheels`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, Encode)]
+pub struct Wheels {
+    /// ω₁ … ω₄, rad/s, eq. (14).
+    pub speeds: [f64; 4],
+    /// True when the twist was scaled down.
+    pub saturated: bool,
+}
+
+/// One follower's edge in a sample, an entry of `/formation/edges`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, Encode)]
+pub struct FormationEdge {
+    /// The follower's name.
+    pub robot: String,
+    /// Its parent's name.
+    pub follows: String,
+    /// `e = η − η*` of its edge, measured poses.
+    pub error: EtaError,
+    /// The same from the true poses.
+    pub error_true: EtaError,
+    /// Its command held over `[t_k, t_{k+1})`.
+    pub command: Twist2D,
+    /// Its wheel speeds, rad/s.
+    pub wheels: [f64; 4],
+    /// Whether the wheel limit scaled its twist.
+    pub saturated: bool,
+}
+
+/// Every follower's edge in one message, schema `formationedges.FormationEdges`: the Plot
+/// panels pick one robot with a filter on a global variable,
+/// `/formation/edges.edges[:]{robot==$robot}`, so one layout serves any formation.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, Encode)]
+pub struct FormationEdges {
+    /// In robot index order.
+    pub edges: Vec<FormationEdge>,
+}
+
+/// The whole formation in a sample, schema `formationsummary.FormationSummary`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, Encode)]
+pub struct FormationSummary {
+    /// Largest `|e_d|` over the edges, m.
+    pub worst_e_d: f64,
+    /// Largest `|e_α|`, rad.
+    pub worst_e_alpha: f64,
+    /// Largest `|e_θ|`, rad.
+    pub worst_e_theta: f64,
+    /// The follower with the largest `|e_d|`.
+    pub worst_robot: String,
+    /// The closest two robots' distance, m (true poses).
+    pub closest_m: f64,
+    /// Those two robots.
+    pub closest: [String; 2],
+}
+
+/// Schema names as the SDK derives them (`lowercase.Name`).
+const POSE2D: &str = "pose2d.Pose2D";
+const TWIST2D: &str = "twist2d.Twist2D";
+const WHEELS: &str = "wheels.Wheels";
+const FOLLOWER_FORMATION: &str = "followerformation.FollowerFormation";
+
+/// The channels of a two-robot log: topic and schema name. A formation logs the same per
+/// robot, `/{name}/…` (see [`robot_channels`]). Every channel is protobuf.
+pub const CHANNELS: [(&str, &str); 15] = [
+    ("/tf", "foxglove.FrameTransforms"),
+    ("/scene", "foxglove.SceneUpdate"),
+    ("/formation/edges", "formationedges.FormationEdges"),
+    ("/formation/summary", "formationsummary.FormationSummary"),
+    ("/leader/command", TWIST2D),
+    ("/leader/wheels", WHEELS),
+    ("/leader/true", POSE2D),
+    ("/leader/measured", POSE2D),
+    ("/leader/target", POSE2D),
+    ("/follower/command", TWIST2D),
+    ("/follower/wheels", WHEELS),
+    ("/follower/true", POSE2D),
+    ("/follower/measured", POSE2D),
+    ("/follower/formation", FOLLOWER_FORMATION),
+    ("/follower/desired", POSE2D),
+];
+
+/// Robots whose own plot channels a log carries (in index order): a 1,000-robot log with all
+/// 6,000 of them would be mostly plot channels nobody opens. Every robot is on `/tf`, `/scene`
+/// and `/formation/edges` whatever the size.
+pub const PLOT_CHANNEL_ROBOTS: usize = 100;
+
+/// The plot channels of one robot: `/{name}/command`, `wheels`, `true`, `measured`, and
+/// `target` for the leader or `formation` and `desired` for a follower.
+pub fn robot_channels(name: &str, leader: bool) -> Vec<(String, &'static str)> {
+    let mut c = vec![
+        (format!("/{name}/command"), TWIST2D),
+        (format!("/{name}/wheels"), WHEELS),
+        (format!("/{name}/true"), POSE2D),
+        (format!("/{name}/measured"), POSE2D),
+    ];
+    if leader {
+        c.push((format!("/{name}/target"), POSE2D));
+    } else {
+        c.push((format!("/{name}/formation"), FOLLOWER_FORMATION));
+        c.push((format!("/{name}/desired"), POSE2D));
+    }
+    c
+}
+
+/// Simulation seconds as whole nanoseconds (MCAP log time).
+pub fn nanos(t: f64) -> u64 {
+    (t.max(0.0) * 1e9).round() as u64
+}
+
+/// A `foxglove.Timestamp` of simulation time `t ≥ 0`.
+pub(crate) fn timestamp(t: f64) -> Timestamp {
+    let ns = nanos(t);
+    let sec = u32::try_from(ns / 1_000_000_000).unwrap_or(u32::MAX);
+    Timestamp::new_checked(sec, (ns % 1_000_000_000) as u32).unwrap_or(Timestamp::MAX)
+}
+
+pub(crate) fn pose2d(p: &lf_core::Pose<f64>) -> Pose2D {
+    Pose2D {
+        x: p.x,
+        y: p.y,
+        theta: p.theta,
+    }
+}
+
+pub(crate) fn twist(u: &lf_core::Twist<f64>) -> Twist2D {
+    Twist2D {
+        vx: u.vx,
+        vy: u.vy,
+        omega: u.omega,
+    }
+}
+
+pub(crate) fn eta(r: &lf_core::Relative<f64>) -> Eta {
+    Eta {
+        d: r.distance,
+        alpha: r.alpha,
+        theta_f: r.theta_f,
+    }
+}

@@ -1,0 +1,440 @@
+//! A scenario file validated into the core's types: [`Scenario`], what the simulator and the
+//! real-time loop run. Every value is checked once here, so that a run fails only on state.
+
+use super::file::{
+    BUILTIN, FollowerEntry, FormationFile, LEADER_NAME, MAX_SAMPLES, NoiseFile, ParentTwistFile,
+    ProfileFile, RobotFile, ScenarioFile,
+};
+use super::topology::{FieldPaths, robot_order};
+use crate::error::{SimError, check, field};
+use lf_core::{Drive, Edge, Follower, Formation, Gains, LeaderGains, Mecanum, Path, Pose, Profile};
+
+/// What a run asks of a scenario beyond its file ([`Scenario::configured`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOptions {
+    /// Keyed overrides, by short name or `section__field`, in order (`mode` goes first).
+    pub overrides: Vec<(String, toml::Value)>,
+    /// Simulated time, s, instead of the scenario's.
+    pub duration: Option<f64>,
+    /// Control period, s, instead of the scenario's.
+    pub period: Option<f64>,
+    /// False measures the true poses whatever the scenario says.
+    pub noise: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            overrides: Vec::new(),
+            duration: None,
+            period: None,
+            noise: true,
+        }
+    }
+}
+
+/// The measurement model, validated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Noise {
+    /// False: measurements are the true poses.
+    pub enabled: bool,
+    /// Position grid, m (0: no rounding).
+    pub quantum: f64,
+    /// Position jitter, m.
+    pub sigma_xy: f64,
+    /// Heading jitter, rad.
+    pub sigma_theta: f64,
+    /// Delay, samples.
+    pub delay_samples: u32,
+    /// Dropout probability.
+    pub dropout_probability: f64,
+}
+
+/// A validated scenario: everything the simulator needs, as the core's types.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// The file it came from, for reporting and overrides.
+    pub file: ScenarioFile,
+    /// `T`, s.
+    pub period_secs: f64,
+    /// Simulated time, s.
+    pub duration_secs: f64,
+    /// The robots' names in index order (SPEC §7): `leader`, then the followers in the
+    /// stable topological order of the file.
+    pub names: Vec<String>,
+    /// Every robot's pose at `t = 0`, in index order.
+    pub starts: Vec<Pose<f64>>,
+    /// `edges[i − 1]`: robot `i`'s parent, law and reference (a valid `FormationTree`).
+    pub edges: Vec<Edge<f64>>,
+    /// The leader's gains.
+    pub leader_gains: LeaderGains<f64>,
+    /// The leader's path.
+    pub path: Path<f64>,
+    /// Whether followers use their parent's command or an estimate of its twist.
+    pub parent_twist: ParentTwistFile,
+    /// The motion-capture model.
+    pub noise: Noise,
+    /// Wheel geometry and limit (every robot).
+    pub drive: Drive<f64>,
+}
+
+fn positive_field(path: &str, v: f64) -> Result<(), SimError> {
+    check(
+        path,
+        v.is_finite() && v > 0.0,
+        format!("must be positive and finite (got {v})"),
+    )
+}
+
+fn pose(p: [f64; 3], path: &str) -> Result<Pose<f64>, SimError> {
+    field(path, Pose::new(p[0], p[1], p[2]).check_finite("pose"))
+}
+
+fn profile(p: &ProfileFile, path: &str) -> Result<Profile<f64>, SimError> {
+    field(
+        path,
+        Profile::new(p.mean, p.amplitude, p.period_secs, p.phase),
+    )
+}
+
+impl ScenarioFile {
+    /// Validates every value and builds the core's types. Checked in file order (times, the
+    /// leader, the tree, the noise, the robot), so that the first bad field is the one named.
+    pub fn validate(&self) -> Result<Scenario, SimError> {
+        self.check_times()?;
+        let leader_start = pose(self.leader.initial_pose, "leader.initial_pose")?;
+        let leader_gains = leader_gains(self.leader.gains)?;
+        let path = self.leader.trajectory.path()?;
+        let Tree {
+            names,
+            starts,
+            edges,
+        } = self.tree(leader_start)?;
+        let noise = noise(&self.noise)?;
+        let drive = drive(&self.robot)?;
+        Ok(Scenario {
+            file: self.clone(),
+            period_secs: self.period_secs,
+            duration_secs: self.duration_secs,
+            names,
+            starts,
+            edges,
+            leader_gains,
+            path,
+            parent_twist: self.parent_twist,
+            noise,
+            drive,
+        })
+    }
+
+    /// The period, the duration, and the number of samples they make.
+    fn check_times(&self) -> Result<(), SimError> {
+        check(
+            "period_secs",
+            self.period_secs.is_finite() && self.period_secs > 0.0,
+            format!("must be positive and finite (got {})", self.period_secs),
+        )?;
+        check(
+            "duration_secs",
+            self.duration_secs.is_finite() && self.duration_secs >= 0.0,
+            format!(
+                "must be non-negative and finite (got {})",
+                self.duration_secs
+            ),
+        )?;
+        check(
+            "period_secs",
+            self.duration_secs == 0.0 || self.period_secs <= self.duration_secs,
+            format!(
+                "{} s is longer than duration_secs = {} s: the run would hold t = 0 only",
+                self.period_secs, self.duration_secs
+            ),
+        )?;
+        let samples = (self.duration_secs / self.period_secs).floor() + 1.0;
+        check(
+            "duration_secs",
+            samples <= MAX_SAMPLES as f64,
+            format!(
+                "{} s at a period of {} s is {samples:.0} samples, more than this program runs ({MAX_SAMPLES})",
+                self.duration_secs, self.period_secs
+            ),
+        )
+    }
+
+    /// The robots in index order (parents first), their starts and the edges of the tree.
+    fn tree(&self, leader_start: Pose<f64>) -> Result<Tree, SimError> {
+        let entries = self.follower_entries()?;
+        let order = robot_order(&entries)?;
+        let mut tree = Tree {
+            names: vec![LEADER_NAME.to_string()],
+            starts: vec![leader_start],
+            edges: Vec::with_capacity(entries.len()),
+        };
+        let mut index = std::collections::HashMap::with_capacity(entries.len() + 1);
+        index.insert(LEADER_NAME, 0_usize);
+        for &i in &order {
+            let Some((paths, e)) = entries.get(i) else {
+                continue;
+            };
+            let start = pose(e.initial_pose, &paths.initial_pose)?;
+            let follower = follower(e, paths)?;
+            let formation = formation(&e.formation, &paths.formation)?;
+            // `robot_order` put every parent first, so its index is known.
+            let parent = index.get(e.follows.as_str()).copied().unwrap_or(0);
+            let parent_start = tree.starts.get(parent).copied().unwrap_or(leader_start);
+            check_start(paths, e, &parent_start, &start, follower.min_distance())?;
+            index.insert(e.name.as_str(), tree.names.len());
+            tree.names.push(e.name.clone());
+            tree.starts.push(start);
+            tree.edges.push(Edge::new(parent, follower, formation));
+        }
+        // The order above guarantees it; the core's own check is the proof.
+        field(
+            "followers",
+            lf_core::FormationTree::new(&tree.edges).map(|_| ()),
+        )?;
+        Ok(tree)
+    }
+}
+
+/// A validated tree: names, starts and edges in robot index order.
+struct Tree {
+    names: Vec<String>,
+    starts: Vec<Pose<f64>>,
+    edges: Vec<Edge<f64>>,
+}
+
+fn leader_gains([kx, ky, kt]: [f64; 3]) -> Result<LeaderGains<f64>, SimError> {
+    for (key, v) in [("k_x", kx), ("k_y", ky), ("k_theta", kt)] {
+        check(
+            "leader.gains",
+            v.is_finite() && v > 0.0,
+            format!("{key} must be positive and finite (got {v})"),
+        )?;
+    }
+    field("leader.gains", LeaderGains::new(kx, ky, kt))
+}
+
+/// One follower's law: its gains (each named on its own) and minimum distance.
+fn follower(e: &FollowerEntry, paths: &FieldPaths) -> Result<Follower<f64>, SimError> {
+    let g = e.gains;
+    for (key, v) in [
+        ("k_d", g.k_d),
+        ("k_alpha", g.k_alpha),
+        ("k_theta", g.k_theta),
+    ] {
+        positive_field(&format!("{}.{key}", paths.gains), v)?;
+    }
+    let gains = field(&paths.gains, Gains::new(g.k_d, g.k_alpha, g.k_theta))?;
+    field(&paths.min_distance, Follower::new(gains, e.min_distance))
+}
+
+/// A follower must start at least its minimum distance from its parent.
+fn check_start(
+    paths: &FieldPaths,
+    e: &FollowerEntry,
+    parent_start: &Pose<f64>,
+    start: &Pose<f64>,
+    min_distance: f64,
+) -> Result<(), SimError> {
+    let start_distance = (parent_start.x - start.x).hypot(parent_start.y - start.y);
+    check(
+        &paths.initial_pose,
+        start_distance >= min_distance,
+        if paths.two_robot {
+            format!(
+                "the robots start {start_distance} m apart, closer than follower.min_distance = {min_distance} m"
+            )
+        } else {
+            format!(
+                "'{}' starts {start_distance} m from '{}', closer than its min_distance = {min_distance} m",
+                e.name, e.follows
+            )
+        },
+    )
+}
+
+fn noise(n: &NoiseFile) -> Result<Noise, SimError> {
+    let non_negative = |path: &str, v: f64| {
+        check(
+            path,
+            v.is_finite() && v >= 0.0,
+            format!("must be >= 0 (got {v})"),
+        )
+    };
+    non_negative("noise.quantum", n.quantum)?;
+    non_negative("noise.sigma_xy", n.sigma_xy)?;
+    non_negative("noise.sigma_theta", n.sigma_theta)?;
+    check(
+        "noise.dropout_probability",
+        (0.0..1.0).contains(&n.dropout_probability),
+        format!("must be in [0, 1) (got {})", n.dropout_probability),
+    )?;
+    check(
+        "noise.delay_samples",
+        n.delay_samples <= 1000,
+        format!("must be at most 1000 (got {})", n.delay_samples),
+    )?;
+    Ok(Noise {
+        enabled: n.enabled,
+        quantum: n.quantum,
+        sigma_xy: n.sigma_xy,
+        sigma_theta: n.sigma_theta,
+        delay_samples: n.delay_samples,
+        dropout_probability: n.dropout_probability,
+    })
+}
+
+/// The wheel geometry of eq. (14) and the wheel-speed limit.
+fn drive(r: &RobotFile) -> Result<Drive<f64>, SimError> {
+    positive_field("robot.half_length", r.half_length)?;
+    positive_field("robot.half_width", r.half_width)?;
+    positive_field("robot.wheel_radius", r.wheel_radius)?;
+    let base = field(
+        "robot",
+        Mecanum::new(r.half_length, r.half_width, r.wheel_radius),
+    )?;
+    positive_field("robot.wheel_speed_limit", r.wheel_speed_limit)?;
+    field(
+        "robot.wheel_speed_limit",
+        Drive::new(base, r.saturate.then_some(r.wheel_speed_limit)),
+    )
+}
+
+fn formation(f: &FormationFile, path: &str) -> Result<Formation<f64>, SimError> {
+    let distance = format!("{path}.distance");
+    match *f {
+        FormationFile::RigidBody { distance: d, angle } => {
+            field(&distance, Formation::rigid_body(d, angle))
+        }
+        FormationFile::Marching { distance: d } => field(&distance, Formation::marching(d)),
+        FormationFile::TimeVarying {
+            distance: d,
+            angle,
+            heading_offset,
+        } => field(
+            &distance,
+            Formation::flexible(
+                profile(&d, &distance)?,
+                profile(&angle, &format!("{path}.angle"))?,
+                profile(&heading_offset, &format!("{path}.heading_offset"))?,
+            ),
+        ),
+    }
+}
+
+impl Scenario {
+    /// A built-in scenario by name.
+    pub fn builtin(name: &str) -> Option<Result<Scenario, SimError>> {
+        BUILTIN
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(n, src)| Scenario::from_toml(src, &format!("<built-in {n}>")))
+    }
+
+    /// Parses and validates TOML from `origin` (a file name, for messages): errors name the
+    /// origin, the line and the field.
+    pub fn from_toml(source: &str, origin: &str) -> Result<Scenario, SimError> {
+        ScenarioFile::from_toml(source)
+            .and_then(|f| f.validate())
+            .map_err(|e| e.located(origin, source))
+    }
+
+    /// A built-in name or a path to a `.toml` file.
+    pub fn load(name_or_path: &str) -> Result<Scenario, SimError> {
+        if let Some(s) = Scenario::builtin(name_or_path) {
+            return s;
+        }
+        let path = std::path::Path::new(name_or_path);
+        if path.extension().is_none_or(|e| e != "toml") && !path.exists() {
+            let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
+            return Err(SimError::Input(format!(
+                "unknown scenario '{name_or_path}': not a built-in ({}) nor a .toml file",
+                names.join(", ")
+            )));
+        }
+        let source = std::fs::read_to_string(path).map_err(|e| {
+            SimError::Input(format!("cannot read scenario {}: {e}", path.display()))
+        })?;
+        Scenario::from_toml(&source, &path.display().to_string())
+    }
+
+    /// The robots' wheel footprint `[2(L + r), 2(l + r)]`, m: the box drawn for each robot.
+    pub fn footprint(&self) -> [f64; 2] {
+        let b = self.drive.base();
+        [
+            2.0 * (b.half_length() + b.wheel_radius()),
+            2.0 * (b.half_width() + b.wheel_radius()),
+        ]
+    }
+
+    /// Number of robots `N`, the leader included.
+    pub fn robots(&self) -> usize {
+        self.names.len()
+    }
+
+    /// The parent index of each follower, `follows[i − 1]` for robot `i`.
+    pub fn parent(&self, robot: usize) -> Option<usize> {
+        robot
+            .checked_sub(1)
+            .and_then(|i| self.edges.get(i))
+            .map(|e| e.parent())
+    }
+
+    /// The wheel-speed limit, rad/s, or `None` when saturation is off.
+    pub fn wheel_limit(&self) -> Option<f64> {
+        self.drive.limit()
+    }
+
+    /// The scenario's name.
+    pub fn name(&self) -> &str {
+        &self.file.name
+    }
+
+    /// Revalidated after changing its file with `edit` (overrides from the CLI or Python).
+    pub fn with(
+        &self,
+        edit: impl FnOnce(&mut ScenarioFile) -> Result<(), SimError>,
+    ) -> Result<Scenario, SimError> {
+        let mut file = self.file.clone();
+        edit(&mut file)?;
+        file.validate()
+    }
+
+    /// This scenario as a run asks for it: keyed overrides applied (see
+    /// [`ScenarioFile::apply_override`]; `mode` first, so that `d_bar` and `alpha_bar` apply to
+    /// the new formation), then the duration, period and noise switch; revalidated. The one
+    /// path of the CLI's `run` and `sweep` and of Python's keyword arguments.
+    pub fn configured(&self, options: &RunOptions) -> Result<Scenario, SimError> {
+        let mut edits: Vec<&(String, toml::Value)> = options.overrides.iter().collect();
+        edits.sort_by_key(|(k, _)| k != "mode");
+        self.with(|f| {
+            for (k, v) in edits {
+                f.apply_override(k, v.clone())?;
+            }
+            if let Some(d) = options.duration {
+                f.duration_secs = d;
+            }
+            if let Some(p) = options.period {
+                f.period_secs = p;
+            }
+            if !options.noise {
+                f.noise.enabled = false;
+            }
+            Ok(())
+        })
+    }
+
+    /// Number of samples `k` with `t_k = k T ≤ duration`.
+    pub fn sample_count(&self) -> usize {
+        let mut n = (self.duration_secs / self.period_secs).floor() as usize + 1;
+        // Correct the float division at the boundary so that exactly `k T ≤ duration` holds.
+        while n > 0 && ((n - 1) as f64) * self.period_secs > self.duration_secs {
+            n -= 1;
+        }
+        while (n as f64) * self.period_secs <= self.duration_secs {
+            n += 1;
+        }
+        n
+    }
+}
