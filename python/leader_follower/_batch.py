@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 
 from . import _native
 from ._native import Scenario
+from ._checks import seeds_of
 from ._progress import _Progress
 from ._run import ARRAYS3, _overrides
 from ._sweep import _keep, sweep
@@ -106,9 +107,7 @@ def simulate_many(
     sample at all (``metrics`` only, as ``lf.sweep``), and a tuple of array names of
     ``lf.sweep`` keeps those, stacked to (S, samples, …) and NaN-padded after an early stop.
     """
-    seeds = [int(s) for s in seeds]
-    if any(s < 0 for s in seeds):
-        raise ValueError("seeds: must be non-negative integers")
+    seeds = seeds_of(seeds)
     if keep != "all":
         return _kept_batch(scenario, seeds, noise, duration, period, progress, keep, overrides)
     if progress is None:

@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _native
+from ._checks import seed_of
 from ._native import Scenario
 
 #: The (N, 3) arrays of a run, in the order of the paper's vectors.
@@ -191,8 +192,7 @@ def simulate(
     to stderr). The server stops when the call returns; Ctrl-C raises ``KeyboardInterrupt``
     and finishes the MCAP as an interrupted run's. The arrays returned are ``simulate``'s.
     """
-    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
-        raise ValueError(f"seed: must be a non-negative integer (got {seed!r})")
+    seed = seed_of(seed)
     if mcap is None and live is False:
         d = _native.simulate(
             scenario, noise=noise, seed=int(seed), duration=duration, period=period, overrides=_overrides(overrides)

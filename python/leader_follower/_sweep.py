@@ -11,6 +11,7 @@ import numpy as np
 
 from . import _native
 from ._native import Scenario
+from ._checks import seeds_of
 from ._progress import _Progress
 
 #: Arrays a sweep can keep per run (``keep=("errors",)``); ``"all"`` keeps every one.
@@ -87,11 +88,9 @@ def sweep(
     (default 4,096 locally, 256 on Dask).
     """
     point_dicts = _points(grid, points)
-    seed_list = [int(s) for s in seeds]
+    seed_list = seeds_of(seeds, per_seed=len(point_dicts))
     if not seed_list:
         raise ValueError("seeds: at least one seed")
-    if any(s < 0 for s in seed_list):
-        raise ValueError("seeds: must be non-negative integers")
     names = _keep(keep)
     scenarios = _native.sweep_points(scenario, point_dicts, noise=noise, duration=duration, period=period)
     runs = [(p, s) for p in range(len(scenarios)) for s in seed_list]

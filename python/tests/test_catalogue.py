@@ -1,5 +1,5 @@
-"""The bad-input catalogue: every refused input of TESTING.md, with the exact message a user
-sees, checked here one by one; and TESTING.md lists every message of this file verbatim."""
+"""The bad-input catalogue: every refused input of docs/testing.md, with the exact message a user
+sees, checked here one by one; and docs/testing.md lists every message of this file verbatim."""
 
 from __future__ import annotations
 
@@ -38,6 +38,8 @@ CLI = [
     ("CLI flags", "a --set without values", ["sweep", "experiment1", "--set", "k_d"], "lf: --set k_d: expected FIELD=V1,V2,..."),
     ("CLI flags", "a bad value in a sweep", ["sweep", "experiment1", "--set", "k_d=0.4,-1"], "lf: point 1 (k_d=-1): follower.gains.k_d: must be positive and finite (got -1)"),
     ("CLI flags", "a live port out of range", ["run", "experiment1", "--no-mcap", "--live", "localhost:99999"], "lf: live address localhost:99999: the port is not a number from 0 to 65535 (expected HOST:PORT, e.g. 127.0.0.1:8765)"),
+    ("CLI flags", "a --set field given twice", ["sweep", "experiment1", "--set", "k_d=0.1,0.2", "--set", "k_d=0.3"], "lf: --set k_d is given twice: list all its values in one --set k_d=V1,V2,..."),
+    ("CLI flags", "a grid of more than 100,000 points", ["sweep", "experiment1", "--set", "k_d=" + ",".join(["0.4"] * 400), "--set", "k_alpha=" + ",".join(["0.07"] * 400)], "lf: --set: the grid has 400 × 400 points, more than a sweep takes (100000); sweep it in parts"),
     ("CLI flags", "a live speed of zero", ["run", "experiment1", "--no-mcap", "--live", "127.0.0.1:0", "--speed", "0"], "lf: speed: a positive number of simulated seconds per second, or max (got 0)"),
 ]
 
@@ -90,6 +92,12 @@ PYTHON = [
     ("Python arguments", "a scenario of the wrong type", lambda _: lf.simulate(42), "scenario: expected a built-in name, a .toml path or a Scenario, got int"),
     ("Python arguments", "an empty grid list", lambda _: lf.sweep("experiment1", grid={"k_d": []}), "grid['k_d']: a non-empty list of values (got [])"),
     ("Python arguments", "a chain of one robot", lambda _: lf.Formation.chain(1), "n: a chain needs 2 robots or more (got 1)"),
+    ("Python arguments", "a lattice of 10¹⁰ robots", lambda _: lf.Formation.lattice(100000, 100000, 0.4), "rows, cols: a lattice of at most 100000 robots, the leader included (got 100000 x 100000)"),
+    ("Python arguments", "a wedge with a NaN spacing", lambda _: lf.Formation.wedge(5, float("nan"), 0.5), "spacing: must be positive and finite (got NaN)"),
+    ("Python arguments", "a wedge with an infinite angle", lambda _: lf.Formation.wedge(5, 0.4, float("inf")), "angle: must be finite (got inf)"),
+    ("Python arguments", "a seed of 2**70", lambda _: lf.simulate("experiment1", seed=2**70), "seed: must be at most 2**64 - 1 = 18446744073709551615 (got 1180591620717411303424)"),
+    ("Python arguments", "a sweep of 10¹¹ seeds", lambda _: lf.sweep("experiment1", seeds=range(10**11)), "seeds: 100000000000 seeds, more than one call runs (10000000); split it"),
+    ("Python arguments", "a sweep of 2 points × 10⁷ seeds", lambda _: lf.sweep("experiment1", points=[{}, {"k_d": 0.5}], seeds=range(10**7)), "seeds: 2 points × 10000000 seeds is 20000000 runs, more than one call runs (10000000); split it"),
     ("numpy arrays", "a wrong shape", lambda _: lf.relative(np.zeros((3, 2)), np.zeros((3, 3))), "leader: expected shape (N, 3), got [3, 2]"),
     ("numpy arrays", "a wrong dtype", lambda _: lf.relative(np.zeros((3, 3), dtype=np.int64), np.ones((3, 3))), "leader: expected a float64 numpy array of shape (N, 3), got ndarray of dtype int64 and shape (3, 3)"),
     ("numpy arrays", "a non-positive gain", lambda _: lf.follower_law(np.zeros((2, 3)), np.ones((2, 3)), np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3)), gains=(0.4, -1, 0.07)), "gain k_alpha must be positive"),
@@ -110,7 +118,7 @@ def test_python_refusals(tmp_path, surface, what, call, message):
 
 
 def test_testing_md_lists_every_refusal():
-    text = (ROOT / "TESTING.md").read_text()
+    text = (ROOT / "docs" / "testing.md").read_text()
     for surface, what, _, message in [*CLI, *TOML, *PYTHON]:
         row = re.compile(re.escape(f"| {what} |") + r".*" + re.escape(f"`{message}`"))
-        assert any(row.search(line) for line in text.splitlines()), f"TESTING.md lacks: {surface}, {what}: {message}"
+        assert any(row.search(line) for line in text.splitlines()), f"docs/testing.md lacks: {surface}, {what}: {message}"

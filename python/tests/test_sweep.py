@@ -83,7 +83,7 @@ def test_the_cli_writes_the_same_rows(tmp_path):
         ({"grid": {"mode": ["zigzag"]}}, r"point 0 \(mode='zigzag'\): .*unknown mode 'zigzag'"),
         ({"points": []}, r"points: at least one point"),
         ({"seeds": []}, r"seeds: at least one seed"),
-        ({"seeds": [-1]}, r"seeds: must be non-negative"),
+        ({"seeds": [-1]}, r"seeds: must be a non-negative integer \(got -1\)"),
         ({"keep": ("nope",)}, r"keep: unknown array 'nope'"),
         ({"grid": {"k_d": [1.0]}, "points": [{}]}, r"give grid= or points=, not both"),
     ],

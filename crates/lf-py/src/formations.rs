@@ -3,7 +3,7 @@
 
 use crate::runs::{PyScenario, to_toml, value_error};
 use lf_sim::formations::{self, EdgeSpec, MARCHING_GAINS, RIGID_GAINS};
-use lf_sim::{FormationFile, GainsFile, ScenarioFile, TrajectoryFile};
+use lf_sim::{FormationFile, GainsFile, MAX_ROBOTS, ScenarioFile, TrajectoryFile};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -89,6 +89,40 @@ fn build(
         .map_err(value_error)
 }
 
+/// The size and numbers of a builder, checked before anything is allocated: `robots` (as the
+/// builder counts them, `None` when the count overflows) within 2 ..= `MAX_ROBOTS`, `spacing`
+/// positive and `angle` finite.
+fn check_size(
+    what: &str,
+    robots: Option<usize>,
+    given: &str,
+    spacing: f64,
+    angle: f64,
+) -> PyResult<()> {
+    match robots {
+        Some(n) if n < 2 => {
+            return Err(value_error(format!(
+                "{what} needs 2 robots or more (got {given})"
+            )));
+        }
+        Some(n) if n <= MAX_ROBOTS => {}
+        _ => {
+            return Err(value_error(format!(
+                "{what} of at most {MAX_ROBOTS} robots, the leader included (got {given})"
+            )));
+        }
+    }
+    if !(spacing.is_finite() && spacing > 0.0) {
+        return Err(value_error(format!(
+            "spacing: must be positive and finite (got {spacing})"
+        )));
+    }
+    if !angle.is_finite() {
+        return Err(value_error(format!("angle: must be finite (got {angle})")));
+    }
+    Ok(())
+}
+
 #[pymethods]
 impl PyFormation {
     /// `n` robots in a line, each following the one before it (`m1` the leader) at `spacing`
@@ -121,11 +155,7 @@ impl PyFormation {
                 )));
             }
         };
-        if n < 2 {
-            return Err(value_error(format!(
-                "n: a chain needs 2 robots or more (got {n})"
-            )));
-        }
+        check_size("n: a chain", Some(n), &n.to_string(), spacing, 0.0)?;
         let g = self::gains(
             gains,
             if marching {
@@ -167,11 +197,7 @@ impl PyFormation {
         noise: Option<&Bound<'_, PyDict>>,
         name: Option<String>,
     ) -> PyResult<PyScenario> {
-        if n < 2 {
-            return Err(value_error(format!(
-                "n: a wedge needs 2 robots or more (got {n})"
-            )));
-        }
+        check_size("n: a wedge", Some(n), &n.to_string(), spacing, angle)?;
         let edges = formations::wedge(n, spacing, angle, self::gains(gains, RIGID_GAINS)?);
         let name = name.unwrap_or_else(|| format!("wedge{n}"));
         build(
@@ -207,11 +233,13 @@ impl PyFormation {
         noise: Option<&Bound<'_, PyDict>>,
         name: Option<String>,
     ) -> PyResult<PyScenario> {
-        if rows * cols < 2 {
-            return Err(value_error(format!(
-                "rows, cols: a lattice needs 2 robots or more (got {rows} x {cols})"
-            )));
-        }
+        check_size(
+            "rows, cols: a lattice",
+            rows.checked_mul(cols),
+            &format!("{rows} x {cols}"),
+            spacing,
+            0.0,
+        )?;
         let default_gains = GainsFile {
             k_d: 0.5,
             k_alpha: 0.15,
