@@ -5,6 +5,8 @@
 # package built and installed into .venv and its pytest suite (against ROBOTIS's SDK too).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# What the checkout looks like before: the checks must leave it as they found it.
+tree_before=$(git status --porcelain 2>/dev/null || true)
 
 step() { printf '\n== %s\n' "$*"; }
 
@@ -32,12 +34,8 @@ cargo clippy --workspace --all-targets --release -- -D warnings
 step "cargo test (release; tests/firmware.rs runs the firmware in QEMU and must not skip)"
 LF_REQUIRE_QEMU=1 cargo test --workspace --release
 
-step "fuzz smoke: every target 10 s on its committed corpus (scripts/fuzz.sh)"
-if rustup toolchain list | grep -q '^nightly' && cargo fuzz --version >/dev/null 2>&1; then
-  bash scripts/fuzz.sh 10 --smoke
-else
-  echo "SKIPPED: the nightly toolchain or cargo-fuzz is not installed (bash scripts/fuzz.sh installs both and fuzzes)"
-fi
+step "fuzz smoke: every target 10 s on a copy of its committed corpus (scripts/fuzz.sh installs nightly and cargo-fuzz)"
+bash scripts/fuzz.sh 10 --smoke
 
 step "lf-core and lf-dynamixel for the Cortex-M3 (no_std, no allocator)"
 cargo build -p lf-core -p lf-dynamixel --release --target thumbv7m-none-eabi
@@ -49,3 +47,12 @@ step "python: .venv with the package and its test dependencies (pyproject.toml)"
 
 step "pytest"
 .venv/bin/python -m pytest -q python/tests
+
+step "the checkout is as the checks found it"
+tree_after=$(git status --porcelain 2>/dev/null || true)
+if [ "$tree_before" != "$tree_after" ]; then
+  echo "the checks changed the work tree:" >&2
+  diff <(echo "$tree_before") <(echo "$tree_after") >&2 || true
+  exit 1
+fi
+echo "unchanged"

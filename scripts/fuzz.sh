@@ -2,7 +2,7 @@
 # Coverage-guided fuzzing of every input surface (fuzz/fuzz_targets): each target for SECONDS
 # (default 60). The corpora live in fuzz/corpus/<target> and are kept small (-max_len, cmin),
 # so that every run replays what earlier ones found. With --smoke (what scripts/check.sh
-# runs) new inputs go to a temporary folder and the committed corpora stay as they are.
+# runs) each target fuzzes a temporary copy of its corpus, so the checkout is left as it was.
 # Needs the nightly toolchain and cargo-fuzz: installed here when missing.
 #
 #     bash scripts/fuzz.sh [SECONDS] [--smoke]
@@ -13,16 +13,18 @@ smoke="${2:-}"
 rustup toolchain list | grep -q '^nightly' || rustup toolchain install nightly --profile minimal
 cargo fuzz --version >/dev/null 2>&1 || cargo install cargo-fuzz --locked
 for t in $(cargo +nightly fuzz list); do
-  mkdir -p "fuzz/corpus/$t"
   if [ "$smoke" = "--smoke" ]; then
+    # libFuzzer writes new inputs into its first corpus folder: a copy, thrown away after.
     fresh=$(mktemp -d)
-    dirs=("$fresh" "fuzz/corpus/$t")
+    if [ -d "fuzz/corpus/$t" ]; then cp -R "fuzz/corpus/$t/." "$fresh/"; fi
+    dirs=("$fresh")
   else
+    mkdir -p "fuzz/corpus/$t"
     dirs=("fuzz/corpus/$t")
   fi
   # The shipped scenarios seed the TOML target (read only), so its mutations start from real
   # files.
-  [ "$t" = scenario_toml ] && dirs+=("scenarios")
+  if [ "$t" = scenario_toml ]; then dirs+=("scenarios"); fi
   printf '\n-- %s, %s s\n' "$t" "$secs"
   log=$(mktemp)
   status=0
@@ -40,5 +42,7 @@ for t in $(cargo +nightly fuzz list); do
   else
     cargo +nightly fuzz cmin --release "$t" "fuzz/corpus/$t" >/dev/null 2>&1 || true
   fi
-  echo "corpus: $(find "fuzz/corpus/$t" -type f | wc -l) inputs, $(du -sh "fuzz/corpus/$t" | cut -f1)"
+  if [ -d "fuzz/corpus/$t" ]; then
+    echo "corpus: $(find "fuzz/corpus/$t" -type f | wc -l) inputs, $(du -sh "fuzz/corpus/$t" | cut -f1)"
+  fi
 done

@@ -1,4 +1,4 @@
-//! The paper's claims for N robots (SPEC §7), checked on the simulator with numbers and named
+//! The paper's claims for N robots (docs/formations.md), checked on the simulator with numbers and named
 //! tolerances: every edge of a tree obeys eq. (9), the whole tree moves as one rigid body
 //! (Theorem 2 on every edge) or marches (Corollary 4 on every edge), and the two-robot pair
 //! through the N-robot code is today's experiments bit for bit.

@@ -1,4 +1,4 @@
-"""The paper's steady-state claims (SPEC §1), checked from Python on the run's arrays."""
+"""The paper's steady-state claims (the paper), checked from Python on the run's arrays."""
 
 from __future__ import annotations
 
