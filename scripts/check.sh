@@ -2,7 +2,8 @@
 # The one test command: installs what a fresh machine lacks, then runs every check.
 # Format, lints with -D warnings, all Rust tests (release) with the firmware run on an
 # emulated Cortex-M3 (QEMU), the no_std crates built for thumbv7m-none-eabi, then the Python
-# package built and installed into .venv and its pytest suite (against ROBOTIS's SDK too).
+# package built and installed into .venv, its type stubs checked against it (mypy's stubtest)
+# and its pytest suite (against ROBOTIS's SDK too, and every command and snippet of the docs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # What the checkout looks like before: the checks must leave it as they found it.
@@ -44,6 +45,9 @@ step "python: .venv with the package and its test dependencies (pyproject.toml)"
 [ -x .venv/bin/python ] || python3 -m venv .venv
 .venv/bin/python -m pip install -q --upgrade pip
 .venv/bin/python -m pip install -q ".[test,dask]"
+
+step "mypy stubtest: the type stubs match the native module and leader_follower.dynamixel"
+.venv/bin/python -m mypy.stubtest leader_follower._native leader_follower.dynamixel
 
 step "pytest"
 .venv/bin/python -m pytest -q python/tests

@@ -1,10 +1,36 @@
 """Type stubs of the native module (built from crates/lf-py); the docstrings mirror the Rust."""
 
 import os
-from typing import Any, Callable
+import types
+from typing import Any, Callable, final
 
 import numpy as np
 from numpy.typing import NDArray
+
+__all__ = [
+    "Scenario",
+    "Formation",
+    "simulate",
+    "simulate_logged",
+    "simulate_many",
+    "sweep",
+    "sweep_points",
+    "SWEEP_COUNT_COLUMNS",
+    "builtin_scenarios",
+    "relative",
+    "b_inverse",
+    "follower_law",
+    "leader_law",
+    "wheel_speeds",
+    "saturate",
+    "AX12W_NO_LOAD_SPEED",
+    "CSV_COLUMNS",
+    "dynamixel",
+    "__version__",
+]
+
+#: The servo packets (`leader_follower.dynamixel` re-exports them, typed).
+dynamixel: types.ModuleType
 
 __version__: str
 #: No-load speed of the Dynamixel AX-12W in wheel mode at 12 V, rad/s (470 rev/min).
@@ -12,6 +38,7 @@ AX12W_NO_LOAD_SPEED: float
 #: The CSV columns of docs/scenarios.md, in order.
 CSV_COLUMNS: list[str]
 
+@final
 class Scenario:
     """A validated scenario: the paper's experiments by name, or any TOML scenario file."""
 
@@ -45,6 +72,7 @@ class Scenario:
 _Gains = tuple[float, float, float] | dict[str, float]
 _Reference = dict[str, Any] | tuple[str, float] | tuple[str, float, float]
 
+@final
 class Formation:
     """Builders of formations (docs/formations.md) as `Scenario`s. Every follower starts at its place in
     the tree plus a fixed error pattern of up to `start_error` (metres, radians)."""
@@ -211,7 +239,7 @@ def wheel_speeds(
 def saturate(
     twist: NDArray[np.float64],
     *,
-    limit: float = ...,
+    limit: float = 49.21828490624009,
     geometry: tuple[float, float, float] = (0.10, 0.05, 0.0275),
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
     """Scales each twist (N, 3) so that no wheel exceeds `limit` (rad/s), keeping its direction.

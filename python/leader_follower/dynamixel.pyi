@@ -2,6 +2,22 @@
 
 from typing import Any, Sequence
 
+__all__ = [
+    "BROADCAST_ID",
+    "CW_ANGLE_LIMIT",
+    "MOVING_SPEED",
+    "PRESENT_SPEED",
+    "TORQUE_ENABLE",
+    "parse_status",
+    "ping",
+    "read",
+    "setup_packets",
+    "sync_write",
+    "wheel_packet",
+    "wheel_registers",
+    "write",
+]
+
 BROADCAST_ID: int
 MOVING_SPEED: int
 TORQUE_ENABLE: int
@@ -26,7 +42,7 @@ def wheel_registers(
     ids: Sequence[int] = (1, 2, 3, 4),
     mounts: Sequence[str] = ("mirrored", "direct", "mirrored", "direct"),
     scales: Sequence[float] = (1.0, 1.0, 1.0, 1.0),
-    no_load_speed: float = ...,
+    no_load_speed: float = 49.21828490624009,
 ) -> dict[str, list[Any]]:
     """Moving Speed registers, the speeds they command and the quantization error."""
 
@@ -36,7 +52,7 @@ def wheel_packet(
     ids: Sequence[int] = (1, 2, 3, 4),
     mounts: Sequence[str] = ("mirrored", "direct", "mirrored", "direct"),
     scales: Sequence[float] = (1.0, 1.0, 1.0, 1.0),
-    no_load_speed: float = ...,
+    no_load_speed: float = 49.21828490624009,
 ) -> bytes:
     """One robot's SYNC WRITE of Moving Speed (20 bytes)."""
 

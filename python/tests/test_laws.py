@@ -75,3 +75,29 @@ def test_saturation_keeps_direction():
 def test_bad_arrays_raise_value_error(call, message):
     with pytest.raises(ValueError, match=message):
         call()
+
+
+def test_the_defaults_help_shows_are_the_defaults():
+    """The defaults in each signature (what `help()` and the stubs show, written out for PyO3)
+    are the ones the call uses: passing them explicitly changes nothing."""
+    import inspect
+
+    def defaults(f):
+        return {k: p.default for k, p in inspect.signature(f).parameters.items() if p.default is not inspect.Parameter.empty}
+
+    speeds = [1.0, -2.0, 0.5, 3.0]
+    for f in (lf.dynamixel.wheel_packet, lf.dynamixel.wheel_registers):
+        assert f(speeds, **defaults(f)) == f(speeds)
+    assert lf.dynamixel.setup_packets(**defaults(lf.dynamixel.setup_packets)) == lf.dynamixel.setup_packets()
+    twist = np.array([[0.3, -0.2, 5.0], [40.0, 0.0, 0.0]])
+    for f in (lf.wheel_speeds, lf.saturate):
+        got, want = f(twist, **defaults(f)), f(twist)
+        for a, b in zip(got if isinstance(got, tuple) else (got,), want if isinstance(want, tuple) else (want,)):
+            assert np.array_equal(a, b)
+    pose, target, velocity = np.zeros((1, 3)), np.array([[0.1, 0.2, 0.3]]), np.array([[0.1, 0.0, 0.05]])
+    assert np.array_equal(lf.leader_law(pose, target, velocity, **defaults(lf.leader_law)), lf.leader_law(pose, target, velocity))
+    for build, args in ((lf.Formation.chain, (4,)), (lf.Formation.wedge, (5,)), (lf.Formation.lattice, (2, 3))):
+        assert build(*args, **defaults(build)).to_toml() == build(*args).to_toml()
+    edges = [("a", "leader", ("marching", 0.3), (0.25, 0.07, 0.07))]
+    assert lf.Formation.from_edges(edges, **defaults(lf.Formation.from_edges)).to_toml() == lf.Formation.from_edges(edges).to_toml()
+    assert defaults(lf.saturate)["limit"] == lf.AX12W_NO_LOAD_SPEED

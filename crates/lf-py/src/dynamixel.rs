@@ -88,7 +88,7 @@ fn servos(
 /// `registers`, `commanded` (rad/s each register stands for) and `quantization_error`
 /// (wanted − commanded, rad/s). The left wheels are mounted mirrored by default.
 #[pyfunction]
-#[pyo3(signature = (wheel_speeds, *, ids = [1, 2, 3, 4], mounts = [String::from("mirrored"), String::from("direct"), String::from("mirrored"), String::from("direct")], scales = [1.0; 4], no_load_speed = lf_core::AX12W_NO_LOAD_SPEED))]
+#[pyo3(signature = (wheel_speeds, *, ids = [1, 2, 3, 4], mounts = [String::from("mirrored"), String::from("direct"), String::from("mirrored"), String::from("direct")], scales = [1.0; 4], no_load_speed = lf_core::AX12W_NO_LOAD_SPEED), text_signature = "(wheel_speeds, *, ids=(1, 2, 3, 4), mounts=('mirrored', 'direct', 'mirrored', 'direct'), scales=(1.0, 1.0, 1.0, 1.0), no_load_speed=49.21828490624009)")]
 fn wheel_registers<'py>(
     py: Python<'py>,
     wheel_speeds: [f64; 4],
@@ -110,7 +110,7 @@ fn wheel_registers<'py>(
 /// One robot's SYNC WRITE of Moving Speed (20 bytes) for four wheel speeds (rad/s); the
 /// keyword arguments as in `wheel_registers`.
 #[pyfunction]
-#[pyo3(signature = (wheel_speeds, *, ids = [1, 2, 3, 4], mounts = [String::from("mirrored"), String::from("direct"), String::from("mirrored"), String::from("direct")], scales = [1.0; 4], no_load_speed = lf_core::AX12W_NO_LOAD_SPEED))]
+#[pyo3(signature = (wheel_speeds, *, ids = [1, 2, 3, 4], mounts = [String::from("mirrored"), String::from("direct"), String::from("mirrored"), String::from("direct")], scales = [1.0; 4], no_load_speed = lf_core::AX12W_NO_LOAD_SPEED), text_signature = "(wheel_speeds, *, ids=(1, 2, 3, 4), mounts=('mirrored', 'direct', 'mirrored', 'direct'), scales=(1.0, 1.0, 1.0, 1.0), no_load_speed=49.21828490624009)")]
 fn wheel_packet<'py>(
     py: Python<'py>,
     wheel_speeds: [f64; 4],
@@ -126,7 +126,7 @@ fn wheel_packet<'py>(
 /// The setup packets of the four servos `ids`: wheel mode (both angle limits 0), then torque
 /// on; a list of two byte strings.
 #[pyfunction]
-#[pyo3(signature = (ids = [1, 2, 3, 4]))]
+#[pyo3(signature = (ids = [1, 2, 3, 4]), text_signature = "(ids=(1, 2, 3, 4))")]
 fn setup_packets(py: Python<'_>, ids: [u8; 4]) -> PyResult<Vec<Bound<'_, PyBytes>>> {
     let s = WheelServos::new(ids, [Mount::Direct; 4], [1.0; 4], 1.0).map_err(value_error)?;
     let mut buf = [0u8; 64];

@@ -131,7 +131,7 @@ impl PyFormation {
     /// `trajectory` is a `[leader.trajectory]` dict (default: the paper's circle), the leader
     /// starts where it starts unless `leader_pose` is given.
     #[staticmethod]
-    #[pyo3(signature = (n, spacing = 0.3, mode = "marching", *, gains = None, trajectory = None, leader_pose = None, start_error = (0.03, 0.1), period = 0.117, duration = 60.0, noise = None, name = None))]
+    #[pyo3(signature = (n, spacing = 0.3, mode = "marching", *, gains = None, trajectory = None, leader_pose = None, start_error = (0.03, 0.1), period = 0.117, duration = 60.0, noise = None, name = None), text_signature = "(n, spacing=0.3, mode='marching', *, gains=None, trajectory=None, leader_pose=None, start_error=(0.03, 0.1), period=0.117, duration=60.0, noise=None, name=None)")]
     #[allow(clippy::too_many_arguments)]
     fn chain(
         n: usize,
@@ -182,7 +182,7 @@ impl PyFormation {
     /// its wing (the first the leader) with Theorem 2 at `spacing` m and `alpha* = ±angle`
     /// (left +). Default gains the paper's experiment 1; other arguments as in `chain`.
     #[staticmethod]
-    #[pyo3(signature = (n, spacing = 0.4, angle = 0.6, *, gains = None, trajectory = None, leader_pose = None, start_error = (0.03, 0.1), period = 0.117, duration = 60.0, noise = None, name = None))]
+    #[pyo3(signature = (n, spacing = 0.4, angle = 0.6, *, gains = None, trajectory = None, leader_pose = None, start_error = (0.03, 0.1), period = 0.117, duration = 60.0, noise = None, name = None), text_signature = "(n, spacing=0.4, angle=0.6, *, gains=None, trajectory=None, leader_pose=None, start_error=(0.03, 0.1), period=0.117, duration=60.0, noise=None, name=None)")]
     #[allow(clippy::too_many_arguments)]
     fn wedge(
         n: usize,
@@ -217,7 +217,7 @@ impl PyFormation {
     /// (`alpha* = 0`). Default gains `(0.5, 0.15, 0.15)`; default trajectory a straight line
     /// at 0.1 m/s from the origin, so the grid only translates; others as in `chain`.
     #[staticmethod]
-    #[pyo3(signature = (rows, cols, spacing = 0.4, *, gains = None, trajectory = None, leader_pose = None, start_error = (0.03, 0.1), period = 0.117, duration = 60.0, noise = None, name = None))]
+    #[pyo3(signature = (rows, cols, spacing = 0.4, *, gains = None, trajectory = None, leader_pose = None, start_error = (0.03, 0.1), period = 0.117, duration = 60.0, noise = None, name = None), text_signature = "(rows, cols, spacing=0.4, *, gains=None, trajectory=None, leader_pose=None, start_error=(0.03, 0.1), period=0.117, duration=60.0, noise=None, name=None)")]
     #[allow(clippy::too_many_arguments)]
     fn lattice(
         py: Python<'_>,
@@ -271,7 +271,7 @@ impl PyFormation {
     /// `(k_d, k_alpha, k_theta)` or a dict; parents may come after their children. Bad trees
     /// raise ValueError with the field (unknown parent, cycle, duplicate name, …).
     #[staticmethod]
-    #[pyo3(signature = (edges, *, trajectory = None, leader_pose = None, start_error = (0.03, 0.1), period = 0.117, duration = 60.0, noise = None, name = "formation"))]
+    #[pyo3(signature = (edges, *, trajectory = None, leader_pose = None, start_error = (0.03, 0.1), period = 0.117, duration = 60.0, noise = None, name = "formation"), text_signature = "(edges, *, trajectory=None, leader_pose=None, start_error=(0.03, 0.1), period=0.117, duration=60.0, noise=None, name='formation')")]
     #[allow(clippy::too_many_arguments)]
     fn from_edges(
         edges: Vec<(String, String, Bound<'_, PyAny>, Bound<'_, PyAny>)>,

@@ -196,7 +196,7 @@ pub fn follower_law<'py>(
 /// The leader's tracking law, row by row: its pose, the target pose and the target's world
 /// velocity `[vx, vy, omega]` (N, 3) each, gains `(k_x, k_y, k_theta)`. Returns u_L (N, 3).
 #[pyfunction]
-#[pyo3(signature = (pose, target_pose, target_velocity, *, gains = (0.1, 0.1, 0.02)))]
+#[pyo3(signature = (pose, target_pose, target_velocity, *, gains = (0.1, 0.1, 0.02)), text_signature = "(pose, target_pose, target_velocity, *, gains=(0.1, 0.1, 0.02))")]
 pub fn leader_law<'py>(
     py: Python<'py>,
     pose: &Bound<'py, PyAny>,
@@ -236,7 +236,7 @@ fn base(geometry: (f64, f64, f64)) -> PyResult<Mecanum<f64>> {
 
 /// Wheel speeds (N, 4), rad/s, of body twists (N, 3), eq. (14); `geometry = (L, l, r)` in m.
 #[pyfunction]
-#[pyo3(signature = (twist, *, geometry = (0.10, 0.05, 0.0275)))]
+#[pyo3(signature = (twist, *, geometry = (0.10, 0.05, 0.0275)), text_signature = "(twist, *, geometry=(0.1, 0.05, 0.0275))")]
 pub fn wheel_speeds<'py>(
     py: Python<'py>,
     twist: &Bound<'py, PyAny>,
@@ -256,7 +256,7 @@ pub fn wheel_speeds<'py>(
 /// Scales each twist (N, 3) so that no wheel exceeds `limit` (rad/s), keeping its direction.
 /// Returns `(twists (N, 3), wheel speeds (N, 4), acted (N,) bool)`.
 #[pyfunction]
-#[pyo3(signature = (twist, *, limit = lf_core::AX12W_NO_LOAD_SPEED, geometry = (0.10, 0.05, 0.0275)))]
+#[pyo3(signature = (twist, *, limit = lf_core::AX12W_NO_LOAD_SPEED, geometry = (0.10, 0.05, 0.0275)), text_signature = "(twist, *, limit=49.21828490624009, geometry=(0.1, 0.05, 0.0275))")]
 #[allow(clippy::type_complexity)]
 pub fn saturate<'py>(
     py: Python<'py>,
