@@ -57,7 +57,9 @@ def gains(out: Path) -> None:
                 label = "never" if np.isnan(v) else f"{v:.1f}"
                 if ax is ax1 and settled[i, j] < 1:
                     label += f"\n{settled[i, j]:.0%} settle"
-                ax.text(j, i, label, ha="center", va="center", fontsize=7, color="k" if np.isnan(v) else "w")
+                # Dark text on the bright end of the colour map (and on grey), light on the dark.
+                dark = np.isnan(v) or im.norm(v) > 0.6
+                ax.text(j, i, label, ha="center", va="center", fontsize=7, color="k" if dark else "w")
     fig.suptitle(f"experiment 1, noise on, 120 s: {len(df):,} runs ({len(K_D)} × {len(K_ALPHA)} gains × {len(SEEDS)} seeds) in {secs:.2f} s")
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)

@@ -61,9 +61,11 @@ def paper_figure(run: "Run", *, instants: int = 4) -> "Figure":
             _robot(ax_a, L[k], run.footprint, LEADER)
             _robot(ax_a, F[k], run.footprint, FOLLOWER)
             ax_a.plot(*run.follower_desired[k, :2], marker="x", color="k", markersize=7, label="desired follower" if i == 0 else None)
-            ax_a.annotate(f"t={t[k]:.0f} s", L[k, :2], textcoords="offset points", xytext=(6, 6), fontsize=8)
     ax_a.set(xlabel="x [m]", ylabel="y [m]", title="(a) Trajectories in the plane", aspect="equal")
     ax_a.legend(loc="upper right", fontsize=7, framealpha=0.85)
+    if len(t):
+        ks = [0, *later][:instants]
+        _label_instants(ax_a, [tuple(L[k, :2]) for k in ks], [f"t={t[k]:.0f} s" for k in ks])
 
     for i, (name, unit) in enumerate((("x", "m"), ("y", "m"), ("θ", "rad"))):
         style = ("-", "--", ":")[i]
@@ -106,13 +108,50 @@ def closest_approach(poses: np.ndarray, max_pairs: int = 50_000_000) -> tuple[np
     return ks, d.reshape(len(ks), -1).min(axis=1)
 
 
-def formation_figure(run, *, instants: int = 4, label_max: int = 12) -> "Figure":
+def _label_instants(ax, points: list[tuple[float, float]], texts: list[str]) -> None:
+    """Time labels beside ``points`` that do not overlap: each is placed above and right of its
+    point, and moved up a line while it would touch a label placed before it (display space,
+    so after the axes' limits are final)."""
+    ax.figure.draw_without_rendering()
+    placed: list[tuple[float, float]] = []
+    for (x, y), text in zip(points, texts):
+        px, py = ax.transData.transform((x, y))
+        dy = 6.0
+        while any(abs(px - qx) < 48 and abs(py + dy - qy) < 11 for qx, qy in placed):
+            dy += 11.0
+        placed.append((px, py + dy))
+        ax.annotate(text, (x, y), textcoords="offset pixels", xytext=(6, dy), fontsize=8,
+                    bbox={"boxstyle": "round,pad=0.15", "facecolor": "white", "edgecolor": "none", "alpha": 0.7})
+
+
+def _rolling_rms(v: np.ndarray, window: int) -> np.ndarray:
+    """The RMS of ``v`` over a centred window of ``window`` samples (shorter at the ends)."""
+    if window <= 1 or len(v) == 0:
+        return np.abs(v)
+    sq = np.concatenate([[0.0], np.cumsum(np.nan_to_num(v) ** 2)])
+    half = window // 2
+    lo = np.clip(np.arange(len(v)) - half, 0, len(v))
+    hi = np.clip(np.arange(len(v)) + half + 1, 0, len(v))
+    return np.sqrt((sq[hi] - sq[lo]) / (hi - lo))
+
+
+#: Beyond this many edges the error panels show a band over all of them and name the worst few.
+NAMED_EDGES = 10
+
+#: How many of the worst edges a band names.
+WORST_NAMED = 4
+
+
+def formation_figure(run, *, instants: int = 4, rms_secs: float = 2.0) -> "Figure":
     """A formation run of N robots in four panels: (a) every robot's trajectory in the plane,
     with the tree (a line from each follower to its parent) and the robots' footprints drawn
     at ``instants`` times; (b) each follower's |e_d| and (c) its angular error
-    sqrt(e_α² + e_θ²) against time, log scale; (d) the closest approach of any two robots per
-    sample, its minimum marked. Robots are coloured by their depth in the tree (leader red);
-    legends name at most ``label_max`` robots. Works for a two-robot ``Run`` too."""
+    sqrt(e_α² + e_θ²) against time, log scale, as an RMS over ``rms_secs`` with the raw
+    trace faint behind; (d) the closest approach of any two robots per sample, its minimum
+    marked. Up to ten edges each robot and edge has its own colour (leader red); beyond, the
+    error panels show the band of all edges (min to max of the RMS) and name the four worst
+    (largest RMS over the last quarter), and the plane draws the others grey. Works for a
+    two-robot ``Run`` too."""
     from matplotlib import colormaps
     from matplotlib.figure import Figure
 
@@ -120,46 +159,68 @@ def formation_figure(run, *, instants: int = 4, label_max: int = 12) -> "Figure"
     poses, t, n = run.poses, run.t, len(run.names)
     errors = run.errors if run.errors.ndim == 3 else run.errors[:, None, :]
     index = {name: i for i, name in enumerate(names)}
-    depth = [0] * n
-    for i in range(1, n):
-        depth[i] = depth[index[follows[i]]] + 1
-    cmap = colormaps["viridis"]
-    deepest = max(max(depth), 1)
-    color = [LEADER if i == 0 else cmap(0.1 + 0.8 * (depth[i] - 1) / max(deepest - 1, 1)) for i in range(n)]
-    labelled = set(range(min(n, label_max)))
+    period = float(t[1] - t[0]) if len(t) > 1 else 1.0
+    window = max(1, int(round(rms_secs / period)))
+    dist = np.abs(errors[:, :, 0])
+    ang = np.hypot(errors[:, :, 1], errors[:, :, 2])
+    dist_rms = np.stack([_rolling_rms(dist[:, j], window) for j in range(n - 1)], axis=1) if n > 1 else dist
+    ang_rms = np.stack([_rolling_rms(ang[:, j], window) for j in range(n - 1)], axis=1) if n > 1 else ang
+    banded = n - 1 > NAMED_EDGES
+    if banded:
+        tail = slice(3 * len(t) // 4, None)
+        score = np.nanmean(dist_rms[tail], axis=0) / max(np.nanmax(dist_rms[tail]), 1e-12) + np.nanmean(ang_rms[tail], axis=0) / max(np.nanmax(ang_rms[tail]), 1e-12)
+        named = [int(j) + 1 for j in np.argsort(-score)[:WORST_NAMED]]
+    else:
+        named = list(range(1, n))
+    # Qualitative colours, red kept for the leader: tab10 without its red, then tab20's.
+    palette = [c for k, c in enumerate(colormaps["tab10"].colors) if k != 3] + list(colormaps["tab20"].colors[1::2])
+    color = {0: LEADER, **{i: palette[k % len(palette)] for k, i in enumerate(named)}}
+    grey = "0.75"
 
     fig = Figure(figsize=(12, 9), layout="constrained")
     (ax_a, ax_b), (ax_c, ax_d) = fig.subplots(2, 2)
     ax_a.plot(run.leader_target[:, 0], run.leader_target[:, 1], color="0.6", linestyle=":", linewidth=1, label="leader reference")
-    for i in range(n):
-        ax_a.plot(poses[:, i, 0], poses[:, i, 1], color=color[i], linewidth=0.9 if i else 1.4, label=names[i] if i in labelled else None)
+    order = [i for i in range(1, n) if i not in color] + [i for i in range(1, n) if i in color] + [0]
+    for i in order:
+        c = color.get(i, grey)
+        ax_a.plot(poses[:, i, 0], poses[:, i, 1], color=c, linewidth=1.4 if i == 0 else 0.9, label=names[i] if i in color else None)
+    if banded:
+        ax_a.plot([], [], color=grey, linewidth=0.9, label=f"the other {n - 1 - len(named)} robots")
     if len(t):
         # The start, then instants over the second half at fractions that a periodic path of
         # a whole number of laps does not bring back to one place.
         later = (np.linspace(0.55, 0.95, max(instants - 1, 1)) * (len(t) - 1)).round().astype(int)
-        for k in [0, *later][:instants]:
+        ks = [0, *later][:instants]
+        for k in ks:
             for i in range(1, n):
                 p = index[follows[i]]
                 ax_a.plot(poses[k, [p, i], 0], poses[k, [p, i], 1], color="0.25", linewidth=0.7)
             for i in range(n):
-                _robot(ax_a, poses[k, i], run.footprint, color[i])
-            ax_a.annotate(f"t={t[k]:.0f} s", poses[k, 0, :2], textcoords="offset points", xytext=(6, 6), fontsize=8)
+                _robot(ax_a, poses[k, i], run.footprint, color.get(i, grey))
     ax_a.set(xlabel="x [m]", ylabel="y [m]", title=f"(a) {n} robots in the plane, the tree at {instants} instants", aspect="equal")
-    ax_a.legend(loc="best", fontsize=7, framealpha=0.85, ncol=2 if n > 6 else 1)
+    handles, labels = ax_a.get_legend_handles_labels()
+    first = [labels.index(x) for x in ("leader reference", names[0]) if x in labels]
+    keep = first + [k for k in range(len(labels)) if k not in first]
+    ax_a.legend([handles[k] for k in keep], [labels[k] for k in keep], loc="best", fontsize=7, framealpha=0.85, ncol=2 if len(color) > 6 else 1)
+    if len(t):
+        _label_instants(ax_a, [tuple(poses[k, 0, :2]) for k in ks], [f"t={t[k]:.0f} s" for k in ks])
 
     def positive(v: np.ndarray) -> np.ndarray:
         # A measured error of (nearly) 0 on the 5 mm grid has no useful logarithm: a gap.
         return np.where(v > 1e-9, v, np.nan)
 
-    for j in range(n - 1):
-        i = j + 1
-        lab = f"{names[i]} → {follows[i]}" if i in labelled else None
-        ax_b.semilogy(t, positive(np.abs(errors[:, j, 0])), color=color[i], linewidth=0.9, label=lab)
-        ax_c.semilogy(t, positive(np.hypot(errors[:, j, 1], errors[:, j, 2])), color=color[i], linewidth=0.9, label=lab)
-    ax_b.set(xlabel="t [s]", ylabel="|e_d| [m]", title="(b) Distance error of each edge")
-    ax_c.set(xlabel="t [s]", ylabel="√(e_α² + e_θ²) [rad]", title="(c) Angular error of each edge")
-    for ax in (ax_b, ax_c):
-        ax.legend(loc="upper right", fontsize=7, ncol=2 if n > 6 else 1)
+    for ax, raw, rms in ((ax_b, dist, dist_rms), (ax_c, ang, ang_rms)):
+        if banded:
+            ax.fill_between(t, positive(np.nanmin(rms, axis=1)), positive(np.nanmax(rms, axis=1)), color=grey, alpha=0.6, linewidth=0, label=f"all {n - 1} edges (min to max)")
+        for i in named:
+            j = i - 1
+            ax.semilogy(t, positive(raw[:, j]), color=color[i], linewidth=0.5, alpha=0.2)
+            ax.semilogy(t, positive(rms[:, j]), color=color[i], linewidth=1.3, label=f"{names[i]} → {follows[i]}")
+        ax.set_yscale("log")
+        ax.legend(loc="upper right", fontsize=7, ncol=2 if len(named) > 6 else 1)
+    which = f"the {len(named)} worst of {n - 1} edges" if banded else "each edge"
+    ax_b.set(xlabel="t [s]", ylabel=f"|e_d| [m], {rms_secs:g} s RMS (raw faint)", title=f"(b) Distance error, {which}")
+    ax_c.set(xlabel="t [s]", ylabel=f"√(e_α² + e_θ²) [rad], {rms_secs:g} s RMS", title=f"(c) Angular error, {which}")
 
     ks, closest = closest_approach(poses)
     ax_d.plot(t[ks], closest, color="k", linewidth=1.0, label="closest two robots")

@@ -58,13 +58,22 @@ def test_formation_figure_draws_every_robot_and_edge(tmp_path):
     short = [line for line in ax_a.get_lines() if len(line.get_xdata()) == 2]
     edges = [line for line in short if line.get_color() == "0.25"]
     assert len(edges) == 4 * 4 and len(short) == 4 * 4 + 4 * 5  # and a heading tick per body
-    # (b) holds |e_d| of each edge, exactly where it is not a gap.
+    # (b) holds each edge's raw |e_d| (faint, exactly where it is not a gap) and its 2 s
+    # rolling RMS, each edge in a colour of its own.
     lines = [line for line in ax_b.get_lines() if len(line.get_xdata()) == len(run)]
-    assert len(lines) == 4
-    y = np.asarray(lines[1].get_ydata(), dtype=float)
+    assert len(lines) == 2 * 4
+    raw, rms = lines[2], lines[3]  # the second edge
+    y = np.asarray(raw.get_ydata(), dtype=float)
     shown = ~np.isnan(y)
     assert shown.sum() > len(run) // 2
     assert (y[shown] == np.abs(run.errors[shown, 1, 0])).all()
+    window = round(2.0 / 0.117)
+    e = np.abs(run.errors[:, 1, 0])
+    k = 100
+    lo, hi = max(0, k - window // 2), min(len(e), k + window // 2 + 1)
+    assert np.isclose(np.asarray(rms.get_ydata(), dtype=float)[k], np.sqrt(np.mean(e[lo:hi] ** 2)), rtol=1e-12)
+    colours = {tuple(np.round(matplotlib.colors.to_rgba(line.get_color()), 6)) for line in lines}
+    assert len(colours) == 4
     # (d): the closest approach, its minimum that of the summary (true poses both).
     ks, closest = lf.plot.closest_approach(run.poses)
     assert np.isclose(closest.min(), run.summary["closest_approach"]["distance_m"], rtol=0, atol=1e-12)
@@ -78,3 +87,17 @@ def test_module_cli_picks_the_formation_figure(tmp_path):
     done = subprocess.run([sys.executable, "-m", "leader_follower", "plot", "chain10", "--duration", "10", "-o", str(out)], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert out.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_beyond_ten_edges_a_band_and_the_worst_four_named():
+    run = lf.simulate(lf.Formation.lattice(4, 4, 0.4, duration=10.0))
+    fig = lf.plot.formation_figure(run)
+    ax_a, ax_b, ax_c, ax_d = fig.get_axes()
+    for ax in (ax_b, ax_c):
+        labels = ax.get_legend_handles_labels()[1]
+        assert labels[0] == "all 15 edges (min to max)" and len(labels) == 1 + lf.plot.WORST_NAMED
+        assert len(ax.collections) == 1  # the band
+    # The plane: every robot drawn, the others grey and said so in the legend.
+    labels = [text.get_text() for text in ax_a.get_legend().get_texts()]
+    assert labels[:2] == ["leader reference", "leader"] and labels[-1] == "the other 11 robots"
+    assert len(labels) == 2 + lf.plot.WORST_NAMED + 1
