@@ -184,6 +184,59 @@ fn scenarios(
     Ok(scenarios)
 }
 
+/// One chunk of the sweep's CSV: a row per run, `point`, the parameters, `seed`, the metric
+/// columns, `stop`.
+struct Table<'a> {
+    grid: &'a [(String, Vec<String>)],
+    points: &'a [Vec<usize>],
+    runs: &'a [(usize, u64)],
+    summaries: &'a [&'a Summary],
+    pair: bool,
+}
+
+impl Table<'_> {
+    /// Writes the rows, after the header if `header`.
+    fn write(&self, out: &mut dyn Write, header: bool) -> std::io::Result<()> {
+        let columns = metric_columns(self.summaries, self.pair);
+        if header {
+            let mut head = vec!["point".to_string()];
+            head.extend(self.grid.iter().map(|(f, _)| csv_field(f)));
+            head.push("seed".into());
+            head.extend(columns.iter().map(|(n, _)| (*n).to_string()));
+            head.push("stop".into());
+            writeln!(out, "{}", head.join(","))?;
+        }
+        for (row, (&(p, seed), summary)) in self.runs.iter().zip(self.summaries).enumerate() {
+            let mut fields = vec![p.to_string()];
+            if let Some(point) = self.points.get(p) {
+                fields.extend(
+                    self.grid
+                        .iter()
+                        .zip(point)
+                        .map(|((_, vals), &i)| csv_field(&vals[i])),
+                );
+            }
+            fields.push(seed.to_string());
+            for (_, values) in &columns {
+                let v = values[row];
+                fields.push(if v.is_nan() {
+                    String::new()
+                } else {
+                    format!("{v:?}")
+                });
+            }
+            let stop = summary
+                .stop
+                .as_ref()
+                .map(|s| s.to_string())
+                .unwrap_or_default();
+            fields.push(csv_field(&stop));
+            writeln!(out, "{}", fields.join(","))?;
+        }
+        Ok(())
+    }
+}
+
 /// `lf sweep`.
 pub fn sweep(args: &SweepArgs) -> Result<u8, Failure> {
     let options = RunOptions {
@@ -218,40 +271,15 @@ pub fn sweep(args: &SweepArgs) -> Result<u8, Failure> {
         }
         let kept = run_chunk(&scenarios, &chunk, &[]);
         let summaries: Vec<&Summary> = kept.iter().flatten().map(|k| &k.summary).collect();
-        let columns = metric_columns(&summaries, pair);
-        if !header_done {
-            let mut head = vec!["point".to_string()];
-            head.extend(grid.iter().map(|(f, _)| csv_field(f)));
-            head.push("seed".into());
-            head.extend(columns.iter().map(|(n, _)| (*n).to_string()));
-            head.push("stop".into());
-            writeln!(out, "{}", head.join(",")).map_err(write_failed)?;
-            header_done = true;
-        }
-        for (row, &(p, seed)) in chunk.iter().enumerate() {
-            let mut fields = vec![p.to_string()];
-            fields.extend(
-                grid.iter()
-                    .zip(&points[p])
-                    .map(|((_, vals), &i)| csv_field(&vals[i])),
-            );
-            fields.push(seed.to_string());
-            for (_, values) in &columns {
-                let v = values[row];
-                fields.push(if v.is_nan() {
-                    String::new()
-                } else {
-                    format!("{v:?}")
-                });
-            }
-            let stop = summaries[row]
-                .stop
-                .as_ref()
-                .map(|s| s.to_string())
-                .unwrap_or_default();
-            fields.push(csv_field(&stop));
-            writeln!(out, "{}", fields.join(",")).map_err(write_failed)?;
-        }
+        let table = Table {
+            grid: &grid,
+            points: &points,
+            runs: &chunk,
+            summaries: &summaries,
+            pair,
+        };
+        table.write(&mut out, !header_done).map_err(write_failed)?;
+        header_done = true;
         bar.inc(chunk.len() as u64);
     }
     bar.finish_and_clear();

@@ -4,6 +4,7 @@
 
 use super::file::{FOLLOWER_NAME, FollowerEntry, LEADER_NAME, MAX_ROBOTS, ScenarioFile};
 use crate::error::{SimError, check};
+use std::collections::{HashMap, HashSet};
 
 impl ScenarioFile {
     /// The followers as `[[followers]]` entries with the field paths their errors name:
@@ -93,12 +94,12 @@ fn plain_name(name: &str) -> bool {
             .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
 }
 
-/// The followers' file indices in robot index order (docs/formations.md): repeatedly the first follower
-/// in file order whose parent already has an index. Refuses bad, reserved and duplicate
-/// names, unknown parents, self-loops, cycles (named) and more than [`MAX_ROBOTS`].
+/// The followers' file indices in robot index order (docs/formations.md): repeatedly the
+/// first follower in file order whose parent already has an index. Refuses bad, reserved and
+/// duplicate names, unknown parents, self-loops, cycles (named) and more than [`MAX_ROBOTS`].
 pub(crate) fn robot_order(entries: &[(FieldPaths, FollowerEntry)]) -> Result<Vec<usize>, SimError> {
     use std::cmp::Reverse;
-    use std::collections::{BinaryHeap, HashMap};
+    use std::collections::BinaryHeap;
     if entries.len() + 1 > MAX_ROBOTS {
         return Err(SimError::field(
             "followers",
@@ -108,6 +109,28 @@ pub(crate) fn robot_order(entries: &[(FieldPaths, FollowerEntry)]) -> Result<Vec
             ),
         ));
     }
+    let by_name = names(entries)?;
+    let children = children(entries, &by_name)?;
+    // A heap of the followers whose parent is placed: the first in file order goes next.
+    let mut ready: BinaryHeap<Reverse<usize>> = children
+        .get(&None)
+        .map(|c| c.iter().map(|&i| Reverse(i)).collect())
+        .unwrap_or_default();
+    let mut order = Vec::with_capacity(entries.len());
+    while let Some(Reverse(i)) = ready.pop() {
+        order.push(i);
+        if let Some(c) = children.get(&Some(i)) {
+            ready.extend(c.iter().map(|&j| Reverse(j)));
+        }
+    }
+    if order.len() < entries.len() {
+        return Err(cycle(entries, &by_name, &order));
+    }
+    Ok(order)
+}
+
+/// Each follower's file index by name; refuses bad, reserved and duplicate names.
+fn names(entries: &[(FieldPaths, FollowerEntry)]) -> Result<HashMap<&str, usize>, SimError> {
     let mut by_name: HashMap<&str, usize> = HashMap::with_capacity(entries.len());
     for (i, (paths, e)) in entries.iter().enumerate() {
         check(
@@ -130,7 +153,15 @@ pub(crate) fn robot_order(entries: &[(FieldPaths, FollowerEntry)]) -> Result<Vec
             ));
         }
     }
-    // Children of each parent in file order: the leader's under `None`.
+    Ok(by_name)
+}
+
+/// The children of each parent in file order, the leader's under `None`; refuses self-loops
+/// and unknown parents.
+fn children(
+    entries: &[(FieldPaths, FollowerEntry)],
+    by_name: &HashMap<&str, usize>,
+) -> Result<HashMap<Option<usize>, Vec<usize>>, SimError> {
     let mut children: HashMap<Option<usize>, Vec<usize>> = HashMap::new();
     for (i, (paths, e)) in entries.iter().enumerate() {
         check(
@@ -156,60 +187,49 @@ pub(crate) fn robot_order(entries: &[(FieldPaths, FollowerEntry)]) -> Result<Vec
         };
         children.entry(parent).or_default().push(i);
     }
-    let mut ready: BinaryHeap<Reverse<usize>> = children
-        .get(&None)
-        .map(|c| c.iter().map(|&i| Reverse(i)).collect())
-        .unwrap_or_default();
-    let mut order = Vec::with_capacity(entries.len());
-    while let Some(Reverse(i)) = ready.pop() {
-        order.push(i);
-        if let Some(c) = children.get(&Some(i)) {
-            ready.extend(c.iter().map(|&j| Reverse(j)));
+    Ok(children)
+}
+
+/// The error for followers that never reach the leader: from the first of them, walk up the
+/// parents until a name repeats, and name that cycle at the `follows` of its first member in
+/// file order.
+fn cycle(
+    entries: &[(FieldPaths, FollowerEntry)],
+    by_name: &HashMap<&str, usize>,
+    placed: &[usize],
+) -> SimError {
+    let placed: HashSet<usize> = placed.iter().copied().collect();
+    let start = (0..entries.len())
+        .find(|i| !placed.contains(i))
+        .unwrap_or(0);
+    let mut seen = vec![start];
+    let mut at = start;
+    loop {
+        let next = entries
+            .get(at)
+            .and_then(|(_, e)| by_name.get(e.follows.as_str()))
+            .copied()
+            .unwrap_or(start);
+        if let Some(pos) = seen.iter().position(|&s| s == next) {
+            let members = seen.get(pos..).unwrap_or_default();
+            let cycle: Vec<&str> = members
+                .iter()
+                .chain(std::iter::once(&next))
+                .filter_map(|&j| entries.get(j).map(|(_, e)| e.name.as_str()))
+                .collect();
+            let first = members.iter().min().copied().unwrap_or(start);
+            let path = entries
+                .get(first)
+                .map_or_else(|| "followers".to_string(), |(p, _)| p.follows.clone());
+            return SimError::field(
+                &path,
+                format!(
+                    "a cycle: {} (each follows the next; none leads to '{LEADER_NAME}')",
+                    cycle.join(" -> ")
+                ),
+            );
         }
+        seen.push(next);
+        at = next;
     }
-    if order.len() < entries.len() {
-        // What is left never reaches the leader: walk up from the first until a name repeats.
-        let placed: std::collections::HashSet<usize> = order.iter().copied().collect();
-        let start = (0..entries.len())
-            .find(|i| !placed.contains(i))
-            .unwrap_or(0);
-        let mut seen = vec![start];
-        let mut at = start;
-        loop {
-            let next = entries
-                .get(at)
-                .and_then(|(_, e)| by_name.get(e.follows.as_str()))
-                .copied()
-                .unwrap_or(start);
-            if let Some(pos) = seen.iter().position(|&s| s == next) {
-                let cycle: Vec<&str> = seen
-                    .get(pos..)
-                    .unwrap_or_default()
-                    .iter()
-                    .chain(std::iter::once(&next))
-                    .filter_map(|&j| entries.get(j).map(|(_, e)| e.name.as_str()))
-                    .collect();
-                let first = seen
-                    .get(pos..)
-                    .unwrap_or_default()
-                    .iter()
-                    .min()
-                    .copied()
-                    .unwrap_or(start);
-                let path = entries
-                    .get(first)
-                    .map_or_else(|| "followers".to_string(), |(p, _)| p.follows.clone());
-                return Err(SimError::field(
-                    &path,
-                    format!(
-                        "a cycle: {} (each follows the next; none leads to '{LEADER_NAME}')",
-                        cycle.join(" -> ")
-                    ),
-                ));
-            }
-            seen.push(next);
-            at = next;
-        }
-    }
-    Ok(order)
 }
