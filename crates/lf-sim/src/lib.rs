@@ -3,6 +3,7 @@
 //! its command-line front end.
 
 mod closest;
+pub mod control;
 mod csv;
 mod error;
 pub mod formations;
@@ -14,6 +15,7 @@ pub mod sweep;
 
 pub use crate::csv::{COLUMNS, CsvWriter, LONG_COLUMNS, LongCsvWriter, row, write_csv};
 pub use closest::Closest;
+pub use control::{Controller, STILL};
 pub use error::SimError;
 pub use metrics::{
     Approach, EdgeSummary, NOISE_RESERVOIR, NoiseSeen, SETTLING_TOLERANCE, Summarizer, Summary,

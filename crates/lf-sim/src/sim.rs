@@ -2,12 +2,10 @@
 //! is N = 2): measure every robot at `t_k`, the leader law, each follower's law in index order,
 //! hold every twist over `[t_k, t_{k+1})` and integrate eq. (1) exactly.
 
+use crate::control::Controller;
 use crate::noise::MotionCapture;
-use crate::scenario::{ParentTwistFile, Scenario};
-use lf_core::{
-    EdgeState, FormationTree, Leader, ParentTwist, Pose, Relative, Saturated, Trajectory, Twist,
-    WheelSpeeds,
-};
+use crate::scenario::Scenario;
+use lf_core::{EdgeState, Pose, Relative, Saturated, Twist, WheelSpeeds};
 
 /// One sample `k` of a two-robot run, by name: the paper's pair (docs/scenarios.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -193,19 +191,11 @@ impl Run {
     }
 }
 
-const STILL: Saturated<f64> = Saturated {
-    twist: Twist::new(0.0, 0.0, 0.0),
-    wheels: [0.0; 4],
-    scale: 1.0,
-    acted: false,
-};
-
 /// A simulation in progress; each [`Simulator::step`] is one sample and allocates nothing.
 #[derive(Debug, Clone)]
 pub struct Simulator<'a> {
     scenario: &'a Scenario,
-    tree: Result<FormationTree<'a, f64>, lf_core::Error>,
-    leader_law: Leader<f64>,
+    controller: Controller<'a>,
     capture: MotionCapture,
     k: usize,
     count: usize,
@@ -214,11 +204,6 @@ pub struct Simulator<'a> {
     stopped: bool,
     truth: Vec<Pose<f64>>,
     measured: Vec<Pose<f64>>,
-    /// The previous sample's measurements, for the estimated parent twist.
-    previous: Vec<Pose<f64>>,
-    commands: Vec<Saturated<f64>>,
-    edges: Vec<EdgeState<f64>>,
-    target: Pose<f64>,
 }
 
 impl<'a> Simulator<'a> {
@@ -227,8 +212,7 @@ impl<'a> Simulator<'a> {
         let n = scenario.robots();
         Self {
             scenario,
-            tree: FormationTree::new(&scenario.edges),
-            leader_law: Leader::new(scenario.leader_gains),
+            controller: Controller::new(scenario),
             capture: MotionCapture::new(scenario.noise, n, seed),
             k: 0,
             count: scenario.sample_count(),
@@ -236,10 +220,6 @@ impl<'a> Simulator<'a> {
             stopped: false,
             truth: scenario.starts.clone(),
             measured: vec![Pose::default(); n],
-            previous: Vec::with_capacity(n),
-            commands: vec![STILL; n],
-            edges: vec![EdgeState::default(); n.saturating_sub(1)],
-            target: Pose::default(),
         }
     }
 
@@ -255,8 +235,9 @@ impl<'a> Simulator<'a> {
         }
         let s = self.scenario;
         if self.pending {
-            // step 4 of the sampled loop, docs/simulation.md, of the previous sample: hold each twist and integrate exactly.
-            for (pose, u) in self.truth.iter_mut().zip(&self.commands) {
+            // Step 4 of the sampled loop (docs/simulation.md) of the previous sample: hold each
+            // twist and integrate exactly.
+            for (pose, u) in self.truth.iter_mut().zip(self.controller.commands()) {
                 *pose = pose.advance(&u.twist, s.period_secs);
             }
             self.k += 1;
@@ -266,7 +247,8 @@ impl<'a> Simulator<'a> {
             return None;
         }
         let t = self.k as f64 * s.period_secs;
-        if let Err((robot, reason)) = self.sample_at(t) {
+        self.capture.measure(&self.truth, &mut self.measured);
+        if let Err((robot, reason)) = self.controller.step(t, &self.measured) {
             self.stopped = true;
             return Some(Err(Stop {
                 t,
@@ -280,42 +262,10 @@ impl<'a> Simulator<'a> {
             t,
             truth: &self.truth,
             measured: &self.measured,
-            target: self.target,
-            commands: &self.commands,
-            edges: &self.edges,
+            target: self.controller.target(),
+            commands: self.controller.commands(),
+            edges: self.controller.edges(),
         }))
-    }
-
-    fn sample_at(&mut self, t: f64) -> Result<(), (usize, lf_core::Error)> {
-        let s = self.scenario;
-        let tree = self.tree.map_err(|e| (0, e))?;
-        let estimated = s.parent_twist == ParentTwistFile::Estimated;
-        if estimated && self.k > 0 {
-            std::mem::swap(&mut self.previous, &mut self.measured);
-            self.measured.resize(self.previous.len(), Pose::default());
-        }
-        self.capture.measure(&self.truth, &mut self.measured);
-        let target = s.path.sample(t);
-        self.target = target.pose;
-        let parent_twist = if estimated {
-            ParentTwist::Estimated {
-                previous: (self.k > 0).then_some(self.previous.as_slice()),
-                period_secs: s.period_secs,
-            }
-        } else {
-            ParentTwist::Commanded
-        };
-        tree.step(
-            &self.leader_law,
-            &s.drive,
-            t,
-            &target,
-            &self.measured,
-            parent_twist,
-            &mut self.commands,
-            &mut self.edges,
-        )
-        .map_err(|e| (e.robot, e.error))
     }
 }
 
