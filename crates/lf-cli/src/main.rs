@@ -2,6 +2,8 @@
 //! logs. The terminal is this crate's: arguments, progress bars, signals and exit codes
 //! (0 success, 1 a run that stopped or an output that failed, 2 bad input, 130 / 143 signals).
 
+mod drive;
+mod plant;
 mod run;
 mod session;
 mod sweep;
@@ -30,6 +32,10 @@ enum Command {
     Run(run::RunArgs),
     /// Run a scenario over a grid of parameters × seeds; one CSV row of metrics per run.
     Sweep(sweep::SweepArgs),
+    /// Drive real robots in real time: Vicon frames in, each robot's servo link out.
+    Drive(drive::DriveArgs),
+    /// The emulated lab: the robots of a scenario on emulated servos, seen by an emulated Vicon.
+    Plant(plant::PlantArgs),
 }
 
 /// `lf list`: each built-in scenario with its description.
@@ -49,6 +55,8 @@ fn main() -> ExitCode {
         Command::List => list(),
         Command::Run(args) => run::run(args),
         Command::Sweep(args) => sweep::sweep(args),
+        Command::Drive(args) => drive::drive(args),
+        Command::Plant(args) => plant::plant(args),
     };
     match result {
         Ok(code) => ExitCode::from(code),

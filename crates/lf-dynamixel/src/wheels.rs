@@ -144,6 +144,22 @@ impl<T: Real> WheelServos<T> {
         Ok(out)
     }
 
+    /// The wheel speed (rad/s) a Moving Speed register of wheel `wheel` (0 … 3, eq. (14)
+    /// order) stands for under the model: what an emulated servo turns at. Bit 10 is the
+    /// direction; bits above it are ignored, as the servo does.
+    pub fn speed(&self, wheel: usize, register: u16) -> T {
+        let Some(&k) = self.steps_per_rad_s.get(wheel) else {
+            return T::zero();
+        };
+        let steps: T = nalgebra::convert(f64::from(register & SPEED_STEPS));
+        let signed = if register & CW_BIT != 0 {
+            -steps
+        } else {
+            steps
+        };
+        signed / k
+    }
+
     /// The registers with what they stand for: the speed each commands under the model and
     /// the quantization error (for reports and tests; the control path needs
     /// [`WheelServos::registers`] only).
@@ -154,19 +170,14 @@ impl<T: Real> WheelServos<T> {
             commanded: [T::zero(); 4],
             quantization_error: [T::zero(); 4],
         };
-        for i in 0..4 {
-            let (Some(r), Some(&w), Some(&k), Some(c), Some(e)) = (
-                registers.get(i),
-                wheel_speeds.get(i),
-                self.steps_per_rad_s.get(i),
-                out.commanded.get_mut(i),
-                out.quantization_error.get_mut(i),
-            ) else {
-                continue;
-            };
-            let steps: T = nalgebra::convert(f64::from(r & !CW_BIT));
-            let signed = if r & CW_BIT != 0 { -steps } else { steps };
-            *c = signed / k;
+        for (i, ((c, e), &w)) in out
+            .commanded
+            .iter_mut()
+            .zip(out.quantization_error.iter_mut())
+            .zip(wheel_speeds)
+            .enumerate()
+        {
+            *c = self.speed(i, registers.get(i).copied().unwrap_or(0));
             *e = w - *c;
         }
         Ok(out)

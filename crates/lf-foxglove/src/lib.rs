@@ -15,10 +15,11 @@ mod scene;
 
 pub use live::{Live, LiveOptions};
 pub use log::{
-    FLUSH_INTERVAL_SECS, McapLog, chunk_size, expected_message_count, flush_stride, scene_stride,
-    write_mcap,
+    Extra, FLUSH_INTERVAL_SECS, McapLog, chunk_size, expected_message_count, flush_stride,
+    scene_stride, write_mcap,
 };
 pub use messages::{
-    CHANNELS, Eta, EtaError, FollowerFormation, FormationEdge, FormationEdges, FormationSummary,
-    PLOT_CHANNEL_ROBOTS, Pose2D, Twist2D, Wheels, nanos, robot_channels,
+    CHANNELS, DriveControl, DriveLinks, DriveTiming, Eta, EtaError, FollowerFormation,
+    FormationEdge, FormationEdges, FormationSummary, LinkBytes, PLOT_CHANNEL_ROBOTS, Pose2D,
+    Twist2D, Wheels, nanos, robot_channels,
 };

@@ -86,6 +86,9 @@ fn edge_messages(scenario: &Scenario) -> FormationEdges {
     }
 }
 
+/// A channel added to a log by its user ([`McapLog::channel`]).
+pub struct Extra<T>(Typed<T>);
+
 /// The SDK's MCAP writer on `ctx` into `sink`, with the scenario, its seed, period and
 /// footprint as the `scenario` metadata record.
 fn open_mcap<W: Write + Seek + Send + 'static>(
@@ -329,6 +332,16 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
         };
         log.check()?;
         Ok(log)
+    }
+
+    /// A channel of its own on this log (to both sinks), e.g. a real-time loop's timing.
+    pub fn channel<T: Encode>(&self, topic: &str) -> Extra<T> {
+        Extra(channel(&self._context, topic))
+    }
+
+    /// Logs `message` on `channel` at time `t` (s).
+    pub fn log<T: Encode>(&mut self, channel: &Extra<T>, message: &T, t: f64) {
+        channel.0.log(&mut self.buf, message, nanos(t));
     }
 
     /// The live server, if the log has one.

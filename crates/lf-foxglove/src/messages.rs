@@ -210,3 +210,54 @@ pub(crate) fn eta(r: &lf_core::Relative<f64>) -> Eta {
         theta_f: r.theta_f,
     }
 }
+
+/// One tick of the real-time loop, `/drive/timing` (every tick, also the stopped ones).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Encode)]
+pub struct DriveTiming {
+    /// The tick's index k (planned at `t0 + k T`).
+    pub k: u64,
+    /// The Vicon frame number used (0: none).
+    pub frame: u32,
+    /// Wake − planned, µs.
+    pub lateness_us: f64,
+    /// Wake → the last command byte handed to the OS, µs.
+    pub latency_us: f64,
+    /// Wake − arrival of the frame used, ms.
+    pub pose_age_ms: f64,
+    /// The tick's work ended after the next tick's planned time.
+    pub missed: bool,
+    /// The robots were held at zero speed (stale motion capture).
+    pub stale: bool,
+}
+
+/// What the law was given and gave at a tick, `/drive/control` (the ticks the law ran): enough
+/// to recompute the tick bit for bit (`lf replay`).
+#[derive(Debug, Clone, Default, PartialEq, Encode)]
+pub struct DriveControl {
+    /// The tick's index k; the law ran at trajectory time `k T`.
+    pub k: u64,
+    /// `k T`, s.
+    pub t: f64,
+    /// The measured poses, `x, y, θ` per robot in index order.
+    pub measured: Vec<f64>,
+    /// The saturated commands, `v_x, v_y, ω` per robot.
+    pub commands: Vec<f64>,
+}
+
+/// The bytes one robot's link was sent at a tick.
+#[derive(Debug, Clone, Default, PartialEq, Encode)]
+pub struct LinkBytes {
+    /// The robot.
+    pub robot: String,
+    /// The bytes, as written.
+    pub bytes: bytes::Bytes,
+}
+
+/// The bytes every link was sent at a tick, `/drive/links`.
+#[derive(Debug, Clone, Default, PartialEq, Encode)]
+pub struct DriveLinks {
+    /// The tick's index k.
+    pub k: u64,
+    /// One entry a robot, in index order.
+    pub links: Vec<LinkBytes>,
+}

@@ -127,6 +127,7 @@ pub fn from_edges(
         noise: NoiseFile::default(),
         robot: RobotFile::default(),
         followers,
+        vicon: None,
     })
 }
 

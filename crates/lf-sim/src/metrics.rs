@@ -136,6 +136,9 @@ pub struct Summary {
     pub stop: Option<Stop>,
     /// The signal that ended the run early (`SIGINT`, `SIGTERM`), if one did.
     pub interrupted: Option<&'static str>,
+    /// Which poses the numbers come from, as the text says it: `true poses` (the simulator's)
+    /// or `measured poses` (a real run's, where the motion capture's are the only ones).
+    pub poses: &'static str,
 }
 
 /// `p` in the frame of `of`, `R(θ)ᵀ (p − p_of)`, m.
@@ -445,6 +448,7 @@ impl Summarizer {
             saturated: self.saturated.clone(),
             stop,
             interrupted: None,
+            poses: "true poses",
         }
     }
 }
@@ -587,11 +591,12 @@ impl Summary {
         if let Some(c) = &self.closest {
             writeln!(
                 f,
-                "closest approach  {:.4} m between {} and {} at t = {:.2} s (any two robots, true poses)",
+                "closest approach  {:.4} m between {} and {} at t = {:.2} s (any two robots, {})",
                 c.distance,
                 self.name(c.pair.0),
                 self.name(c.pair.1),
-                c.t
+                c.t,
+                self.poses
             )?;
         }
         let limit = self
@@ -638,8 +643,8 @@ impl Summary {
         let (r, m) = (e.final_error, e.measured_final_error);
         writeln!(
             f,
-            "final error       true poses: e_d = {:+.6} m, e_alpha = {:+.6} rad, e_theta = {:+.6} rad",
-            r.distance, r.alpha, r.theta_f
+            "final error       {}: e_d = {:+.6} m, e_alpha = {:+.6} rad, e_theta = {:+.6} rad",
+            self.poses, r.distance, r.alpha, r.theta_f
         )?;
         writeln!(
             f,
@@ -649,7 +654,8 @@ impl Summary {
         let settle = |v: Option<f64>| v.map_or("not settled".to_string(), |t| format!("{t:.2} s"));
         writeln!(
             f,
-            "settling          true poses: e_d {} (|e| ≤ {} m), e_alpha {} (≤ {} rad), e_theta {} (≤ {} rad)",
+            "settling          {}: e_d {} (|e| ≤ {} m), e_alpha {} (≤ {} rad), e_theta {} (≤ {} rad)",
+            self.poses,
             settle(e.settling_secs[0]),
             SETTLING_TOLERANCE[0],
             settle(e.settling_secs[1]),
@@ -664,13 +670,15 @@ impl Summary {
         ) {
             writeln!(
                 f,
-                "theorem 2         true poses: follower in leader frame over the last {w:.1} s: spread {spread:.4} mm, mean off target {offset:.4} mm"
+                "theorem 2         {}: follower in leader frame over the last {w:.1} s: spread {spread:.4} mm, mean off target {offset:.4} mm",
+                self.poses
             )?;
         }
         if let Some(r) = e.marching_residual_mm {
             writeln!(
                 f,
-                "corollary 4       true poses: follower from (x_L − d̄, y_L) at the end: {r:.4} mm"
+                "corollary 4       {}: follower from (x_L − d̄, y_L) at the end: {r:.4} mm",
+                self.poses
             )?;
         }
         Ok(())
@@ -706,7 +714,10 @@ impl Summary {
         writeln!(
             f,
             "  {:<12} {:<12} {:>32}   {:>26}   residual",
-            "", "", "final error (true poses)", "settled at [s] (true)"
+            "",
+            "",
+            format!("final error ({})", self.poses),
+            format!("settled at [s] ({})", self.poses.trim_end_matches(" poses"))
         )?;
         writeln!(
             f,

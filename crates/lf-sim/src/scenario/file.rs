@@ -174,6 +174,18 @@ pub struct ScenarioFile {
     /// The N-robot form (docs/formations.md): one entry per follower, in any order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub followers: Vec<FollowerEntry>,
+    /// How the motion capture names the robots, for `lf drive` (default: by their names).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vicon: Option<ViconFile>,
+}
+
+/// `[vicon]`: the Vicon object name of a robot whose object is not named as the robot.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ViconFile {
+    /// Robot name → Vicon object name (at most 24 bytes, Tracker's name field).
+    #[serde(default)]
+    pub names: std::collections::BTreeMap<String, String>,
 }
 
 /// `parent_twist`: which twist of its parent each follower feeds forward in eq. (6).

@@ -3,7 +3,7 @@
 
 use super::file::{
     BUILTIN, FollowerEntry, FormationFile, LEADER_NAME, MAX_SAMPLES, NoiseFile, ParentTwistFile,
-    ProfileFile, RobotFile, ScenarioFile,
+    ProfileFile, RobotFile, ScenarioFile, ViconFile,
 };
 use super::topology::{FieldPaths, robot_order};
 use crate::error::{SimError, check, field};
@@ -76,6 +76,8 @@ pub struct Scenario {
     pub noise: Noise,
     /// Wheel geometry and limit (every robot).
     pub drive: Drive<f64>,
+    /// Each robot's Vicon object name, in index order (its name unless `[vicon]` maps it).
+    pub vicon_names: Vec<String>,
 }
 
 fn positive_field(path: &str, v: f64) -> Result<(), SimError> {
@@ -112,6 +114,7 @@ impl ScenarioFile {
         } = self.tree(leader_start)?;
         let noise = noise(&self.noise)?;
         let drive = drive(&self.robot)?;
+        let vicon_names = vicon_names(self.vicon.as_ref(), &names)?;
         Ok(Scenario {
             file: self.clone(),
             period_secs: self.period_secs,
@@ -124,6 +127,7 @@ impl ScenarioFile {
             parent_twist: self.parent_twist,
             noise,
             drive,
+            vicon_names,
         })
     }
 
@@ -283,6 +287,42 @@ fn noise(n: &NoiseFile) -> Result<Noise, SimError> {
         delay_samples: n.delay_samples,
         dropout_probability: n.dropout_probability,
     })
+}
+
+/// Tracker's name field: at most 24 bytes.
+pub const VICON_NAME_LEN: usize = 24;
+
+/// Each robot's Vicon object name: its own, or `[vicon] names`'; each names one robot, fits
+/// Tracker's 24 bytes and is used once.
+fn vicon_names(vicon: Option<&ViconFile>, robots: &[String]) -> Result<Vec<String>, SimError> {
+    let map = vicon.map(|v| &v.names);
+    if let Some(map) = map {
+        for robot in map.keys() {
+            check(
+                &format!("vicon.names.{robot}"),
+                robots.contains(robot),
+                format!("'{robot}' is not a robot of this scenario"),
+            )?;
+        }
+    }
+    let names: Vec<String> = robots
+        .iter()
+        .map(|r| map.and_then(|m| m.get(r)).unwrap_or(r).clone())
+        .collect();
+    for (robot, name) in robots.iter().zip(&names) {
+        let path = format!("vicon.names.{robot}");
+        check(
+            &path,
+            !name.is_empty() && name.len() <= VICON_NAME_LEN && !name.contains('\0'),
+            format!("'{name}': a Vicon object name is 1 to {VICON_NAME_LEN} bytes"),
+        )?;
+        check(
+            &path,
+            names.iter().filter(|n| *n == name).count() == 1,
+            format!("'{name}' names two robots"),
+        )?;
+    }
+    Ok(names)
 }
 
 /// The wheel geometry of eq. (14) and the wheel-speed limit.

@@ -1,0 +1,313 @@
+//! The loop: at each tick the newest complete motion-capture frame, one
+//! [`lf_sim::Controller::step`] (the simulator's), each robot's SYNC WRITE on its link; the
+//! stops that keep a lab safe (docs/real-robots.md, "Safe stops").
+
+use crate::clock::Ticks;
+use crate::link::{Link, torque_off_packet, zero_packet};
+use crate::mocap::{Counts, MocapSlot};
+use crate::timing::{TickTiming, Timing};
+use lf_core::Pose;
+use lf_dynamixel::{WHEEL_PACKET_LEN, WheelServos};
+use lf_sim::{Controller, Frame, Scenario, Stop};
+use std::io;
+use std::time::{Duration, Instant};
+
+/// One robot on the bus: its link and its four servos.
+pub struct Robot {
+    /// Its name (the scenario's).
+    pub name: String,
+    /// Its link.
+    pub link: Box<dyn Link>,
+    /// Its servos' IDs, mounts and calibration.
+    pub servos: WheelServos<f64>,
+}
+
+/// How the loop guards the robots.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriveOptions {
+    /// A frame older than this at a tick stops every robot.
+    pub stale: Duration,
+    /// Stopped for stale motion capture this long (and without `resume`), the run ends; also
+    /// the wait for the first frame.
+    pub stale_exit: Duration,
+    /// After a stale stop, go on when fresh frames come back.
+    pub resume: bool,
+}
+
+impl DriveOptions {
+    /// The defaults for a period: stale after 3 periods (at least 50 ms), ending 2 s later.
+    pub fn for_period(period: Duration) -> Self {
+        Self {
+            stale: (3 * period).max(Duration::from_millis(50)),
+            stale_exit: Duration::from_secs(2),
+            resume: false,
+        }
+    }
+}
+
+/// How a drive ended.
+#[derive(Debug)]
+pub enum Ending {
+    /// The scenario's duration ran.
+    Done,
+    /// Asked to stop (a signal).
+    Stopped,
+    /// No complete frame before the first tick, within `stale_exit`.
+    NoFrame,
+    /// Stopped for stale motion capture longer than `stale_exit`.
+    Stale {
+        /// The age of the newest frame when the run ended (`None`: there was none).
+        age: Option<Duration>,
+    },
+    /// A link failed.
+    LinkFailed {
+        /// The robot's index.
+        robot: usize,
+        /// What failed.
+        error: io::Error,
+    },
+    /// The controller refused a sample (the law's too-close stop, a non-finite pose).
+    Refused(Stop),
+}
+
+/// What the loop tells whoever logs and summarizes.
+pub trait Observer {
+    /// After a tick whose commands are the law's: the frame (the measured poses are the only
+    /// poses), its timing, and the packet each robot was sent.
+    fn control(&mut self, frame: &Frame<'_>, timing: &TickTiming, sent: &[[u8; WHEEL_PACKET_LEN]]);
+    /// After every tick (the law's or a stop's), with what was sent.
+    fn tick(&mut self, timing: &TickTiming, sent: &[[u8; WHEEL_PACKET_LEN]]);
+}
+
+/// The run's end, its timing and what the motion capture counted.
+#[derive(Debug)]
+pub struct Report {
+    /// How it ended.
+    pub ending: Ending,
+    /// Every tick's timing.
+    pub timing: Timing,
+    /// The motion capture's counters at the end.
+    pub counts: Counts,
+}
+
+struct Bus<'a> {
+    robots: &'a mut [Robot],
+    packets: Vec<[u8; WHEEL_PACKET_LEN]>,
+}
+
+impl Bus<'_> {
+    /// Sends every robot its packet; the first failure is returned with the robot's index.
+    fn send(&mut self) -> Result<(), (usize, io::Error)> {
+        for (i, (r, p)) in self.robots.iter_mut().zip(&self.packets).enumerate() {
+            r.link.send(p).map_err(|e| (i, e))?;
+        }
+        Ok(())
+    }
+
+    fn zero_packets(&mut self) {
+        for (r, p) in self.robots.iter().zip(self.packets.iter_mut()) {
+            zero_packet(&r.servos, p);
+        }
+    }
+
+    /// Zero speed then torque off on every robot but `except`, best effort: a robot whose
+    /// link fails here is past reach.
+    fn park(&mut self, except: Option<usize>) {
+        self.zero_packets();
+        let mut off = [0u8; 32];
+        for (i, (r, p)) in self.robots.iter_mut().zip(&self.packets).enumerate() {
+            if Some(i) == except {
+                continue;
+            }
+            let n = torque_off_packet(&r.servos, &mut off);
+            let _ = r.link.send(p);
+            let _ = r.link.send(off.get(..n).unwrap_or_default());
+        }
+    }
+}
+
+/// Waits for the first complete frame into `measured`, up to `within`.
+fn first_frame(
+    slot: &MocapSlot,
+    measured: &mut [Pose<f64>],
+    within: Duration,
+    stop: &dyn Fn() -> bool,
+) -> Option<Result<(), ()>> {
+    let deadline = Instant::now() + within;
+    loop {
+        if stop() {
+            return None;
+        }
+        if slot.copy_newest(measured).is_some() {
+            return Some(Ok(()));
+        }
+        if Instant::now() > deadline {
+            return Some(Err(()));
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+/// Runs `scenario` on `robots` (in robot index order, their servos brought up) from the frames
+/// in `slot`, tick k at `t0 + k T` with `T` the scenario's period, until its duration ends, a
+/// stop, or `stop()`. Every robot is sent zero speed and torque off at the end. After the start,
+/// a tick allocates nothing (the observer aside).
+pub fn run(
+    scenario: &Scenario,
+    slot: &MocapSlot,
+    robots: &mut [Robot],
+    options: &DriveOptions,
+    observer: &mut dyn Observer,
+    stop: &dyn Fn() -> bool,
+) -> Report {
+    let n = scenario.robots();
+    let mut timing = Timing::default();
+    let mut measured = vec![Pose::default(); n];
+    let mut bus = Bus {
+        packets: vec![[0u8; WHEEL_PACKET_LEN]; robots.len()],
+        robots,
+    };
+    let ending = match first_frame(slot, &mut measured, options.stale_exit, stop) {
+        None => Ending::Stopped,
+        Some(Err(())) => Ending::NoFrame,
+        Some(Ok(())) => ticks(
+            scenario,
+            slot,
+            &mut bus,
+            options,
+            observer,
+            stop,
+            &mut measured,
+            &mut timing,
+        ),
+    };
+    let failed = match &ending {
+        Ending::LinkFailed { robot, .. } => Some(*robot),
+        _ => None,
+    };
+    bus.park(failed);
+    Report {
+        ending,
+        timing,
+        counts: slot.counters.counts(),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn ticks(
+    scenario: &Scenario,
+    slot: &MocapSlot,
+    bus: &mut Bus<'_>,
+    options: &DriveOptions,
+    observer: &mut dyn Observer,
+    stop: &dyn Fn() -> bool,
+    measured: &mut [Pose<f64>],
+    timing: &mut Timing,
+) -> Ending {
+    let period = Duration::from_secs_f64(scenario.period_secs);
+    let count = scenario.sample_count() as u64;
+    let mut controller = Controller::new(scenario);
+    let clock = Ticks::start(period);
+    let mut stale_since: Option<Instant> = None;
+    let mut k = 0_u64;
+    while k < count {
+        let wake = clock.sleep_until(k, stop);
+        if stop() {
+            return Ending::Stopped;
+        }
+        let used = slot.copy_newest(measured);
+        let age = used.map(|u| wake.saturating_duration_since(u.arrival));
+        let fresh = age.is_some_and(|a| a <= options.stale);
+        let mut tick = TickTiming {
+            k,
+            lateness: wake.saturating_duration_since(clock.planned(k)),
+            pose_age: age.unwrap_or_default(),
+            frame: used.map_or(0, |u| u.frame),
+            ..TickTiming::default()
+        };
+        let law = fresh && (stale_since.is_none() || options.resume);
+        if law {
+            stale_since = None;
+            let t = k as f64 * scenario.period_secs;
+            if let Err((robot, reason)) = controller.step(t, measured) {
+                return Ending::Refused(Stop {
+                    t,
+                    robot,
+                    name: scenario.names.get(robot).cloned().unwrap_or_default(),
+                    reason,
+                });
+            }
+            for ((r, p), u) in bus
+                .robots
+                .iter()
+                .zip(bus.packets.iter_mut())
+                .zip(controller.commands())
+            {
+                // Saturated wheel speeds are finite and within the limit: this cannot refuse.
+                if r.servos.sync_write(&u.wheels, p).is_err() {
+                    zero_packet(&r.servos, p);
+                }
+            }
+        } else {
+            if stale_since.is_none() {
+                stale_since = Some(wake);
+                timing.stale_stops += 1;
+            }
+            bus.zero_packets();
+            tick.stale = true;
+        }
+        if let Err((robot, error)) = bus.send() {
+            return Ending::LinkFailed { robot, error };
+        }
+        let done = Instant::now();
+        tick.latency = done.saturating_duration_since(wake);
+        tick.missed = done > clock.planned(k + 1);
+        timing.record(&tick);
+        if law {
+            let frame = Frame {
+                t: k as f64 * scenario.period_secs,
+                truth: measured,
+                measured,
+                target: controller.target(),
+                commands: controller.commands(),
+                edges: controller.edges(),
+            };
+            observer.control(&frame, &tick, &bus.packets);
+        }
+        observer.tick(&tick, &bus.packets);
+        if let Some(since) = stale_since
+            && !options.resume
+            && wake.saturating_duration_since(since) > options.stale_exit
+        {
+            return Ending::Stale { age };
+        }
+        k = if tick.missed {
+            clock.next_after(Instant::now()).max(k + 1)
+        } else {
+            k + 1
+        };
+    }
+    Ending::Done
+}
+
+/// Asks for real-time scheduling of the calling thread (SCHED_FIFO) and memory locked in RAM
+/// (mlockall); returns one line for each that was refused (the loop goes on without it).
+pub fn ask_realtime() -> Vec<String> {
+    use nix::sys::mman::{MlockAllFlags, mlockall};
+    use thread_priority::{
+        RealtimeThreadSchedulePolicy, ThreadPriority, ThreadSchedulePolicy,
+        set_thread_priority_and_policy, thread_native_id,
+    };
+    let mut refused = Vec::new();
+    if let Err(e) = mlockall(MlockAllFlags::MCL_CURRENT | MlockAllFlags::MCL_FUTURE) {
+        refused.push(format!("mlockall refused ({e}): memory may be paged out"));
+    }
+    let policy = ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo);
+    let priority = ThreadPriority::Crossplatform(50u8.try_into().unwrap_or_default());
+    if let Err(e) = set_thread_priority_and_policy(thread_native_id(), priority, policy) {
+        refused.push(format!(
+            "SCHED_FIFO refused ({e:?}): the loop runs at normal priority"
+        ));
+    }
+    refused
+}

@@ -1,0 +1,151 @@
+//! Each robot's servo link: a serial port (a U2D2, or the robot's Bluetooth serial port)
+//! through the `serialport` crate, and what is said on it: PING at start, wheel mode and torque
+//! on, one SYNC WRITE of Moving Speed a tick, zero and torque off at the end.
+
+use lf_dynamixel::{WHEEL_PACKET_LEN, WheelServos, ax12w, parse_status, ping, sync_write};
+use std::io::{self, Read, Write};
+use std::time::{Duration, Instant};
+
+/// Bytes to a robot's servos and their answers.
+pub trait Link: Send {
+    /// Writes every byte (handed to the OS) or fails.
+    fn send(&mut self, bytes: &[u8]) -> io::Result<()>;
+    /// Reads what arrives within `timeout` into `buf` (0 when nothing came).
+    fn receive(&mut self, buf: &mut [u8], timeout: Duration) -> io::Result<usize>;
+    /// The port's name, for messages.
+    fn port(&self) -> &str;
+}
+
+/// A serial port.
+pub struct SerialLink {
+    port: Box<dyn serialport::SerialPort>,
+    path: String,
+}
+
+impl SerialLink {
+    /// Opens `path` at `baud` (8N1, no flow control).
+    pub fn open(path: &str, baud: u32) -> io::Result<Self> {
+        let port = serialport::new(path, baud)
+            .timeout(Duration::from_millis(20))
+            .open()
+            .map_err(io::Error::other)?;
+        Ok(Self {
+            port,
+            path: path.to_string(),
+        })
+    }
+}
+
+impl Link for SerialLink {
+    fn send(&mut self, bytes: &[u8]) -> io::Result<()> {
+        self.port.write_all(bytes)?;
+        self.port.flush()
+    }
+
+    fn receive(&mut self, buf: &mut [u8], timeout: Duration) -> io::Result<usize> {
+        self.port.set_timeout(timeout).map_err(io::Error::other)?;
+        match self.port.read(buf) {
+            Ok(n) => Ok(n),
+            Err(e) if e.kind() == io::ErrorKind::TimedOut => Ok(0),
+            Err(e) => Err(e),
+        }
+    }
+
+    fn port(&self) -> &str {
+        &self.path
+    }
+}
+
+/// Why a robot's servos could not be brought up.
+#[derive(Debug)]
+pub enum BringUpError {
+    /// A servo did not answer its PING.
+    NoAnswer {
+        /// The servo ID.
+        id: u8,
+    },
+    /// The link failed.
+    Link(io::Error),
+}
+
+impl std::fmt::Display for BringUpError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BringUpError::NoAnswer { id } => write!(f, "servo ID {id} does not answer PING"),
+            BringUpError::Link(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+/// How long a servo has to answer a PING.
+pub const PING_TIMEOUT: Duration = Duration::from_millis(100);
+
+/// Times a PING is sent before a servo is declared missing.
+pub const PING_TRIES: usize = 3;
+
+/// PINGs every servo (up to [`PING_TRIES`] times each), then sets wheel mode and torque on.
+pub fn bring_up(link: &mut dyn Link, servos: &WheelServos<f64>) -> Result<(), BringUpError> {
+    let mut out = [0u8; 64];
+    for id in servos.ids() {
+        let mut answered = false;
+        for _ in 0..PING_TRIES {
+            let n = ping(&mut out, id)
+                .map_err(|e| BringUpError::Link(io::Error::other(e.to_string())))?;
+            link.send(out.get(..n).unwrap_or_default())
+                .map_err(BringUpError::Link)?;
+            if answer_from(link, id)? {
+                answered = true;
+                break;
+            }
+        }
+        if !answered {
+            return Err(BringUpError::NoAnswer { id });
+        }
+    }
+    let (a, b) = servos
+        .setup(&mut out)
+        .map_err(|e| BringUpError::Link(io::Error::other(e.to_string())))?;
+    link.send(out.get(..a + b).unwrap_or_default())
+        .map_err(BringUpError::Link)
+}
+
+/// Reads until a status packet of `id` with a good checksum arrives or [`PING_TIMEOUT`] ends.
+fn answer_from(link: &mut dyn Link, id: u8) -> Result<bool, BringUpError> {
+    let deadline = Instant::now() + PING_TIMEOUT;
+    let mut got = Vec::with_capacity(64);
+    let mut buf = [0u8; 64];
+    while let Some(left) = deadline.checked_duration_since(Instant::now()) {
+        let n = link.receive(&mut buf, left).map_err(BringUpError::Link)?;
+        got.extend_from_slice(buf.get(..n).unwrap_or_default());
+        let mut at = 0;
+        while let Some(rest) = got.get(at..) {
+            match parse_status(rest) {
+                Ok((from, _, _, used)) => {
+                    if from == id {
+                        return Ok(true);
+                    }
+                    at += used;
+                }
+                Err(_) => break,
+            }
+        }
+        if n == 0 && left.is_zero() {
+            break;
+        }
+    }
+    Ok(false)
+}
+
+/// One robot's SYNC WRITE of zero speed into `out` ([`WHEEL_PACKET_LEN`] bytes).
+pub fn zero_packet(servos: &WheelServos<f64>, out: &mut [u8; WHEEL_PACKET_LEN]) -> usize {
+    servos.sync_write(&[0.0; 4], out).map_or(0, |(n, _)| n)
+}
+
+/// A SYNC WRITE of Torque Enable = 0 to the robot's four servos into `out` (16 bytes).
+pub fn torque_off_packet(servos: &WheelServos<f64>, out: &mut [u8]) -> usize {
+    let mut entries = [0u8; 8];
+    for (pair, id) in entries.chunks_exact_mut(2).zip(servos.ids()) {
+        pair.copy_from_slice(&[id, 0]);
+    }
+    sync_write(out, ax12w::TORQUE_ENABLE, 1, &entries).unwrap_or(0)
+}
