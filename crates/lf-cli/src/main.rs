@@ -4,6 +4,7 @@
 
 mod drive;
 mod plant;
+mod replay;
 mod run;
 mod session;
 mod sweep;
@@ -36,6 +37,8 @@ enum Command {
     Drive(drive::DriveArgs),
     /// The emulated lab: the robots of a scenario on emulated servos, seen by an emulated Vicon.
     Plant(plant::PlantArgs),
+    /// Recompute every tick of an `lf drive` log and print the largest differences.
+    Replay(replay::ReplayArgs),
 }
 
 /// `lf list`: each built-in scenario with its description.
@@ -57,6 +60,7 @@ fn main() -> ExitCode {
         Command::Sweep(args) => sweep::sweep(args),
         Command::Drive(args) => drive::drive(args),
         Command::Plant(args) => plant::plant(args),
+        Command::Replay(args) => replay::replay(args),
     };
     match result {
         Ok(code) => ExitCode::from(code),

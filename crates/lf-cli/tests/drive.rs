@@ -1,0 +1,575 @@
+//! `lf drive` against `lf plant`, both as real processes in wall-clock time on loopback: the
+//! formation held as `lf run` holds it, each safe stop asserted from the bytes the emulated
+//! servos received and the exit code, and the log replayed bit for bit. Every wait is bounded.
+
+use lf_drive::vicon;
+use lf_dynamixel::parse_packet;
+use std::io::{BufRead, BufReader};
+use std::net::UdpSocket;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const LF: &str = env!("CARGO_BIN_EXE_lf");
+
+fn pair() -> String {
+    format!("{}/tests/data/drive_pair.toml", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("lf-drive-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn free_port() -> u16 {
+    UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// A running `lf plant`: its buses by robot.
+struct Plant {
+    child: Child,
+    buses: Vec<(String, String)>,
+}
+
+impl Plant {
+    fn start(scenario: &str, vicon_to: u16, extra: &[&str]) -> Self {
+        let mut child = Command::new(LF)
+            .args([
+                "plant",
+                scenario,
+                "--vicon-to",
+                &format!("127.0.0.1:{vicon_to}"),
+            ])
+            .args(extra)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .unwrap();
+        let mut out = BufReader::new(child.stdout.take().unwrap());
+        let mut buses = Vec::new();
+        let mut line = String::new();
+        while out.read_line(&mut line).unwrap() > 0 {
+            let words: Vec<&str> = line.split_whitespace().collect();
+            match words.as_slice() {
+                ["bus", robot, path] => buses.push((robot.to_string(), path.to_string())),
+                ["vicon", _] => break,
+                _ => {}
+            }
+            line.clear();
+        }
+        // The rest of its output (its true errors) is not needed here: drained and dropped.
+        std::thread::spawn(move || std::io::copy(&mut out, &mut std::io::sink()));
+        Self { child, buses }
+    }
+
+    fn bus_flags(&self) -> Vec<String> {
+        self.buses
+            .iter()
+            .flat_map(|(r, p)| ["--bus".to_string(), format!("{r}={p}")])
+            .collect()
+    }
+}
+
+impl Drop for Plant {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn signal(pid: u32, sig: &str) {
+    Command::new("kill")
+        .args([sig, &pid.to_string()])
+        .status()
+        .unwrap();
+}
+
+fn drive(scenario: &str, vicon: u16, buses: &[String], extra: &[&str]) -> Command {
+    let mut c = Command::new(LF);
+    c.args(["drive", scenario, "--vicon", &format!("127.0.0.1:{vicon}")])
+        .args(buses)
+        .args(extra);
+    c
+}
+
+fn text(o: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+/// The instruction packets a bus received: `(instruction, params)` of those to the
+/// broadcast ID or any servo.
+fn packets(capture: &Path) -> Vec<(u8, u8, Vec<u8>)> {
+    let bytes = std::fs::read(capture).unwrap_or_default();
+    let mut at = 0;
+    let mut out = Vec::new();
+    while let Ok((p, used)) = parse_packet(&bytes[at..]) {
+        out.push((p.id, p.code, p.params.to_vec()));
+        at += used;
+    }
+    out
+}
+
+/// The Moving Speed registers of every SYNC WRITE of Moving Speed, in order.
+fn speeds(capture: &Path) -> Vec<Vec<u16>> {
+    packets(capture)
+        .into_iter()
+        .filter(|(id, code, params)| *id == 0xFE && *code == 0x83 && params.first() == Some(&32))
+        .map(|(_, _, p)| {
+            p[2..]
+                .chunks_exact(3)
+                .map(|c| u16::from_le_bytes([c[1], c[2]]))
+                .collect()
+        })
+        .collect()
+}
+
+/// Whether the last packets a bus received stop its servos: a zero-speed SYNC WRITE, then
+/// Torque Enable 0 for every servo.
+fn parked(capture: &Path) -> bool {
+    let all = packets(capture);
+    let last_speed = speeds(capture).last().cloned();
+    let torque_off = all.last().is_some_and(|(id, code, p)| {
+        *id == 0xFE
+            && *code == 0x83
+            && p.first() == Some(&24)
+            && p[2..].chunks_exact(2).all(|c| c[1] == 0)
+    });
+    last_speed == Some(vec![0, 0, 0, 0]) && torque_off
+}
+
+fn number(line: &str, key: &str) -> f64 {
+    line.split_whitespace()
+        .find_map(|w| w.strip_prefix(&format!("{key}=")))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(f64::NAN)
+}
+
+/// A fake Tracker: sends frames of the pair at 100 Hz to `port` until `until` (frames
+/// numbered from `first`), the robots where they start.
+fn track(port: u16, first: u32, until: Duration) {
+    let s = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let mut d = Vec::new();
+    let start = Instant::now();
+    let mut f = first;
+    while start.elapsed() < until {
+        vicon::encode(
+            &mut d,
+            f,
+            [
+                ("leader", 0.46, -0.027, -0.3909),
+                ("follower", 0.349, -0.297, -0.7115),
+            ]
+            .into_iter(),
+        );
+        let _ = s.send_to(&d, ("127.0.0.1", port));
+        f += 1;
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+#[test]
+fn software_in_the_loop_holds_the_formation_as_lf_run_does_and_replays_bit_for_bit() {
+    let d = dir("sil");
+    let port = free_port();
+    let plant = Plant::start(
+        &pair(),
+        port,
+        &["--no-noise", "--capture", d.to_str().unwrap()],
+    );
+    let mcap = d.join("drive.mcap");
+    let out = drive(
+        &pair(),
+        port,
+        &plant.bus_flags(),
+        &["--mcap", mcap.to_str().unwrap()],
+    )
+    .output()
+    .unwrap();
+    let (stdout, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
+    let pid = plant.child.id();
+    signal(pid, "-INT");
+    let mut plant = plant;
+    let status = plant.child.wait().unwrap();
+    assert!(status.success());
+    let timing = stdout.lines().find(|l| l.starts_with("timing: ")).unwrap();
+    let ticks = number(timing, "ticks");
+    // 12 s at 20 ms is 601 ticks; a loaded machine may skip some (counted as missed).
+    assert!(
+        ticks + number(timing, "missed") >= 590.0 && ticks <= 601.0,
+        "{timing}"
+    );
+    assert_eq!(number(timing, "stale_stops"), 0.0, "{timing}");
+    assert!(number(timing, "latency_p50_us") > 0.0, "{timing}");
+    // Both buses were commanded each tick the law ran, then parked.
+    for robot in ["leader", "follower"] {
+        let s = speeds(&d.join(format!("{robot}.bin")));
+        assert!(
+            s.len() as f64 >= ticks,
+            "{robot}: {} speed packets",
+            s.len()
+        );
+        assert!(
+            parked(&d.join(format!("{robot}.bin"))),
+            "{robot} not parked"
+        );
+    }
+    // Replay: the same controller on the logged poses gives the logged commands and bytes.
+    let replay = Command::new(LF)
+        .args(["replay", mcap.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let (r, re) = text(&replay);
+    assert_eq!(replay.status.code(), Some(0), "{r}{re}");
+    assert!(r.contains("max_twist_diff=0e0 max_register_diff=0"), "{r}");
+    assert_eq!(number(&r.replace("replay: ", ""), "ticks"), ticks, "{r}");
+}
+
+#[test]
+fn the_plants_true_errors_match_lf_run_within_the_derived_tolerances() {
+    let port = free_port();
+    let d = dir("errors");
+    let plant_child = Command::new(LF)
+        .args([
+            "plant",
+            &pair(),
+            "--vicon-to",
+            &format!("127.0.0.1:{port}"),
+            "--no-noise",
+        ])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Its buses from its first lines, read from the process's stdout with a bounded wait.
+    let mut child = plant_child;
+    let mut reader = BufReader::new(child.stdout.take().unwrap());
+    let mut buses = Vec::new();
+    let mut line = String::new();
+    while reader.read_line(&mut line).unwrap() > 0 && !line.starts_with("vicon ") {
+        if let ["bus", r, p] = line.split_whitespace().collect::<Vec<_>>().as_slice() {
+            buses.push(format!("--bus={r}={p}"));
+        }
+        line.clear();
+    }
+    let out = drive(&pair(), port, &buses, &[]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{:?}", text(&out));
+    signal(child.id(), "-INT");
+    let mut rest = String::new();
+    for l in reader.lines() {
+        rest.push_str(&l.unwrap());
+        rest.push('\n');
+    }
+    child.wait().unwrap();
+    let plant = rest
+        .lines()
+        .find(|l| l.starts_with("true error follower -> leader"))
+        .unwrap()
+        .to_string();
+    let run = Command::new(LF)
+        .args(["run", &pair(), "--no-noise", "--no-mcap"])
+        .output()
+        .unwrap();
+    let run = String::from_utf8_lossy(&run.stdout).into_owned();
+    let fin = run.lines().find(|l| l.starts_with("final error")).unwrap();
+    let value = |key: &str| {
+        fin.split(&format!("{key} = "))
+            .nth(1)
+            .and_then(|v| v.split_whitespace().next())
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap()
+    };
+    // Tolerances, from what differs between the emulated lab and the simulator:
+    // - wheel quantization: half a Moving Speed step, 470 rev/min / 1023 / 2 = 0.024 rad/s a
+    //   wheel, is r · 0.024 = 0.66 mm/s of body speed and 0.0275 · 0.024 / (L + l) =
+    //   4.4 mrad/s of turn, which the law holds at e = velocity error / k (k = 1/s): ≤ 0.7 mm
+    //   and ≤ 4.4 mrad;
+    // - pose age: the law sees poses up to a Vicon period (10 ms) plus transport old; the
+    //   rigid pair turning at ω = 2π/20 s lags 0.314 · 0.012 = 3.8 mrad in α, none in d;
+    // - the end: the plant's last frame is up to a Vicon period after the drive's last tick.
+    // So 3 mm in e_d (4× 0.7 mm) and 20 mrad in the angles (2.4× 8.2 mrad).
+    for (key, tol) in [("e_d", 0.003), ("e_alpha", 0.02), ("e_theta", 0.02)] {
+        let got = number(&plant, key);
+        let want = value(key);
+        assert!(
+            (got - want).abs() <= tol,
+            "{key}: plant {got}, lf run {want} ({plant})"
+        );
+    }
+    drop(d);
+}
+
+#[test]
+fn stale_motion_capture_stops_every_robot_and_ends_the_run() {
+    let d = dir("stale");
+    let (port, nobody) = (free_port(), free_port());
+    // The plant sends its frames elsewhere: this test is the Tracker, and stops after 1 s.
+    let plant = Plant::start(&pair(), nobody, &["--capture", d.to_str().unwrap()]);
+    let tracker = std::thread::spawn(move || track(port, 1, Duration::from_millis(1000)));
+    let out = drive(&pair(), port, &plant.bus_flags(), &["--stale-exit", "1"])
+        .output()
+        .unwrap();
+    tracker.join().unwrap();
+    let (stdout, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{stdout}{stderr}");
+    assert!(stderr.contains("lf: stale motion capture:"), "{stderr}");
+    let timing = stdout.lines().find(|l| l.starts_with("timing: ")).unwrap();
+    assert_eq!(number(timing, "stale_stops"), 1.0, "{timing}");
+    // The wheels were commanded while frames came, then held at zero: every packet after the
+    // first zero one is zero (held), and the bus is parked at the end.
+    for robot in ["leader", "follower"] {
+        let cap = d.join(format!("{robot}.bin"));
+        let s = speeds(&cap);
+        let first_zero = s.iter().position(|r| r == &vec![0, 0, 0, 0]).unwrap();
+        assert!(first_zero > 10, "{robot}: commanded before the stop");
+        assert!(
+            s[first_zero..].iter().all(|r| r == &vec![0, 0, 0, 0]),
+            "{robot}: not held"
+        );
+        // Held for about stale-exit (1 s = 50 ticks) after the stale threshold (0.06 s).
+        assert!(
+            s.len() - first_zero >= 45,
+            "{robot}: held {} ticks",
+            s.len() - first_zero
+        );
+        assert!(parked(&cap));
+    }
+}
+
+#[test]
+fn with_resume_the_run_goes_on_when_fresh_frames_return() {
+    let d = dir("resume");
+    let (port, nobody) = (free_port(), free_port());
+    let plant = Plant::start(&pair(), nobody, &["--capture", d.to_str().unwrap()]);
+    let tracker = std::thread::spawn(move || {
+        track(port, 1, Duration::from_millis(800));
+        std::thread::sleep(Duration::from_millis(500));
+        track(port, 200, Duration::from_millis(1500));
+    });
+    let out = drive(
+        &pair(),
+        port,
+        &plant.bus_flags(),
+        &["--resume", "--duration", "2.5", "--stale-exit", "2"],
+    )
+    .output()
+    .unwrap();
+    tracker.join().unwrap();
+    let (stdout, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
+    let timing = stdout.lines().find(|l| l.starts_with("timing: ")).unwrap();
+    assert_eq!(number(timing, "stale_stops"), 1.0, "{timing}");
+    let s = speeds(&d.join("follower.bin"));
+    let zero = vec![0, 0, 0, 0];
+    let first_zero = s.iter().position(|r| r == &zero).unwrap();
+    assert!(
+        s[first_zero..].iter().any(|r| r != &zero),
+        "commanded again after the stop"
+    );
+}
+
+fn interrupted_by(sig: &str, code: i32) {
+    let d = dir(&format!("signal{code}"));
+    let port = free_port();
+    let plant = Plant::start(&pair(), port, &["--capture", d.to_str().unwrap()]);
+    let child = drive(&pair(), port, &plant.bus_flags(), &[])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    signal(child.id(), sig);
+    let out = child.wait_with_output().unwrap();
+    let (stdout, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(code), "{stdout}{stderr}");
+    assert!(
+        stdout.lines().any(|l| l.starts_with("timing: ")),
+        "the summary is printed"
+    );
+    for robot in ["leader", "follower"] {
+        let cap = d.join(format!("{robot}.bin"));
+        assert!(
+            speeds(&cap).iter().any(|r| r != &vec![0, 0, 0, 0]),
+            "{robot} was driven"
+        );
+        assert!(
+            parked(&cap),
+            "{robot}: zero speed and torque off at the end"
+        );
+    }
+}
+
+#[test]
+fn sigint_parks_every_robot_and_exits_130() {
+    interrupted_by("-INT", 130);
+}
+
+#[test]
+fn sigterm_parks_every_robot_and_exits_143() {
+    interrupted_by("-TERM", 143);
+}
+
+#[test]
+fn a_link_that_fails_stops_the_others_and_names_robot_and_port() {
+    let d = dir("cut");
+    let port = free_port();
+    let plant = Plant::start(
+        &pair(),
+        port,
+        &["--capture", d.to_str().unwrap(), "--cut", "follower=1.0"],
+    );
+    let follower_port = plant
+        .buses
+        .iter()
+        .find(|(r, _)| r == "follower")
+        .unwrap()
+        .1
+        .clone();
+    let out = drive(&pair(), port, &plant.bus_flags(), &[])
+        .output()
+        .unwrap();
+    let (stdout, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{stdout}{stderr}");
+    assert!(
+        stderr.contains(&format!(
+            "lf: robot 'follower': its link {follower_port} failed"
+        )),
+        "{stderr}"
+    );
+    assert!(parked(&d.join("leader.bin")), "the leader is parked");
+}
+
+#[test]
+fn a_servo_that_does_not_answer_refuses_the_start_before_any_wheel_turns() {
+    let d = dir("missing");
+    let port = free_port();
+    let plant = Plant::start(
+        &pair(),
+        port,
+        &["--capture", d.to_str().unwrap(), "--missing", "follower:3"],
+    );
+    let follower_port = plant
+        .buses
+        .iter()
+        .find(|(r, _)| r == "follower")
+        .unwrap()
+        .1
+        .clone();
+    let out = drive(&pair(), port, &plant.bus_flags(), &[])
+        .output()
+        .unwrap();
+    let (stdout, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{stdout}{stderr}");
+    assert!(
+        stderr.contains(&format!(
+            "lf: robot 'follower' on {follower_port}: servo ID 3 does not answer PING"
+        )),
+        "{stderr}"
+    );
+    for robot in ["leader", "follower"] {
+        assert!(
+            speeds(&d.join(format!("{robot}.bin"))).is_empty(),
+            "{robot}: a wheel was commanded"
+        );
+    }
+}
+
+#[test]
+fn malformed_and_old_datagrams_are_counted_and_dropped_whole() {
+    let (port, nobody) = (free_port(), free_port());
+    let plant = Plant::start(&pair(), nobody, &[]);
+    let sender = std::thread::spawn(move || {
+        let s = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let send = |d: &[u8]| {
+            let _ = s.send_to(d, ("127.0.0.1", port));
+        };
+        let good = |f: u32| {
+            let mut d = Vec::new();
+            vicon::encode(
+                &mut d,
+                f,
+                [
+                    ("leader", 0.46, -0.027, -0.3909),
+                    ("follower", 0.349, -0.297, -0.7115),
+                ]
+                .into_iter(),
+            );
+            d
+        };
+        let start = Instant::now();
+        let mut f = 10;
+        while start.elapsed() < Duration::from_millis(1500) {
+            send(&good(f));
+            if f == 20 {
+                send(&good(f)[..40]); // short
+                let mut wrong = good(f + 1);
+                wrong[6] = 70; // an object of 70 bytes
+                send(&wrong);
+                let mut nan = good(f + 1);
+                let x = 5 + 75 + 3 + vicon::NAME_LEN;
+                nan[x..x + 8].copy_from_slice(&f64::NAN.to_le_bytes());
+                send(&nan);
+                let mut stranger = Vec::new();
+                vicon::encode(
+                    &mut stranger,
+                    f + 1,
+                    [("leader", 0.0, 0.0, 0.0), ("wand", 0.0, 0.0, 0.0)].into_iter(),
+                );
+                send(&stranger);
+                send(&good(5)); // older than the newest used
+            }
+            f += 1;
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    });
+    let out = drive(&pair(), port, &plant.bus_flags(), &["--duration", "1.0"])
+        .output()
+        .unwrap();
+    sender.join().unwrap();
+    let (stdout, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
+    let counts = stdout
+        .lines()
+        .find(|l| l.starts_with("vicon ") && l.contains("datagrams"))
+        .unwrap();
+    assert!(
+        counts.contains("dropped: 4 malformed, 0 from other sources, 1 old"),
+        "{counts}"
+    );
+}
+
+#[test]
+fn datagrams_from_another_source_are_dropped_with_vicon_from() {
+    let (port, nobody) = (free_port(), free_port());
+    let plant = Plant::start(&pair(), nobody, &[]);
+    let tracker = std::thread::spawn(move || track(port, 1, Duration::from_millis(1500)));
+    // Frames come from 127.0.0.1; only 127.0.0.2 is accepted: no frame is ever used.
+    let out = drive(
+        &pair(),
+        port,
+        &plant.bus_flags(),
+        &["--vicon-from", "127.0.0.2", "--stale-exit", "0.5"],
+    )
+    .output()
+    .unwrap();
+    tracker.join().unwrap();
+    let (stdout, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{stdout}{stderr}");
+    assert!(
+        stderr.contains("no complete motion-capture frame"),
+        "{stderr}"
+    );
+    let counts = stdout
+        .lines()
+        .find(|l| l.starts_with("vicon ") && l.contains("datagrams"))
+        .unwrap();
+    assert!(!counts.contains(" 0 from other sources"), "{counts}");
+}
