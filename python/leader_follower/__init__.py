@@ -24,6 +24,7 @@ from ._native import (
     wheel_speeds,
 )
 from ._batch import Batch, simulate_many
+from ._drive import drive
 from ._mcap import read_mcap
 from ._run import FormationRun, Run, simulate
 from ._sweep import sweep
@@ -39,6 +40,7 @@ __all__ = [
     "__version__",
     "b_inverse",
     "builtin_scenarios",
+    "drive",
     "dynamixel",
     "follower_law",
     "leader_law",

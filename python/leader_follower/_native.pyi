@@ -10,6 +10,7 @@ from numpy.typing import NDArray
 __all__ = [
     "Scenario",
     "Formation",
+    "DriveSession",
     "simulate",
     "simulate_logged",
     "simulate_many",
@@ -140,6 +141,38 @@ class Formation:
         name: str = "formation",
     ) -> Scenario:
         """Any tree from `(name, follows, reference, gains)` edges."""
+
+@final
+class DriveSession:
+    """A real-time run being prepared: its scenario, its robots' links brought up, the frame
+    slot Python feeds with `offer`. `run` runs it once. Use `lf.drive`, which feeds it from a
+    libmotioncapture object in a thread of its own."""
+
+    def __new__(
+        cls,
+        scenario: str | os.PathLike[str] | Scenario,
+        *,
+        bus: dict[str, str],
+        period: float | None = None,
+        duration: float | None = None,
+        stale: float | None = None,
+        stale_exit: float = 2.0,
+        resume: bool = False,
+        mcap: str | os.PathLike[str] | None = None,
+        baud: int = 1000000,
+    ) -> DriveSession:
+        """Checks the scenario and the links (`bus`: robot name → serial port, one per robot),
+        opens every link and brings its servos up (PING each, wheel mode, torque on). Raises
+        ValueError for bad arguments, RuntimeError for a link or servo that fails (no wheel
+        has been commanded then)."""
+    @property
+    def vicon_names(self) -> list[str]:
+        """The motion capture's name of each robot, in robot index order."""
+    def offer(self, frame: int, poses: list[tuple[int, float, float, float]]) -> bool:
+        """The poses `(robot index, x, y, theta)` of frame number `frame`, just arrived;
+        returns whether they completed a frame."""
+    def run(self) -> dict[str, Any]:
+        """Runs the loop until the duration ends, a stop, or SIGINT; see `lf.drive`."""
 
 SWEEP_COUNT_COLUMNS: list[str]
 

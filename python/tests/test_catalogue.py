@@ -40,6 +40,10 @@ CLI = [
     ("CLI flags", "a live port out of range", ["run", "experiment1", "--no-mcap", "--live", "localhost:99999"], "lf: live address localhost:99999: the port is not a number from 0 to 65535 (expected HOST:PORT, e.g. 127.0.0.1:8765)"),
     ("CLI flags", "a --set field given twice", ["sweep", "experiment1", "--set", "k_d=0.1,0.2", "--set", "k_d=0.3"], "lf: --set k_d is given twice: list all its values in one --set k_d=V1,V2,..."),
     ("CLI flags", "a grid of more than 100,000 points", ["sweep", "experiment1", "--set", "k_d=" + ",".join(["0.4"] * 400), "--set", "k_alpha=" + ",".join(["0.07"] * 400)], "lf: --set: the grid has 400 × 400 points, more than a sweep takes (100000); sweep it in parts"),
+    ("CLI flags", "a drive without a link for every robot", ["drive", "experiment1", "--vicon", "127.0.0.1:0", "--bus", "leader=/dev/null"], "lf: --bus: no link for follower (every robot needs --bus ROBOT=PATH)"),
+    ("CLI flags", "a link for a robot that is not there", ["drive", "experiment1", "--vicon", "127.0.0.1:0", "--bus", "left1=/dev/null"], "lf: --bus left1=/dev/null: 'left1' is not a robot of experiment1 (leader, follower)"),
+    ("CLI flags", "a Vicon address that is not one", ["drive", "experiment1", "--vicon", "tracker:51001", "--bus", "leader=/dev/null", "--bus", "follower=/dev/null"], "lf: --vicon tracker:51001: expected [HOST:]PORT with HOST an IP address (Tracker's port is 51001)"),
+    ("CLI flags", "a stale limit of zero", ["drive", "experiment1", "--vicon", "127.0.0.1:0", "--stale", "0", "--bus", "leader=/dev/null", "--bus", "follower=/dev/null"], "lf: --stale must be positive and finite (got 0)"),
     ("CLI flags", "a live speed of zero", ["run", "experiment1", "--no-mcap", "--live", "127.0.0.1:0", "--speed", "0"], "lf: speed: a positive number of simulated seconds per second, or max (got 0)"),
 ]
 

@@ -10,9 +10,12 @@ Fenced blocks by their info string:
   ``--no-wait``), and Ctrl-C (SIGINT) ends it once it says it is serving the finished run.
 - ``python``: the page's snippets in one namespace, in order, in the scratch folder.
 - ``toml``: a scenario file, which must validate (``Scenario.from_toml``).
-- ``text``: output and usage synopses, shown only; and two commands that the test command runs
+- ``text``: output and usage synopses, shown only; two commands that the test command runs
   itself before this test: ``bash scripts/check.sh`` (it runs this test: here it would
-  recurse) and the package's install (a second full build of the extension).
+  recurse) and the package's install (a second full build of the extension); and the lab's
+  ``lf drive`` and ``lf.drive`` of docs/real-robots.md, which need the lab (its network and
+  serial ports): the dry run against ``lf plant`` beside them is run, and ``lf.drive`` with
+  libmotioncapture's mock backend is python/tests/test_drive.py.
 """
 
 from __future__ import annotations
@@ -136,6 +139,13 @@ def test_the_only_commands_not_run_are_the_test_command_and_the_install():
         for body in blocks(page, "text")
         if re.search(r"^\s*(bash|cargo|lf|python3?|pip|\.venv)\b(?!.*<)", body, re.M)
     }
-    assert not_run == {"bash scripts/check.sh", "python3 -m venv .venv && .venv/bin/pip install ."}, not_run
+    lab = next(b.strip() for b in not_run if b.startswith("lf drive experiment1 --vicon 192.168.10.2:51001"))
+    assert not_run == {"bash scripts/check.sh", "python3 -m venv .venv && .venv/bin/pip install .", lab}, not_run
+    # The lab's Python (a real Vicon and serial ports) is shown as text too; its mock run is
+    # python/tests/test_drive.py.
+    python_lab = [b for b in blocks(ROOT / "docs" / "real-robots.md", "text") if "motioncapture.connect(\"vicon\"" in b]
+    assert len(python_lab) == 1 and (ROOT / "python" / "tests" / "test_drive.py").exists()
+    dry_run = "".join(blocks(ROOT / "docs" / "real-robots.md", "sh"))
+    assert "lf plant experiment1" in dry_run and "lf drive experiment1" in dry_run and "lf replay" in dry_run
     check = (ROOT / "scripts" / "check.sh").read_text()
     assert 'pip install -q ".[test,dask]"' in check and "python3 -m venv .venv" in check

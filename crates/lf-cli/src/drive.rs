@@ -4,14 +4,10 @@
 
 use crate::session::{Failure, Signals, create, exit_code_of, positive_flag};
 use lf_drive::{
-    DriveOptions, Ending, MocapSlot, Observer, Robot, SerialLink, TickTiming, ViconOptions,
-    ViconReceiver, ask_realtime, bring_up,
+    DriveOptions, Ending, LinkPathError, MocapSlot, ViconOptions, ViconReceiver, ask_realtime,
 };
-use lf_dynamixel::{WHEEL_PACKET_LEN, WheelServos};
-use lf_foxglove::{DriveControl, DriveLinks, DriveTiming, Extra, LinkBytes, LiveOptions, McapLog};
-use lf_sim::{Frame, RunOptions, Scenario, Summarizer};
-use std::fs::File;
-use std::io::BufWriter;
+use lf_foxglove::{DriveLog, LiveOptions, McapLog};
+use lf_sim::{RunOptions, Scenario};
 use std::net::IpAddr;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -77,38 +73,29 @@ pub struct DriveArgs {
 
 /// Each robot's link path in robot index order, from `--bus ROBOT=PATH`.
 fn buses(flags: &[String], scenario: &Scenario) -> Result<Vec<String>, Failure> {
-    let mut paths: Vec<Option<String>> = vec![None; scenario.robots()];
+    let mut pairs = Vec::with_capacity(flags.len());
     for flag in flags {
         let Some((robot, path)) = flag.split_once('=') else {
             return Err(Failure::Input(format!("--bus {flag}: expected ROBOT=PATH")));
         };
-        let Some(i) = scenario.names.iter().position(|n| n == robot) else {
-            return Err(Failure::Input(format!(
-                "--bus {flag}: '{robot}' is not a robot of {} ({})",
+        pairs.push((robot.to_string(), path.to_string()));
+    }
+    lf_drive::link_paths(&pairs, &scenario.names).map_err(|e| {
+        Failure::Input(match e {
+            LinkPathError::Unknown(k) => format!(
+                "--bus {}: '{}' is not a robot of {} ({})",
+                flags[k],
+                pairs[k].0,
                 scenario.name(),
                 scenario.names.join(", ")
-            )));
-        };
-        if paths[i].replace(path.to_string()).is_some() {
-            return Err(Failure::Input(format!(
-                "--bus: '{robot}' is given two links"
-            )));
-        }
-    }
-    let missing: Vec<&str> = scenario
-        .names
-        .iter()
-        .zip(&paths)
-        .filter(|(_, p)| p.is_none())
-        .map(|(n, _)| n.as_str())
-        .collect();
-    if !missing.is_empty() {
-        return Err(Failure::Input(format!(
-            "--bus: no link for {} (every robot needs --bus ROBOT=PATH)",
-            missing.join(", ")
-        )));
-    }
-    Ok(paths.into_iter().flatten().collect())
+            ),
+            LinkPathError::Twice(robot) => format!("--bus: '{robot}' is given two links"),
+            LinkPathError::Missing(robots) => format!(
+                "--bus: no link for {} (every robot needs --bus ROBOT=PATH)",
+                robots.join(", ")
+            ),
+        })
+    })
 }
 
 /// The scenario as the flags configure it, and the loop's guards.
@@ -127,117 +114,6 @@ fn configure(args: &DriveArgs) -> Result<(Scenario, DriveOptions), Failure> {
     guards.stale_exit = Duration::from_secs_f64(exit);
     guards.resume = args.resume;
     Ok((scenario, guards))
-}
-
-/// Where the run's frames go: the summary, the MCAP and the live view.
-struct DriveLog {
-    summarizer: Summarizer,
-    log: Option<McapLog<BufWriter<File>>>,
-    channels: Option<(Extra<DriveTiming>, Extra<DriveControl>, Extra<DriveLinks>)>,
-    names: Vec<String>,
-    period_secs: f64,
-    failure: Option<String>,
-}
-
-impl Observer for DriveLog {
-    fn control(&mut self, frame: &Frame<'_>, timing: &TickTiming, _: &[[u8; WHEEL_PACKET_LEN]]) {
-        self.summarizer.push(frame);
-        let (Some(log), Some((_, control, _))) = (self.log.as_mut(), self.channels.as_ref()) else {
-            return;
-        };
-        if let Err(e) = log.write(frame) {
-            self.failure.get_or_insert(e.to_string());
-        }
-        let message = DriveControl {
-            k: timing.k,
-            t: frame.t,
-            measured: frame
-                .measured
-                .iter()
-                .flat_map(|p| [p.x, p.y, p.theta])
-                .collect(),
-            commands: frame
-                .commands
-                .iter()
-                .flat_map(|u| [u.twist.vx, u.twist.vy, u.twist.omega])
-                .collect(),
-        };
-        log.log(control, &message, frame.t);
-    }
-
-    fn tick(&mut self, timing: &TickTiming, sent: &[[u8; WHEEL_PACKET_LEN]]) {
-        let (Some(log), Some((time, _, links))) = (self.log.as_mut(), self.channels.as_ref())
-        else {
-            return;
-        };
-        let t = timing.k as f64 * self.period_secs;
-        let us = |d: Duration| d.as_secs_f64() * 1e6;
-        log.log(
-            time,
-            &DriveTiming {
-                k: timing.k,
-                frame: timing.frame,
-                lateness_us: us(timing.lateness),
-                latency_us: us(timing.latency),
-                pose_age_ms: us(timing.pose_age) / 1e3,
-                missed: timing.missed,
-                stale: timing.stale,
-            },
-            t,
-        );
-        let message = DriveLinks {
-            k: timing.k,
-            links: self
-                .names
-                .iter()
-                .zip(sent)
-                .map(|(robot, bytes)| LinkBytes {
-                    robot: robot.clone(),
-                    bytes: bytes::Bytes::copy_from_slice(bytes),
-                })
-                .collect(),
-        };
-        log.log(links, &message, t);
-    }
-}
-
-/// Opens and brings up every robot's link, in index order; on a failure the robots already
-/// up are parked (zero speed, torque off) before the error returns.
-fn robots(scenario: &Scenario, paths: &[String], baud: u32) -> Result<Vec<Robot>, Failure> {
-    let servos = WheelServos::<f64>::paper();
-    let mut robots: Vec<Robot> = Vec::with_capacity(paths.len());
-    for (name, path) in scenario.names.iter().zip(paths) {
-        let opened = SerialLink::open(path, baud);
-        let mut link = match opened {
-            Ok(l) => l,
-            Err(e) => {
-                park(&mut robots);
-                return Err(Failure::Run(format!(
-                    "robot '{name}': cannot open its link {path}: {e}; no wheel was commanded"
-                )));
-            }
-        };
-        if let Err(e) = bring_up(&mut link, &servos) {
-            park(&mut robots);
-            return Err(Failure::Run(format!(
-                "robot '{name}' on {path}: {e}; no wheel was commanded"
-            )));
-        }
-        robots.push(Robot {
-            name: name.clone(),
-            link: Box::new(link),
-            servos,
-        });
-    }
-    Ok(robots)
-}
-
-fn park(robots: &mut [Robot]) {
-    let mut off = [0u8; 32];
-    for r in robots {
-        let n = lf_drive::link::torque_off_packet(&r.servos, &mut off);
-        let _ = r.link.send(off.get(..n).unwrap_or_default());
-    }
 }
 
 /// `lf drive`: exit 0 when the duration ran; 1 for a safety stop, a link or servo failure,
@@ -277,7 +153,8 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
     let receiver = ViconReceiver::start(&vicon, Arc::clone(&slot))
         .map_err(|e| Failure::Input(format!("--vicon {}: cannot listen there: {e}", args.vicon)))?;
     println!("vicon             listening on {}", receiver.local_addr());
-    let mut robots = robots(&scenario, &paths, args.baud)?;
+    let mut robots =
+        lf_drive::open_robots(&scenario.names, &paths, args.baud).map_err(Failure::Run)?;
     for (r, p) in robots.iter().zip(&paths) {
         println!(
             "bus               {} on {p}: 4 servos answer, wheel mode, torque on",
@@ -297,21 +174,7 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
     } else {
         None
     };
-    let channels = log.as_ref().map(|l| {
-        (
-            l.channel("/drive/timing"),
-            l.channel("/drive/control"),
-            l.channel("/drive/links"),
-        )
-    });
-    let mut out = DriveLog {
-        summarizer: Summarizer::new(&scenario),
-        log,
-        channels,
-        names: scenario.names.clone(),
-        period_secs: scenario.period_secs,
-        failure: None,
-    };
+    let mut out = DriveLog::new(&scenario, log);
     let report = lf_drive::run(&scenario, &slot, &mut robots, &guards, &mut out, &|| {
         signals.interrupted()
     });
@@ -320,15 +183,7 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         Ending::Refused(s) => Some(s.clone()),
         _ => None,
     };
-    let mut summary = out.summarizer.finish(stop);
-    summary.interrupted = signals.caught();
-    summary.poses = "measured poses";
-    summary.noise = None;
-    if let Some(log) = out.log.take()
-        && let Err(e) = log.finish(&summary)
-    {
-        out.failure.get_or_insert(e.to_string());
-    }
+    let (summary, failure) = out.finish(stop, signals.caught());
     println!(
         "scenario          {} ({})",
         scenario.name(),
@@ -354,7 +209,7 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         println!("mcap              {}", p.display());
     }
     println!("{}", report.timing.line());
-    if let Some(e) = out.failure {
+    if let Some(e) = failure {
         eprintln!("lf: cannot write {mcap_name}: {e}");
     }
     Ok(match report.ending {

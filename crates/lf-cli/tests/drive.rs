@@ -573,3 +573,53 @@ fn datagrams_from_another_source_are_dropped_with_vicon_from() {
         .unwrap();
     assert!(!counts.contains(" 0 from other sources"), "{counts}");
 }
+
+#[test]
+fn the_laws_too_close_stop_parks_every_robot_and_exits_1() {
+    let d = dir("close");
+    let scenario = format!("{}/tests/data/drive_close.toml", env!("CARGO_MANIFEST_DIR"));
+    let port = free_port();
+    let csv = d.join("plant.csv");
+    let plant = Plant::start(
+        &scenario,
+        port,
+        &[
+            "--no-noise",
+            "--capture",
+            d.to_str().unwrap(),
+            "--csv",
+            csv.to_str().unwrap(),
+            "--duration",
+            "20",
+        ],
+    );
+    let out = drive(&scenario, port, &plant.bus_flags(), &[])
+        .output()
+        .unwrap();
+    let (stdout, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{stdout}{stderr}");
+    assert!(
+        stderr.contains("closer than")
+            && stderr.contains("every robot sent zero speed and torque off"),
+        "{stderr}"
+    );
+    for robot in ["leader", "follower"] {
+        assert!(parked(&d.join(format!("{robot}.bin"))), "{robot} parked");
+    }
+    // The plant's CSV holds the true poses, a row per robot and Vicon frame: the follower
+    // came closer to the leader than where it started (0.16 m) before the stop.
+    signal(plant.child.id(), "-INT");
+    let mut plant = plant;
+    assert!(plant.child.wait().unwrap().success());
+    let rows = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = rows.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,robot,follows,x,y,theta,d,alpha,e_d,e_alpha,e_theta,vx,vy,w"
+    );
+    let closest = lines
+        .filter(|l| l.contains(",follower,"))
+        .filter_map(|l| l.split(',').nth(6)?.parse::<f64>().ok())
+        .fold(f64::INFINITY, f64::min);
+    assert!(closest < 0.12, "closest {closest} m");
+}

@@ -206,6 +206,9 @@ fn ticks(
 ) -> Ending {
     let period = Duration::from_secs_f64(scenario.period_secs);
     let count = scenario.sample_count() as u64;
+    // Wake at the deadline, not up to the default 50 µs of timer slack after it (Linux
+    // coalesces the sleeps of normal threads); refused only outside Linux, where it is moot.
+    let _ = nix::sys::prctl::set_timerslack(1);
     let mut controller = Controller::new(scenario);
     let clock = Ticks::start(period);
     let mut stale_since: Option<Instant> = None;
@@ -288,6 +291,79 @@ fn ticks(
         };
     }
     Ending::Done
+}
+
+/// Why the links given do not make one link per robot.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum LinkPathError {
+    /// A link for a robot the scenario does not have (its index in the pairs given).
+    Unknown(usize),
+    /// A robot given two links.
+    Twice(String),
+    /// Robots without a link.
+    Missing(Vec<String>),
+}
+
+/// The link of every robot in robot index order, from `(robot, path)` pairs.
+pub fn link_paths(
+    pairs: &[(String, String)],
+    names: &[String],
+) -> Result<Vec<String>, LinkPathError> {
+    let mut paths: Vec<Option<String>> = vec![None; names.len()];
+    for (k, (robot, path)) in pairs.iter().enumerate() {
+        let i = names
+            .iter()
+            .position(|n| n == robot)
+            .ok_or(LinkPathError::Unknown(k))?;
+        if let Some(slot) = paths.get_mut(i)
+            && slot.replace(path.clone()).is_some()
+        {
+            return Err(LinkPathError::Twice(robot.clone()));
+        }
+    }
+    let missing: Vec<String> = names
+        .iter()
+        .zip(&paths)
+        .filter(|(_, p)| p.is_none())
+        .map(|(n, _)| n.clone())
+        .collect();
+    if !missing.is_empty() {
+        return Err(LinkPathError::Missing(missing));
+    }
+    Ok(paths.into_iter().flatten().collect())
+}
+
+/// Opens every robot's link (`paths` in robot index order) at `baud` and brings its servos
+/// up (PING each, wheel mode, torque on). On a failure the robots already up are sent torque
+/// off, and the error names the robot, its port and what failed; no wheel has been commanded.
+pub fn open_robots(names: &[String], paths: &[String], baud: u32) -> Result<Vec<Robot>, String> {
+    let servos = WheelServos::<f64>::paper();
+    let mut robots: Vec<Robot> = Vec::with_capacity(paths.len());
+    for (name, path) in names.iter().zip(paths) {
+        let failed = match crate::link::SerialLink::open(path, baud) {
+            Ok(mut link) => match crate::link::bring_up(&mut link, &servos) {
+                Ok(()) => {
+                    robots.push(Robot {
+                        name: name.clone(),
+                        link: Box::new(link),
+                        servos,
+                    });
+                    continue;
+                }
+                Err(e) => format!("robot '{name}' on {path}: {e}; no wheel was commanded"),
+            },
+            Err(e) => {
+                format!("robot '{name}': cannot open its link {path}: {e}; no wheel was commanded")
+            }
+        };
+        let mut off = [0u8; 32];
+        for r in &mut robots {
+            let n = torque_off_packet(&r.servos, &mut off);
+            let _ = r.link.send(off.get(..n).unwrap_or_default());
+        }
+        return Err(failed);
+    }
+    Ok(robots)
 }
 
 /// Asks for real-time scheduling of the calling thread (SCHED_FIFO) and memory locked in RAM

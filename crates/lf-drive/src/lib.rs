@@ -18,7 +18,10 @@ pub mod mocap;
 pub mod timing;
 pub mod vicon;
 
-pub use drive::{DriveOptions, Ending, Observer, Report, Robot, ask_realtime, run};
+pub use drive::{
+    DriveOptions, Ending, LinkPathError, Observer, Report, Robot, ask_realtime, link_paths,
+    open_robots, run,
+};
 pub use link::{BringUpError, Link, SerialLink, bring_up};
 pub use mocap::{Counts, MocapSlot, ViconOptions, ViconReceiver};
 pub use timing::{TickTiming, Timing};

@@ -38,8 +38,9 @@ impl SerialLink {
 
 impl Link for SerialLink {
     fn send(&mut self, bytes: &[u8]) -> io::Result<()> {
-        self.port.write_all(bytes)?;
-        self.port.flush()
+        // Handed to the OS is enough: the port is unbuffered here, and `flush` would be a
+        // tcdrain, waiting until the bytes are on the wire (200 µs for 20 bytes at 1 Mbps).
+        self.port.write_all(bytes)
     }
 
     fn receive(&mut self, buf: &mut [u8], timeout: Duration) -> io::Result<usize> {

@@ -4,15 +4,18 @@
 //! - [`messages`]: the plot channels' message types and the list of channels;
 //! - [`scene`]: the 3D panel's bodies, paths, trails and tree (`/tf`, `/scene`);
 //! - [`log`]: [`McapLog`], one frame at a time, and [`write_mcap`] for a finished run;
-//! - [`live`]: [`Live`], the WebSocket server and its pacing.
+//! - [`live`]: [`Live`], the WebSocket server and its pacing;
+//! - [`drive`]: [`DriveLog`], the summary and the log of a real-time run.
 //!
 //! The channels, their schemas and what each message holds are described in `docs/foxglove.md`.
 
+pub mod drive;
 pub mod live;
 pub mod log;
 pub mod messages;
 mod scene;
 
+pub use drive::DriveLog;
 pub use live::{Live, LiveOptions};
 pub use log::{
     Extra, FLUSH_INTERVAL_SECS, McapLog, chunk_size, expected_message_count, flush_stride,

@@ -1,6 +1,7 @@
 //! `leader_follower._native`: the Python skin over `lf-sim` and `lf-core`. Docstrings here are
 //! the Python API's; `python/leader_follower/` re-exports them with typed wrappers.
 
+mod drive;
 mod dynamixel;
 mod formations;
 mod laws;
@@ -13,6 +14,7 @@ use pyo3::prelude::*;
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<runs::PyScenario>()?;
     m.add_class::<formations::PyFormation>()?;
+    m.add_class::<drive::DriveSession>()?;
     m.add_function(wrap_pyfunction!(runs::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(runs::simulate_logged, m)?)?;
     m.add_function(wrap_pyfunction!(runs::simulate_many, m)?)?;

@@ -204,7 +204,7 @@ fn prepare(
 }
 
 /// A built-in name, a path (str or os.PathLike) or a `Scenario`.
-fn base_scenario(scenario: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+pub(crate) fn base_scenario(scenario: &Bound<'_, PyAny>) -> PyResult<Scenario> {
     if let Ok(s) = scenario.cast::<PyScenario>() {
         return Ok(s.get().inner.clone());
     }
