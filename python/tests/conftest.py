@@ -49,3 +49,22 @@ def cli_mcap(tmp_path_factory):
         return path
 
     return run
+
+
+def start_plant(scenario: str, vicon_to: int, *extra: str) -> tuple[subprocess.Popen, dict[str, str]]:
+    """`lf plant SCENARIO --vicon-to 127.0.0.1:PORT ...` running, and its buses by robot (from
+    the lines it prints before it starts)."""
+    p = subprocess.Popen(
+        [str(lf_binary()), "plant", scenario, "--vicon-to", f"127.0.0.1:{vicon_to}", *extra],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    buses = {}
+    assert p.stdout is not None
+    for line in p.stdout:
+        words = line.split()
+        if words[0] == "bus":
+            buses[words[1]] = words[2]
+        if words[0] == "vicon":
+            break
+    return p, buses

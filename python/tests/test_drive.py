@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import leader_follower as lf
-from conftest import ROOT, lf_binary
+from conftest import ROOT, lf_binary, start_plant
 
 motioncapture = pytest.importorskip("motioncapture")
 
@@ -31,19 +31,7 @@ def quaternion(theta: float) -> tuple[float, float, float, float]:
 def plant(tmp_path):
     nobody = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     nobody.bind(("127.0.0.1", 0))
-    p = subprocess.Popen(
-        [str(lf_binary()), "plant", str(SCENARIO), "--vicon-to", f"127.0.0.1:{nobody.getsockname()[1]}", "--capture", str(tmp_path)],
-        stdout=subprocess.PIPE,
-        text=True,
-    )
-    buses = {}
-    assert p.stdout is not None
-    for line in p.stdout:
-        words = line.split()
-        if words[0] == "bus":
-            buses[words[1]] = words[2]
-        if words[0] == "vicon":
-            break
+    p, buses = start_plant(str(SCENARIO), nobody.getsockname()[1], "--capture", str(tmp_path))
     yield buses
     p.terminate()
     p.wait(timeout=10)

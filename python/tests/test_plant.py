@@ -6,12 +6,11 @@ from __future__ import annotations
 
 import socket
 import struct
-import subprocess
 import time
 
 import pytest
 
-from conftest import lf_binary
+from conftest import start_plant
 
 dynamixel_sdk = pytest.importorskip("dynamixel_sdk")
 
@@ -23,19 +22,7 @@ def plant():
     rx.bind(("127.0.0.1", 0))
     rx.settimeout(2.0)
     port = rx.getsockname()[1]
-    p = subprocess.Popen(
-        [str(lf_binary()), "plant", "experiment1", "--vicon-to", f"127.0.0.1:{port}", "--no-noise", "--duration", "30"],
-        stdout=subprocess.PIPE,
-        text=True,
-    )
-    buses = {}
-    assert p.stdout is not None
-    for line in p.stdout:
-        words = line.split()
-        if words[0] == "bus":
-            buses[words[1]] = words[2]
-        if words[0] == "vicon":
-            break
+    p, buses = start_plant("experiment1", port, "--no-noise", "--duration", "30")
     yield buses, rx
     p.terminate()
     p.wait(timeout=10)

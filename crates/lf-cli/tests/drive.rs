@@ -35,6 +35,8 @@ fn free_port() -> u16 {
 struct Plant {
     child: Child,
     buses: Vec<(String, String)>,
+    /// The rest of its output (its true errors), read as it comes.
+    rest: Option<std::thread::JoinHandle<String>>,
 }
 
 impl Plant {
@@ -63,9 +65,37 @@ impl Plant {
             }
             line.clear();
         }
-        // The rest of its output (its true errors) is not needed here: drained and dropped.
-        std::thread::spawn(move || std::io::copy(&mut out, &mut std::io::sink()));
-        Self { child, buses }
+        let rest = std::thread::spawn(move || {
+            let mut all = String::new();
+            let _ = std::io::Read::read_to_string(&mut out, &mut all);
+            all
+        });
+        Self {
+            child,
+            buses,
+            rest: Some(rest),
+        }
+    }
+
+    /// The path of `robot`'s bus.
+    fn bus_of(&self, robot: &str) -> String {
+        self.buses
+            .iter()
+            .find(|(r, _)| r == robot)
+            .map(|(_, p)| p.clone())
+            .unwrap()
+    }
+
+    /// Ends it with SIGINT (as a user would): whether it exited 0, and the rest of its output.
+    fn stop(mut self) -> (bool, String) {
+        signal(self.child.id(), "-INT");
+        let ok = self.child.wait().unwrap().success();
+        let rest = self
+            .rest
+            .take()
+            .map(|t| t.join().unwrap())
+            .unwrap_or_default();
+        (ok, rest)
     }
 
     fn bus_flags(&self) -> Vec<String> {
@@ -196,11 +226,8 @@ fn software_in_the_loop_holds_the_formation_as_lf_run_does_and_replays_bit_for_b
     .unwrap();
     let (stdout, stderr) = text(&out);
     assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
-    let pid = plant.child.id();
-    signal(pid, "-INT");
-    let mut plant = plant;
-    let status = plant.child.wait().unwrap();
-    assert!(status.success());
+    let (stopped, _) = plant.stop();
+    assert!(stopped);
     let timing = stdout.lines().find(|l| l.starts_with("timing: ")).unwrap();
     let ticks = number(timing, "ticks");
     // 12 s at 20 ms is 601 ticks; a loaded machine may skip some (counted as missed).
@@ -237,38 +264,13 @@ fn software_in_the_loop_holds_the_formation_as_lf_run_does_and_replays_bit_for_b
 #[test]
 fn the_plants_true_errors_match_lf_run_within_the_derived_tolerances() {
     let port = free_port();
-    let d = dir("errors");
-    let plant_child = Command::new(LF)
-        .args([
-            "plant",
-            &pair(),
-            "--vicon-to",
-            &format!("127.0.0.1:{port}"),
-            "--no-noise",
-        ])
-        .stdout(Stdio::piped())
-        .spawn()
+    let plant = Plant::start(&pair(), port, &["--no-noise"]);
+    let out = drive(&pair(), port, &plant.bus_flags(), &[])
+        .output()
         .unwrap();
-    // Its buses from its first lines, read from the process's stdout with a bounded wait.
-    let mut child = plant_child;
-    let mut reader = BufReader::new(child.stdout.take().unwrap());
-    let mut buses = Vec::new();
-    let mut line = String::new();
-    while reader.read_line(&mut line).unwrap() > 0 && !line.starts_with("vicon ") {
-        if let ["bus", r, p] = line.split_whitespace().collect::<Vec<_>>().as_slice() {
-            buses.push(format!("--bus={r}={p}"));
-        }
-        line.clear();
-    }
-    let out = drive(&pair(), port, &buses, &[]).output().unwrap();
     assert_eq!(out.status.code(), Some(0), "{:?}", text(&out));
-    signal(child.id(), "-INT");
-    let mut rest = String::new();
-    for l in reader.lines() {
-        rest.push_str(&l.unwrap());
-        rest.push('\n');
-    }
-    child.wait().unwrap();
+    let (stopped, rest) = plant.stop();
+    assert!(stopped);
     let plant = rest
         .lines()
         .find(|l| l.starts_with("true error follower -> leader"))
@@ -304,7 +306,6 @@ fn the_plants_true_errors_match_lf_run_within_the_derived_tolerances() {
             "{key}: plant {got}, lf run {want} ({plant})"
         );
     }
-    drop(d);
 }
 
 #[test]
@@ -426,13 +427,7 @@ fn a_link_that_fails_stops_the_others_and_names_robot_and_port() {
         port,
         &["--capture", d.to_str().unwrap(), "--cut", "follower=1.0"],
     );
-    let follower_port = plant
-        .buses
-        .iter()
-        .find(|(r, _)| r == "follower")
-        .unwrap()
-        .1
-        .clone();
+    let follower_port = plant.bus_of("follower");
     let out = drive(&pair(), port, &plant.bus_flags(), &[])
         .output()
         .unwrap();
@@ -456,13 +451,7 @@ fn a_servo_that_does_not_answer_refuses_the_start_before_any_wheel_turns() {
         port,
         &["--capture", d.to_str().unwrap(), "--missing", "follower:3"],
     );
-    let follower_port = plant
-        .buses
-        .iter()
-        .find(|(r, _)| r == "follower")
-        .unwrap()
-        .1
-        .clone();
+    let follower_port = plant.bus_of("follower");
     let out = drive(&pair(), port, &plant.bus_flags(), &[])
         .output()
         .unwrap();
@@ -608,9 +597,7 @@ fn the_laws_too_close_stop_parks_every_robot_and_exits_1() {
     }
     // The plant's CSV holds the true poses, a row per robot and Vicon frame: the follower
     // came closer to the leader than where it started (0.16 m) before the stop.
-    signal(plant.child.id(), "-INT");
-    let mut plant = plant;
-    assert!(plant.child.wait().unwrap().success());
+    assert!(plant.stop().0);
     let rows = std::fs::read_to_string(&csv).unwrap();
     let mut lines = rows.lines();
     assert_eq!(
