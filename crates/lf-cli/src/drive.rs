@@ -123,6 +123,7 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
     let (scenario, guards) = configure(args)?;
     let paths = buses(&args.bus, &scenario)?;
     let bind = ViconOptions::parse_bind(&args.vicon).map_err(Failure::Input)?;
+    ViconOptions::check_names(&scenario.vicon_names).map_err(Failure::Input)?;
     let from = match &args.vicon_from {
         Some(h) => Some(
             h.parse::<IpAddr>()

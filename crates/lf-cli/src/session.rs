@@ -154,7 +154,8 @@ pub struct OutputPaths {
 /// holding what it received.
 pub struct Outputs {
     csv: Option<Csv>,
-    log: McapLog<BufWriter<File>>,
+    /// `None` with neither an MCAP nor a live view: no message is built at all.
+    log: Option<McapLog<BufWriter<File>>>,
     csv_name: String,
     mcap_name: String,
 }
@@ -179,8 +180,14 @@ impl Outputs {
             Some(path) => Some(create(path)?),
             None => None,
         };
-        let log = McapLog::new(file, paths.live.as_ref(), scenario, seed)
-            .map_err(|e| mcap_failure(&mcap_name, e))?;
+        let log = if file.is_some() || paths.live.is_some() {
+            Some(
+                McapLog::new(file, paths.live.as_ref(), scenario, seed)
+                    .map_err(|e| mcap_failure(&mcap_name, e))?,
+            )
+        } else {
+            None
+        };
         Ok(Self {
             csv,
             log,
@@ -191,7 +198,7 @@ impl Outputs {
 
     /// The live server, if the run has one.
     pub fn live(&self) -> Option<&Live> {
-        self.log.live()
+        self.log.as_ref().and_then(McapLog::live)
     }
 
     /// Writes one frame to the CSV and the log.
@@ -199,9 +206,12 @@ impl Outputs {
         if let Some(c) = self.csv.as_mut() {
             c.write(frame).map_err(|e| self.csv_failure(e))?;
         }
-        self.log
-            .write(frame)
-            .map_err(|e| mcap_failure(&self.mcap_name, e))
+        match self.log.as_mut() {
+            Some(log) => log
+                .write(frame)
+                .map_err(|e| mcap_failure(&self.mcap_name, e)),
+            None => Ok(()),
+        }
     }
 
     fn csv_failure(&self, e: std::io::Error) -> Failure {
@@ -221,9 +231,10 @@ impl Outputs {
             c.finish()
                 .map_err(|e| Failure::Run(format!("cannot write {csv_name}: {e}")))
         });
-        let (mcap_done, server) = match log.finish(summary) {
-            Ok((_, server)) => (Ok(()), server),
-            Err(e) => (Err(mcap_failure(&mcap_name, e)), None),
+        let (mcap_done, server) = match log.map(|l| l.finish(summary)) {
+            None => (Ok(()), None),
+            Some(Ok((_, server))) => (Ok(()), server),
+            Some(Err(e)) => (Err(mcap_failure(&mcap_name, e)), None),
         };
         (csv_done.and(mcap_done), server)
     }

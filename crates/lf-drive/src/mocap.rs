@@ -221,6 +221,21 @@ pub struct ViconOptions {
 }
 
 impl ViconOptions {
+    /// Whether every name fits Tracker's 24-byte name field; the error names the first that
+    /// does not.
+    pub fn check_names(names: &[String]) -> Result<(), String> {
+        match names
+            .iter()
+            .find(|n| n.is_empty() || n.len() > crate::vicon::NAME_LEN)
+        {
+            Some(n) => Err(format!(
+                "'{n}' cannot be a Vicon object's name (1 to {} bytes): map it in the scenario's [vicon] names",
+                crate::vicon::NAME_LEN
+            )),
+            None => Ok(()),
+        }
+    }
+
     /// Parses `[HOST:]PORT` (HOST default 0.0.0.0; a bare PORT or `HOST:PORT`).
     pub fn parse_bind(text: &str) -> Result<SocketAddr, String> {
         let with_host = if text.contains(':') {

@@ -81,6 +81,7 @@ impl DriveSession {
                 ),
             })
         })?;
+        lf_drive::ViconOptions::check_names(&scenario.vicon_names).map_err(value_error)?;
         let mcap = mcap.map(|p| p.display().to_string());
         let robots = lf_drive::open_robots(&scenario.names, &paths, baud)
             .map_err(PyRuntimeError::new_err)?;

@@ -295,20 +295,24 @@ pub const VICON_NAME_LEN: usize = 24;
 /// Each robot's Vicon object name: its own, or `[vicon] names`'; each names one robot, fits
 /// Tracker's 24 bytes and is used once.
 fn vicon_names(vicon: Option<&ViconFile>, robots: &[String]) -> Result<Vec<String>, SimError> {
-    let map = vicon.map(|v| &v.names);
-    if let Some(map) = map {
-        for robot in map.keys() {
-            check(
-                &format!("vicon.names.{robot}"),
-                robots.contains(robot),
-                format!("'{robot}' is not a robot of this scenario"),
-            )?;
-        }
+    let Some(map) = vicon.map(|v| &v.names).filter(|m| !m.is_empty()) else {
+        // Each robot by its own name: already checked unique and plain (at most 24 bytes is
+        // checked where a name is used as a Vicon object's, in lf drive).
+        return Ok(robots.to_vec());
+    };
+    let known: std::collections::HashSet<&str> = robots.iter().map(String::as_str).collect();
+    for robot in map.keys() {
+        check(
+            &format!("vicon.names.{robot}"),
+            known.contains(robot.as_str()),
+            format!("'{robot}' is not a robot of this scenario"),
+        )?;
     }
     let names: Vec<String> = robots
         .iter()
-        .map(|r| map.and_then(|m| m.get(r)).unwrap_or(r).clone())
+        .map(|r| map.get(r).unwrap_or(r).clone())
         .collect();
+    let mut seen = std::collections::HashSet::with_capacity(names.len());
     for (robot, name) in robots.iter().zip(&names) {
         let path = format!("vicon.names.{robot}");
         check(
@@ -318,7 +322,7 @@ fn vicon_names(vicon: Option<&ViconFile>, robots: &[String]) -> Result<Vec<Strin
         )?;
         check(
             &path,
-            names.iter().filter(|n| *n == name).count() == 1,
+            seen.insert(name.as_str()),
             format!("'{name}' names two robots"),
         )?;
     }
