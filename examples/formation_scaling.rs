@@ -1,11 +1,13 @@
 //! How the control loop scales with the number of robots: a rigid lattice
 //! (`lf_sim::formations::lattice`) at N = 2, 10, 100, 1,000, 10,000, noise on, 60 s of
-//! simulated time at T = 0.117 s (513 samples), no logs and no summary: the `Simulator` alone
-//! (measure every robot, both laws on every edge, saturate, integrate). One JSON line per N,
-//! the median of `repeats` runs (more for small N, where one run is short).
+//! simulated time at T = 0.117 s (513 samples). Two figures per N, in the same run: the
+//! `Simulator` alone (measure every robot, both laws on every edge, saturate, integrate: a
+//! part), and the whole of what `lf run --no-mcap` does per sample (the step and the
+//! summary's `Summarizer`, closest pair included: what a user runs), and their ratio. One JSON
+//! line per N, medians of `repeats` runs (more for small N, where one run is short).
 //!
 //!     cargo run --release --example formation_scaling [max_n]
-use leader_follower::sim::{Scenario, Simulator, formations::lattice};
+use leader_follower::sim::{Scenario, Simulator, Summarizer, formations::lattice};
 use std::time::Instant;
 
 fn scenario(n: usize) -> Scenario {
@@ -31,25 +33,38 @@ fn main() {
         let s = scenario(n);
         assert_eq!(s.robots(), n);
         let repeats = (5_000_000 / (n * 513)).clamp(7, 201);
-        let mut times: Vec<f64> = (0..repeats)
-            .map(|seed| {
-                let mut sim = Simulator::new(&s, seed as u64);
-                let start = Instant::now();
-                let mut samples = 0;
-                while let Some(step) = sim.step() {
-                    assert!(step.is_ok(), "n = {n}: {:?}", step.err());
-                    samples += 1;
-                }
-                assert_eq!(samples, 513);
-                start.elapsed().as_secs_f64()
-            })
-            .collect();
-        times.sort_by(f64::total_cmp);
-        let median = times[times.len() / 2];
+        let median = |summarize: bool| {
+            let mut times: Vec<f64> = (0..repeats)
+                .map(|seed| {
+                    let mut sim = Simulator::new(&s, seed as u64);
+                    let mut summary = summarize.then(|| Summarizer::new(&s));
+                    let start = Instant::now();
+                    let mut samples = 0;
+                    while let Some(step) = sim.step() {
+                        let frame = step.unwrap_or_else(|e| panic!("n = {n}: {e:?}"));
+                        if let Some(m) = summary.as_mut() {
+                            m.push(&frame);
+                        }
+                        samples += 1;
+                    }
+                    if let Some(m) = summary {
+                        std::hint::black_box(m.finish(None));
+                    }
+                    assert_eq!(samples, 513);
+                    start.elapsed().as_secs_f64()
+                })
+                .collect();
+            times.sort_by(f64::total_cmp);
+            times[times.len() / 2]
+        };
+        let (step, whole) = (median(false), median(true));
+        let rate = |t: f64| (n * 513) as f64 / t;
         println!(
-            "{{\"n\": {n}, \"seconds_per_run\": {median:.6e}, \"robot_samples_per_s\": {:.4e}, \"ns_per_robot_sample\": {:.1}, \"repeats\": {repeats}}}",
-            (n * 513) as f64 / median,
-            median * 1e9 / (n * 513) as f64
+            "{{\"n\": {n}, \"step_robot_samples_per_s\": {:.4e}, \"whole_robot_samples_per_s\": {:.4e}, \"whole_over_step\": {:.3}, \"ns_per_robot_sample\": {:.1}, \"repeats\": {repeats}}}",
+            rate(step),
+            rate(whole),
+            step / whole,
+            step * 1e9 / (n * 513) as f64
         );
     }
 }
