@@ -286,3 +286,43 @@ fn a_run_too_long_to_hold_is_refused_with_the_number() {
         "lf: duration_secs: 1000000000 s at a period of 0.001 s is 1000000000001 samples, more than this program runs (1000000000)"
     );
 }
+
+#[test]
+fn a_large_formation_runs_in_two_stages_to_the_same_bytes() {
+    // 400 robots: lf run hands each frame to a second thread for the summary and the files.
+    // Its CSV and summary are those of the simulator's frames written in one thread.
+    let file = lf_sim::formations::lattice(20, 20, 0.4)
+        .unwrap()
+        .validate()
+        .unwrap()
+        .with(|f| {
+            f.duration_secs = 6.0;
+            Ok(())
+        })
+        .unwrap();
+    let toml = tmp("lattice400.toml");
+    std::fs::write(&toml, file.file.to_toml()).unwrap();
+    let csv = tmp("lattice400.csv");
+    let out = lf(&[
+        "run",
+        toml.to_str().unwrap(),
+        "--no-mcap",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--verbose",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let scenario = lf_sim::Scenario::from_toml(&file.file.to_toml(), "lattice400.toml").unwrap();
+    let run = lf_sim::simulate(&scenario, 0);
+    let mut want = Vec::new();
+    let mut w = lf_sim::LongCsvWriter::new(&mut want, &scenario).unwrap();
+    for f in run.frames() {
+        w.write(&f).unwrap();
+    }
+    w.finish().unwrap();
+    assert_eq!(std::fs::read(&csv).unwrap(), want, "the CSV");
+    let mut summary = String::new();
+    lf_sim::Summary::of(&run).write(&mut summary, true).unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains(&summary), "the summary:\n{text}\nwant:\n{summary}");
+}

@@ -191,6 +191,46 @@ impl Run {
     }
 }
 
+/// A [`Frame`] copied out of the simulator, for another thread to read; `copy_from` reuses its
+/// buffers, so a pair of them passed back and forth allocates nothing after the first frames.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct OwnedFrame {
+    t: f64,
+    truth: Vec<Pose<f64>>,
+    measured: Vec<Pose<f64>>,
+    target: Pose<f64>,
+    commands: Vec<Saturated<f64>>,
+    edges: Vec<EdgeState<f64>>,
+}
+
+impl OwnedFrame {
+    /// Becomes a copy of `f`.
+    pub fn copy_from(&mut self, f: &Frame<'_>) {
+        self.t = f.t;
+        self.target = f.target;
+        for (to, from) in [(&mut self.truth, f.truth), (&mut self.measured, f.measured)] {
+            to.clear();
+            to.extend_from_slice(from);
+        }
+        self.commands.clear();
+        self.commands.extend_from_slice(f.commands);
+        self.edges.clear();
+        self.edges.extend_from_slice(f.edges);
+    }
+
+    /// The copy as a frame.
+    pub fn frame(&self) -> Frame<'_> {
+        Frame {
+            t: self.t,
+            truth: &self.truth,
+            measured: &self.measured,
+            target: self.target,
+            commands: &self.commands,
+            edges: &self.edges,
+        }
+    }
+}
+
 /// A simulation in progress; each [`Simulator::step`] is one sample and allocates nothing.
 #[derive(Debug, Clone)]
 pub struct Simulator<'a> {
