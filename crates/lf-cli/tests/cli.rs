@@ -311,7 +311,11 @@ fn a_large_formation_runs_in_two_stages_to_the_same_bytes() {
         csv.to_str().unwrap(),
         "--verbose",
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let scenario = lf_sim::Scenario::from_toml(&file.file.to_toml(), "lattice400.toml").unwrap();
     let run = lf_sim::simulate(&scenario, 0);
     let mut want = Vec::new();
@@ -324,5 +328,8 @@ fn a_large_formation_runs_in_two_stages_to_the_same_bytes() {
     let mut summary = String::new();
     lf_sim::Summary::of(&run).write(&mut summary, true).unwrap();
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains(&summary), "the summary:\n{text}\nwant:\n{summary}");
+    assert!(
+        text.contains(&summary),
+        "the summary:\n{text}\nwant:\n{summary}"
+    );
 }
