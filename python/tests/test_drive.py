@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import socket
+import struct
 import subprocess
 
 import numpy as np
@@ -93,3 +94,56 @@ def test_a_bad_bus_is_a_value_error_before_anything_is_opened():
         lf.drive(str(SCENARIO), mocap=mock, bus={"leader": "/dev/null"})
     with pytest.raises(ValueError, match=r"^bus: 'wand' is not a robot of drive_pair \(leader, follower\)$"):
         lf.drive(str(SCENARIO), mocap=mock, bus={"wand": "/dev/null"})
+
+
+def test_lf_drive_live_serves_the_real_run_to_a_foxglove_client(plant):
+    """`lf drive --live`: a WebSocket client, as the Foxglove app connects, receives `/tf` of
+    the run, with the drive's own channels advertised beside `lf run`'s."""
+    import asyncio
+
+    from test_foxglove import first_messages
+
+    port = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    port.bind(("127.0.0.1", 0))
+    vicon = port.getsockname()[1]
+    port.close()
+    tracker = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    buses = [f"--bus={r}={p}" for r, p in plant.items()]
+    p = subprocess.Popen(
+        [str(lf_binary()), "drive", str(SCENARIO), "--vicon", f"127.0.0.1:{vicon}", *buses, "--live", "127.0.0.1:0", "--duration", "3"],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert p.stdout is not None
+        url = next(line.split()[1] for line in p.stdout if line.startswith("live "))
+        # The pair where drive_pair starts, as Tracker would send it, 100 times a second.
+        frames = {"n": 1}
+
+        def datagram() -> bytes:
+            out = struct.pack("<IB", frames["n"], len(BODIES))
+            for name, (x, y, t) in BODIES.items():
+                out += bytes([0]) + struct.pack("<H", 72) + name.encode().ljust(24, b"\0") + struct.pack("<6d", x * 1e3, y * 1e3, 0, 0, 0, t)
+            frames["n"] += 1
+            return out
+
+        async def watch():
+            async def feed():
+                while p.poll() is None:
+                    tracker.sendto(datagram(), ("127.0.0.1", vicon))
+                    await asyncio.sleep(0.01)
+
+            feeder = asyncio.create_task(feed())
+            try:
+                return await asyncio.wait_for(first_messages(url, "/tf"), 20)
+            finally:
+                feeder.cancel()
+
+        info, topics, got = asyncio.run(watch())
+        assert {"/tf", "/drive/timing", "/drive/control", "/drive/links"} <= set(topics), topics
+        names = [t.child_frame_id for t in got[0][0].transforms]
+        assert names[:2] == ["leader", "follower"]
+    finally:
+        p.terminate()
+        p.wait(timeout=10)
+        tracker.close()

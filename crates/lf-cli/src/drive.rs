@@ -154,6 +154,33 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
     let receiver = ViconReceiver::start(&vicon, Arc::clone(&slot))
         .map_err(|e| Failure::Input(format!("--vicon {}: cannot listen there: {e}", args.vicon)))?;
     println!("vicon             listening on {}", receiver.local_addr());
+    // The log (and the live view) before any link: a busy live port is bad input, refused
+    // before a servo is touched.
+    let mcap_name = args
+        .mcap
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_default();
+    let log = if file.is_some() || live.is_some() {
+        Some(
+            McapLog::new(file, live.as_ref(), &scenario, 0).map_err(|e| {
+                if e.is_input() {
+                    Failure::Input(e.to_string())
+                } else {
+                    Failure::Run(format!("cannot write {mcap_name}: {e}"))
+                }
+            })?,
+        )
+    } else {
+        None
+    };
+    if let Some(server) = log.as_ref().and_then(McapLog::live) {
+        println!(
+            "live              {} (Foxglove: Open connection > Foxglove WebSocket)",
+            server.ws_url()
+        );
+        println!("open              {}", server.app_url());
+    }
     let mut robots =
         lf_drive::open_robots(&scenario.names, &paths, args.baud).map_err(Failure::Run)?;
     for (r, p) in robots.iter().zip(&paths) {
@@ -162,19 +189,6 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
             r.name
         );
     }
-    let mcap_name = args
-        .mcap
-        .as_ref()
-        .map(|p| p.display().to_string())
-        .unwrap_or_default();
-    let log = if file.is_some() || live.is_some() {
-        Some(
-            McapLog::new(file, live.as_ref(), &scenario, 0)
-                .map_err(|e| Failure::Run(format!("cannot write {mcap_name}: {e}")))?,
-        )
-    } else {
-        None
-    };
     let mut out = DriveLog::new(&scenario, log);
     let report = lf_drive::run(&scenario, &slot, &mut robots, &guards, &mut out, &|| {
         signals.interrupted()
