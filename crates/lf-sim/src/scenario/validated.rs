@@ -59,7 +59,7 @@ pub struct Scenario {
     pub period_secs: f64,
     /// Simulated time, s.
     pub duration_secs: f64,
-    /// The robots' names in index order (SPEC §7): `leader`, then the followers in the
+    /// The robots' names in index order (docs/formations.md): `leader`, then the followers in the
     /// stable topological order of the file.
     pub names: Vec<String>,
     /// Every robot's pose at `t = 0`, in index order.
