@@ -231,7 +231,7 @@ fn software_in_the_loop_holds_the_formation_as_lf_run_does_and_replays_bit_for_b
     let timing = stdout.lines().find(|l| l.starts_with("timing: ")).unwrap();
     let ticks = number(timing, "ticks");
     // 12 s at 20 ms is 601 ticks; a loaded machine skips some (each miss skips at least one).
-    assert!(ticks >= 450.0 && ticks <= 601.0, "{timing}");
+    assert!((450.0..=601.0).contains(&ticks), "{timing}");
     assert!(
         number(timing, "missed") >= 0.0,
         "the misses are reported: {timing}"
