@@ -9,6 +9,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "Scenario",
+    "NativeRun",
     "Formation",
     "DriveSession",
     "simulate",
@@ -189,6 +190,36 @@ def sweep_points(
 def sweep(scenarios: list[Scenario], runs: list[tuple[int, int]], keep: list[str] = ...) -> dict[str, Any]:
     """Runs `(point, seed)` pairs in parallel: metric columns, stops and kept arrays."""
 
+@final
+class NativeRun:
+    """A finished run, held natively: its small fields at once, each array (and the summary and
+    the scenario's TOML) built when Python first asks for it."""
+
+    @property
+    def name(self) -> str:
+        """Short name of the scenario."""
+    @property
+    def seed(self) -> int:
+        """The motion capture's seed."""
+    @property
+    def names(self) -> list[str]:
+        """The robots' names in index order (`leader` first)."""
+    @property
+    def follows(self) -> list[str]:
+        """Each robot's parent's name, `""` for the leader."""
+    @property
+    def footprint(self) -> tuple[float, float]:
+        """The robots' wheel footprint (m)."""
+    @property
+    def stop(self) -> str | None:
+        """Why the run ended early, or None."""
+    def __len__(self) -> int:
+        """Samples in the run."""
+    def array(self, name: str) -> Any:
+        """One of the run's arrays by name (the fields of `Run` and `FormationRun`, before their
+        renaming; `"summary"` the CLI's metrics as a dict, `"scenario_toml"` the scenario),
+        built anew on each call: the Python classes keep what they asked for."""
+
 def builtin_scenarios() -> list[tuple[str, str]]:
     """The built-in scenarios as `(name, description)` pairs."""
 
@@ -200,8 +231,8 @@ def simulate(
     duration: float | None = None,
     period: float | None = None,
     overrides: dict[str, Any] | None = None,
-) -> dict[str, Any]:
-    """Runs a scenario and returns its arrays by name (see `leader_follower.Run`)."""
+) -> NativeRun:
+    """Runs a scenario; its arrays are built on demand (see `leader_follower.Run`)."""
 
 def simulate_logged(
     scenario: str | os.PathLike[str] | Scenario,
@@ -216,7 +247,7 @@ def simulate_logged(
     speed: str = "1",
     wait: bool = True,
     ready: Callable[[str, str], None] | None = None,
-) -> dict[str, Any]:
+) -> NativeRun:
     """`simulate`, logged through the Foxglove SDK to an MCAP file and/or a live WebSocket
     server (see `leader_follower.simulate`)."""
 

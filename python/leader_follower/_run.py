@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any, Callable, Sequence
 
 import numpy as np
@@ -78,14 +78,8 @@ class Run:
     desired: NDArray[np.float64] | None = None
 
     @classmethod
-    def _from_native(cls, d: dict[str, Any]) -> "Run":
-        d = dict(d)
-        d["footprint"] = tuple(d["footprint"])
-        d["names"], d["follows"] = tuple(d["names"]), tuple(d["follows"])
-        d["errors_true"] = d.pop("edge_errors_true")[:, 0, :]
-        for k in ("edge_eta", "edge_eta_ref", "edge_errors"):
-            d.pop(k, None)
-        return cls(**d)
+    def _from_native(cls, native: _native.NativeRun) -> "Run":
+        return _lazy(cls, native, _PAIR_RENAMED)
 
     def __len__(self) -> int:
         return len(self.t)
@@ -132,13 +126,8 @@ class FormationRun:
     stop: str | None = None
 
     @classmethod
-    def _from_native(cls, d: dict[str, Any]) -> "FormationRun":
-        d = dict(d)
-        d["footprint"] = tuple(d["footprint"])
-        d["names"], d["follows"] = tuple(d["names"]), tuple(d["follows"])
-        d["eta"], d["eta_ref"], d["errors"] = d.pop("edge_eta"), d.pop("edge_eta_ref"), d.pop("edge_errors")
-        d["errors_true"] = d.pop("edge_errors_true")
-        return cls(**d)
+    def _from_native(cls, native: _native.NativeRun) -> "FormationRun":
+        return _lazy(cls, native, _FORMATION_RENAMED)
 
     def __len__(self) -> int:
         return len(self.t)
@@ -149,8 +138,76 @@ class FormationRun:
         return len(self.names)
 
 
-def _run_of(d: dict[str, Any]) -> "Run | FormationRun":
-    return Run._from_native(d) if len(d["names"]) == 2 else FormationRun._from_native(d)
+#: Fields read from the native run under another name, and how: ``(native name, index)``.
+_PAIR_RENAMED: dict[str, tuple[str, Any]] = {"errors_true": ("edge_errors_true", (slice(None), 0, slice(None)))}
+_FORMATION_RENAMED: dict[str, tuple[str, Any]] = {
+    "eta": ("edge_eta", None),
+    "eta_ref": ("edge_eta_ref", None),
+    "errors": ("edge_errors", None),
+    "errors_true": ("edge_errors_true", None),
+}
+#: Fields set when the run is wrapped; every other field is built on first access.
+_EAGER = ("name", "seed", "footprint", "names", "follows", "stop")
+
+
+class _FromNative:
+    """A field of a run built by the native run on first access, then kept on the instance.
+
+    A non-data descriptor: once the instance's ``__dict__`` holds the field, Python finds it
+    there and never calls this again, so the second access is a plain attribute read. Runs
+    built with all their fields (``read_mcap``) never call it at all. When the last lazy field
+    has been built, the native run is let go.
+    """
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    def __get__(self, obj: Any, objtype: Any = None) -> Any:
+        if obj is None:
+            raise AttributeError(self.name)
+        state = obj.__dict__
+        native, renamed = state["_native"], state["_renamed"]
+        source, index = renamed.get(self.name, (self.name, None))
+        value = native.array(source)
+        if index is not None:
+            value = value[index]
+        object.__setattr__(obj, self.name, value)
+        state["_pending"].discard(self.name)
+        if not state["_pending"]:
+            object.__delattr__(obj, "_native")
+        return value
+
+
+def _lazy(cls: Any, native: _native.NativeRun, renamed: dict[str, tuple[str, Any]]) -> Any:
+    run = object.__new__(cls)
+    for name in _EAGER:
+        object.__setattr__(run, name, tuple(getattr(native, name)) if name in ("names", "follows") else getattr(native, name))
+    object.__setattr__(run, "_native", native)
+    object.__setattr__(run, "_renamed", renamed)
+    object.__setattr__(run, "_pending", {f.name for f in fields(cls)} - set(_EAGER))
+    return run
+
+
+def _state(run: Any) -> dict[str, Any]:
+    """Every field of a run, built (for pickling: the native run does not pickle)."""
+    return {f.name: getattr(run, f.name) for f in fields(run)}
+
+
+def _restore(run: Any, state: dict[str, Any]) -> None:
+    for name, value in state.items():
+        object.__setattr__(run, name, value)
+
+
+for _cls in (Run, FormationRun):
+    for _field in fields(_cls):
+        if _field.name not in _EAGER:
+            setattr(_cls, _field.name, _FromNative(_field.name))
+    _cls.__getstate__ = _state  # type: ignore[attr-defined]
+    _cls.__setstate__ = _restore  # type: ignore[attr-defined]
+
+
+def _run_of(native: _native.NativeRun) -> "Run | FormationRun":
+    return Run._from_native(native) if len(native.names) == 2 else FormationRun._from_native(native)
 
 
 def _overrides(kw: dict[str, Any]) -> dict[str, Any] | None:

@@ -150,3 +150,37 @@ def test_the_true_error_is_the_true_poses_and_the_summary_uses_it():
     quiet = lf.simulate("experiment1", duration=30.0, noise=False)
     np.testing.assert_allclose(quiet.errors_true, quiet.errors, rtol=0, atol=1e-14)
     assert max(quiet.summary["noise"]["rms"]) < 1e-14
+
+
+@pytest.mark.parametrize("scenario", ["experiment1", "wedge5"])
+def test_arrays_built_on_first_read_are_kept_and_pickle_whole(scenario):
+    import copy
+    import dataclasses
+    import pickle
+
+    run = lf.simulate(scenario, duration=5.0)
+    names = [f.name for f in dataclasses.fields(run)]
+    # Nothing but the small fields is built by the call itself.
+    assert set(vars(run)) & set(names) == {"name", "seed", "footprint", "names", "follows", "stop"}
+    first = run.poses
+    assert run.poses is first  # kept, not rebuilt
+    # A pickle (or a copy) carries every field, built, and equals a second run field by field.
+    again = pickle.loads(pickle.dumps(run))
+    other = lf.simulate(scenario, duration=5.0)
+    for name in names:
+        a, b = getattr(again, name), getattr(other, name)
+        if isinstance(a, np.ndarray):
+            np.testing.assert_array_equal(a, b, err_msg=name)
+        else:
+            assert a == b, name
+    # Once every field has been read the native run is let go.
+    assert "_native" not in vars(run)
+    assert copy.deepcopy(run).summary == run.summary
+
+
+def test_a_native_run_names_its_arrays_when_asked_for_another():
+    native = lf._native.simulate("wedge5", duration=1.0)
+    with pytest.raises(ValueError, match=r"no array 'nonsense' \(one of t, poses"):
+        native.array("nonsense")
+    with pytest.raises(ValueError, match="array 'leader' is the pair's, and this run has 5 robots"):
+        native.array("leader")

@@ -13,6 +13,7 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<runs::PyScenario>()?;
+    m.add_class::<runs::NativeRun>()?;
     m.add_class::<formations::PyFormation>()?;
     m.add_class::<drive::DriveSession>()?;
     m.add_function(wrap_pyfunction!(runs::simulate, m)?)?;

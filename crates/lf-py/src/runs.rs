@@ -296,112 +296,232 @@ fn per_robot<T, const C: usize>(
         .unwrap_or_else(|_| Array3::zeros((samples, per, C)))
 }
 
-/// The formation arrays of a run, any N: `poses`, `measured`, `twists` (S, N, 3), `wheels`
-/// (S, N, 4), `saturated` (S, N), `edge_eta`, `edge_eta_ref`, `edge_errors`, `desired`
-/// (S, N − 1, 3), `leader_target` (S, 3).
-fn formation_arrays<'py>(py: Python<'py>, run: &Run, d: &Bound<'py, PyDict>) -> PyResult<()> {
-    let (s, n) = (run.len(), run.robots());
-    let names = &run.scenario.names;
-    let follows: Vec<String> = (0..n)
-        .map(|i| {
-            run.scenario
-                .parent(i)
-                .and_then(|p| names.get(p).cloned())
-                .unwrap_or_default()
+/// A finished run, held natively: its small fields at once, each array (and the summary and
+/// the scenario's TOML) built when Python first asks for it. Building all of them costs more
+/// than the run itself (experiment 1: ~240 µs of arrays, true errors and metrics against a
+/// ~100 µs run), so a call that reads two arrays pays for two.
+#[pyclass(name = "NativeRun", module = "leader_follower._native", frozen)]
+pub struct NativeRun {
+    run: Run,
+    /// The pair's per-sample view, built once for the pair's named arrays.
+    samples: std::sync::OnceLock<Vec<Sample>>,
+}
+
+impl NativeRun {
+    pub(crate) fn new(run: Run) -> Self {
+        Self {
+            run,
+            samples: std::sync::OnceLock::new(),
+        }
+    }
+
+    fn samples(&self) -> &[Sample] {
+        self.samples.get_or_init(|| self.run.samples())
+    }
+}
+
+/// The arrays `NativeRun::array` builds, by name (docs/python.md).
+const ARRAYS: [&str; 30] = [
+    "t",
+    "poses",
+    "measured",
+    "twists",
+    "wheels",
+    "saturated",
+    "edge_eta",
+    "edge_eta_ref",
+    "edge_errors",
+    "edge_errors_true",
+    "desired",
+    "leader_target",
+    "leader",
+    "follower",
+    "measured_leader",
+    "measured_follower",
+    "eta",
+    "eta_ref",
+    "errors",
+    "u_leader",
+    "u_follower",
+    "follower_desired",
+    "wheels_leader",
+    "wheels_follower",
+    "summary",
+    "scenario_toml",
+    "name",
+    "seed",
+    "footprint",
+    "stop",
+];
+
+#[pymethods]
+impl NativeRun {
+    /// Short name of the scenario.
+    #[getter]
+    fn name(&self) -> &str {
+        self.run.scenario.name()
+    }
+
+    /// The motion capture's seed.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.run.seed
+    }
+
+    /// The robots' names in index order (`leader` first).
+    #[getter]
+    fn names(&self) -> Vec<String> {
+        self.run.scenario.names.clone()
+    }
+
+    /// Each robot's parent's name, `""` for the leader.
+    #[getter]
+    fn follows(&self) -> Vec<String> {
+        let names = &self.run.scenario.names;
+        (0..self.run.robots())
+            .map(|i| {
+                self.run
+                    .scenario
+                    .parent(i)
+                    .and_then(|p| names.get(p).cloned())
+                    .unwrap_or_default()
+            })
+            .collect()
+    }
+
+    /// The robots' wheel footprint (m).
+    #[getter]
+    fn footprint(&self) -> (f64, f64) {
+        let [a, b] = self.run.scenario.footprint();
+        (a, b)
+    }
+
+    /// Why the run ended early, or None.
+    #[getter]
+    fn stop(&self) -> Option<String> {
+        self.run.stop.as_ref().map(|x| x.to_string())
+    }
+
+    /// Samples in the run.
+    fn __len__(&self) -> usize {
+        self.run.len()
+    }
+
+    /// One of the run's arrays by name (the fields of `Run` and `FormationRun`, before their
+    /// renaming; `"summary"` the CLI's metrics as a dict, `"scenario_toml"` the scenario),
+    /// built anew on each call: the Python classes keep what they asked for.
+    fn array<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+        let run = &self.run;
+        let (s, n) = (run.len(), run.robots());
+        let m = n - 1;
+        let pair = |name: &str| -> PyResult<Bound<'py, PyAny>> {
+            if n != 2 {
+                return Err(value_error(format!(
+                    "array '{name}' is the pair's, and this run has {n} robots"
+                )));
+            }
+            let samples = self.samples();
+            Ok(match name {
+                "wheels_leader" => rows(samples, |x| x.wheels_leader)
+                    .into_pyarray(py)
+                    .into_any(),
+                "wheels_follower" => rows(samples, |x| x.wheels_follower)
+                    .into_pyarray(py)
+                    .into_any(),
+                _ => {
+                    let f = COLUMNS3
+                        .iter()
+                        .find(|(c, _)| *c == name)
+                        .map(|(_, f)| *f)
+                        .ok_or_else(|| value_error(format!("no array '{name}'")))?;
+                    rows(samples, f).into_pyarray(py).into_any()
+                }
+            })
+        };
+        Ok(match name {
+            "t" => Array1::from_vec(run.t.clone()).into_pyarray(py).into_any(),
+            "poses" => per_robot(&run.truth, s, n, |p| p.to_array())
+                .into_pyarray(py)
+                .into_any(),
+            "measured" => per_robot(&run.measured, s, n, |p| p.to_array())
+                .into_pyarray(py)
+                .into_any(),
+            "twists" => per_robot(&run.commands, s, n, |u| u.twist.to_array())
+                .into_pyarray(py)
+                .into_any(),
+            "wheels" => per_robot(&run.commands, s, n, |u| u.wheels)
+                .into_pyarray(py)
+                .into_any(),
+            "saturated" => {
+                let saturated: Vec<bool> = run.commands.iter().map(|u| u.acted).collect();
+                Array2::from_shape_vec((s, n), saturated)
+                    .map_err(value_error)?
+                    .into_pyarray(py)
+                    .into_any()
+            }
+            "edge_eta" => per_robot(&run.edges, s, m, |e| e.relative.to_array())
+                .into_pyarray(py)
+                .into_any(),
+            "edge_eta_ref" => per_robot(&run.edges, s, m, |e| e.reference.eta.to_array())
+                .into_pyarray(py)
+                .into_any(),
+            "edge_errors" => per_robot(&run.edges, s, m, |e| e.error.to_array())
+                .into_pyarray(py)
+                .into_any(),
+            "edge_errors_true" => {
+                let mut flat = Vec::with_capacity(s * m * 3);
+                for f in run.frames() {
+                    for e in lf_sim::true_errors(&run.scenario.edges, &f) {
+                        flat.extend_from_slice(&e.to_array());
+                    }
+                }
+                Array3::from_shape_vec((s, m, 3), flat)
+                    .map_err(value_error)?
+                    .into_pyarray(py)
+                    .into_any()
+            }
+            "desired" => {
+                let parents: Vec<usize> = run.scenario.edges.iter().map(|e| e.parent()).collect();
+                let mut desired = Vec::with_capacity(s * m * 3);
+                for f in run.frames() {
+                    for (e, &p) in f.edges.iter().zip(&parents) {
+                        let parent = f.truth.get(p).copied().unwrap_or_default();
+                        desired.extend_from_slice(
+                            &lf_sim::desired_pose(&parent, &e.reference.eta).to_array(),
+                        );
+                    }
+                }
+                Array3::from_shape_vec((s, m, 3), desired)
+                    .map_err(value_error)?
+                    .into_pyarray(py)
+                    .into_any()
+            }
+            "leader_target" => rows(&run.targets, |p| p.to_array())
+                .into_pyarray(py)
+                .into_any(),
+            "summary" => summary_dict(py, run)?,
+            "scenario_toml" => PyString::new(py, &run.scenario.file.to_toml()).into_any(),
+            "name" => PyString::new(py, self.name()).into_any(),
+            "seed" => self.seed().into_pyobject(py)?.into_any(),
+            "footprint" => self.footprint().into_pyobject(py)?.into_any(),
+            "stop" => self.stop().into_pyobject(py)?.into_any(),
+            other if ARRAYS.contains(&other) => pair(other)?,
+            other => {
+                return Err(value_error(format!(
+                    "no array '{other}' (one of {})",
+                    ARRAYS.join(", ")
+                )));
+            }
         })
-        .collect();
-    d.set_item("names", names.clone())?;
-    d.set_item("follows", follows)?;
-    d.set_item(
-        "poses",
-        per_robot(&run.truth, s, n, |p| p.to_array()).into_pyarray(py),
-    )?;
-    d.set_item(
-        "measured",
-        per_robot(&run.measured, s, n, |p| p.to_array()).into_pyarray(py),
-    )?;
-    d.set_item(
-        "twists",
-        per_robot(&run.commands, s, n, |u| u.twist.to_array()).into_pyarray(py),
-    )?;
-    d.set_item(
-        "wheels",
-        per_robot(&run.commands, s, n, |u| u.wheels).into_pyarray(py),
-    )?;
-    let saturated: Vec<bool> = run.commands.iter().map(|u| u.acted).collect();
-    let saturated = Array2::from_shape_vec((s, n), saturated).map_err(value_error)?;
-    d.set_item("saturated", saturated.into_pyarray(py))?;
-    let m = n - 1;
-    d.set_item(
-        "edge_eta",
-        per_robot(&run.edges, s, m, |e| e.relative.to_array()).into_pyarray(py),
-    )?;
-    d.set_item(
-        "edge_eta_ref",
-        per_robot(&run.edges, s, m, |e| e.reference.eta.to_array()).into_pyarray(py),
-    )?;
-    d.set_item(
-        "edge_errors",
-        per_robot(&run.edges, s, m, |e| e.error.to_array()).into_pyarray(py),
-    )?;
-    let truths: Vec<lf_core::Relative<f64>> = run
-        .frames()
-        .flat_map(|f| lf_sim::true_errors(&run.scenario.edges, &f).collect::<Vec<_>>())
-        .collect();
-    d.set_item(
-        "edge_errors_true",
-        per_robot(&truths, s, m, |e| e.to_array()).into_pyarray(py),
-    )?;
-    let parents: Vec<usize> = run.scenario.edges.iter().map(|e| e.parent()).collect();
-    let mut desired = Vec::with_capacity(s * m * 3);
-    for f in run.frames() {
-        for (e, &p) in f.edges.iter().zip(&parents) {
-            let parent = f.truth.get(p).copied().unwrap_or_default();
-            desired.extend_from_slice(&lf_sim::desired_pose(&parent, &e.reference.eta).to_array());
-        }
     }
-    let desired = Array3::from_shape_vec((s, m, 3), desired).map_err(value_error)?;
-    d.set_item("desired", desired.into_pyarray(py))?;
-    d.set_item(
-        "leader_target",
-        rows(&run.targets, |p| p.to_array()).into_pyarray(py),
-    )?;
-    Ok(())
 }
 
-fn run_dict<'py>(py: Python<'py>, run: &Run) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("name", run.scenario.name())?;
-    d.set_item("seed", run.seed)?;
-    d.set_item("scenario_toml", run.scenario.file.to_toml())?;
-    d.set_item("footprint", run.scenario.footprint().to_vec())?;
-    d.set_item("t", Array1::from_vec(run.t.clone()).into_pyarray(py))?;
-    formation_arrays(py, run, &d)?;
-    if run.robots() == 2 {
-        // The paper's pair by name (docs/scenarios.md), as before formations existed.
-        let s = run.samples();
-        for (name, f) in COLUMNS3 {
-            d.set_item(name, rows(&s, f).into_pyarray(py))?;
-        }
-        d.set_item(
-            "wheels_leader",
-            rows(&s, |x| x.wheels_leader).into_pyarray(py),
-        )?;
-        d.set_item(
-            "wheels_follower",
-            rows(&s, |x| x.wheels_follower).into_pyarray(py),
-        )?;
-    }
-    d.set_item("summary", summary_dict(py, run)?)?;
-    d.set_item("stop", run.stop.as_ref().map(|x| x.to_string()))?;
-    Ok(d)
-}
-
-/// Runs a scenario (a built-in name, a `.toml` path or a `Scenario`) and returns its arrays:
-/// `t` (N), `leader`, `follower`, `measured_leader`, `measured_follower`, `leader_target`,
-/// `follower_desired`, `eta`, `eta_ref`, `errors`, `u_leader`, `u_follower` (N, 3),
-/// `wheels_leader`, `wheels_follower` (N, 4), `saturated` (N, 2), with `summary` (the CLI's
-/// metrics), `stop` (why it ended early, or None), `name`, `seed` and `scenario_toml`.
+/// Runs a scenario (a built-in name, a `.toml` path or a `Scenario`) and returns the run as a
+/// `NativeRun`, whose `array(name)` builds each of its arrays on demand: `t` (N), `leader`,
+/// `follower`, `measured_leader`, `measured_follower`, `leader_target`, `follower_desired`,
+/// `eta`, `eta_ref`, `errors`, `u_leader`, `u_follower` (N, 3), `wheels_leader`,
+/// `wheels_follower` (N, 4) of the pair, the formation's arrays of any N, `saturated`, with
+/// `summary` (the CLI's metrics) and `scenario_toml`.
 /// Overrides (e.g. `k_d`, `d_bar`, `alpha_bar`, `mode`, `sigma_xy`, or `noise__quantum`)
 /// change the scenario first; a bad one raises ValueError.
 #[pyfunction]
@@ -414,10 +534,10 @@ pub fn simulate<'py>(
     duration: Option<f64>,
     period: Option<f64>,
     overrides: Option<&Bound<'py, PyDict>>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<NativeRun> {
     let s = prepare(scenario, noise, duration, period, overrides)?;
     let run = py.detach(|| lf_sim::simulate(&s, seed));
-    run_dict(py, &run)
+    Ok(NativeRun::new(run))
 }
 
 /// Runs a scenario as `simulate` does, and logs it through the Foxglove SDK: to an MCAP file
@@ -442,7 +562,7 @@ pub fn simulate_logged<'py>(
     speed: &str,
     wait: bool,
     ready: Option<Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<NativeRun> {
     let s = prepare(scenario, noise, duration, period, overrides)?;
     let options = live
         .as_deref()
@@ -518,7 +638,7 @@ pub fn simulate_logged<'py>(
     if let Some(e) = interrupt {
         return Err(e);
     }
-    run_dict(py, &run)
+    Ok(NativeRun::new(run))
 }
 
 /// (runs, samples, C) from each run's sample-major items, NaN after a run that stopped early.

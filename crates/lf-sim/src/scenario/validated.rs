@@ -368,12 +368,17 @@ fn formation(f: &FormationFile, path: &str) -> Result<Formation<f64>, SimError> 
 }
 
 impl Scenario {
-    /// A built-in scenario by name.
+    /// A built-in scenario by name: parsed and validated on first use, then cloned (a
+    /// Python loop calling `simulate("experiment1")` would otherwise parse it every call).
     pub fn builtin(name: &str) -> Option<Result<Scenario, SimError>> {
-        BUILTIN
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(n, src)| Scenario::from_toml(src, &format!("<built-in {n}>")))
+        static PARSED: [std::sync::OnceLock<Result<Scenario, SimError>>; BUILTIN.len()] =
+            [const { std::sync::OnceLock::new() }; BUILTIN.len()];
+        let ((n, src), parsed) = BUILTIN.iter().zip(&PARSED).find(|((n, _), _)| *n == name)?;
+        Some(
+            parsed
+                .get_or_init(|| Scenario::from_toml(src, &format!("<built-in {n}>")))
+                .clone(),
+        )
     }
 
     /// Parses and validates TOML from `origin` (a file name, for messages): errors name the
