@@ -1,6 +1,6 @@
 //! The closest pair of robots in a sample, for the summary's collision check (Robotarium
 //! counts the same). Brute force for small formations; for large ones a uniform grid whose
-//! cell size is the previous sample's minimum, filled by a counting sort, so each robot meets
+//! cell size is a little over the previous sample's minimum, filled by a counting sort, so each robot meets
 //! only its neighbours: expected O(N) a sample instead of O(N²) (a sorted list of cells, O(N
 //! log N), where the robots spread over far more cells than there are robots). Squared
 //! distances screen the pairs; `hypot` decides between those within rounding of the best, so
@@ -23,6 +23,9 @@ pub struct Closest {
     by_cell: Vec<u32>,
     hint: Option<f64>,
 }
+
+/// The next sample's cell size over this sample's closest distance.
+const HINT_MARGIN: f64 = 1.05;
 
 /// A grid of cells may have this many cells a robot before the sorted list is used instead.
 const CELLS_PER_ROBOT: usize = 4;
@@ -98,37 +101,54 @@ impl Closest {
                 )
             },
         );
+        let span = (hi[0] - lo[0]).max(hi[1] - lo[1]);
         let diagonal = (hi[0] - lo[0]).hypot(hi[1] - lo[1]);
         let typical = diagonal / (poses.len() as f64).sqrt();
         let mut h = self.hint.unwrap_or(typical).max(1e-9);
         loop {
-            // Every pair closer than h shares a cell or touches one; if the closest pair seen
-            // is closer than h it is the closest of all. Past the diagonal every pair is seen.
-            if let Some(best) = self.within(poses, h)
-                && (best.0 < h || h > diagonal)
+            // Every pair closer than h (less the cell coordinates' rounding, a few ulps of
+            // span / h) shares a cell or touches one; if the closest pair seen is that close it
+            // is the closest of all. Past the diagonal every pair is seen.
+            let sure = h * (1.0 - 8.0 * f64::EPSILON * (span / h + 1.0));
+            if let Some(best) = self.within(poses, lo, h)
+                && (best.0 < sure || h > diagonal)
             {
-                self.hint = Some((1.5 * best.0).max(1e-9));
+                // Cells a little wider than the closest pair: about one robot a cell in a
+                // lattice, and the next sample's closest pair, which moves little, still fits.
+                self.hint = Some((HINT_MARGIN * best.0).max(1e-9));
                 return Some(best);
             }
             h *= 2.0;
         }
     }
 
-    fn within(&mut self, poses: &[Pose<f64>], h: f64) -> Option<(f64, usize, usize)> {
-        let cell = |p: &Pose<f64>| ((p.x / h).floor() as i64, (p.y / h).floor() as i64);
-        let (mut lo, mut hi) = ((i64::MAX, i64::MAX), (i64::MIN, i64::MIN));
+    fn within(
+        &mut self,
+        poses: &[Pose<f64>],
+        origin: [f64; 2],
+        h: f64,
+    ) -> Option<(f64, usize, usize)> {
+        // Measured from the lower corner every coordinate is ≥ 0, so truncation is the floor
+        // (a call to `floor` a robot otherwise, on x86-64's baseline without SSE4.1).
+        let inv = 1.0 / h;
+        let cell = |p: &Pose<f64>| {
+            (
+                ((p.x - origin[0]) * inv) as i64,
+                ((p.y - origin[1]) * inv) as i64,
+            )
+        };
+        let mut hi = (0, 0);
         for p in poses {
             let (cx, cy) = cell(p);
-            lo = (lo.0.min(cx), lo.1.min(cy));
             hi = (hi.0.max(cx), hi.1.max(cy));
         }
-        let (w, rows) = (hi.0 - lo.0 + 1, hi.1 - lo.1 + 1);
+        let (w, rows) = (hi.0 + 1, hi.1 + 1);
         let count = w.checked_mul(rows).and_then(|c| usize::try_from(c).ok());
         match count {
             Some(c) if c <= CELLS_PER_ROBOT * poses.len() + 64 => {
-                self.counting_grid(poses, cell, lo, w, rows, c)
+                self.counting_grid(poses, cell, (0, 0), w, rows, c)
             }
-            _ => self.sorted_cells(poses, h),
+            _ => self.sorted_cells(poses, cell),
         }
     }
 
@@ -203,14 +223,16 @@ impl Closest {
     }
 
     /// The grid as a sorted list of occupied cells, for robots spread over many cells.
-    fn sorted_cells(&mut self, poses: &[Pose<f64>], h: f64) -> Option<(f64, usize, usize)> {
+    fn sorted_cells(
+        &mut self,
+        poses: &[Pose<f64>],
+        cell: impl Fn(&Pose<f64>) -> (i64, i64),
+    ) -> Option<(f64, usize, usize)> {
         self.cells.clear();
-        self.cells.extend(
-            poses
-                .iter()
-                .enumerate()
-                .map(|(i, p)| ((p.x / h).floor() as i64, (p.y / h).floor() as i64, i)),
-        );
+        self.cells.extend(poses.iter().enumerate().map(|(i, p)| {
+            let (cx, cy) = cell(p);
+            (cx, cy, i)
+        }));
         self.cells.sort_unstable();
         let cells = &self.cells;
         let range = |cx: i64, cy: i64| {
@@ -235,6 +257,86 @@ impl Closest {
         }
         best.best
     }
+}
+
+/// A lower bound on a sample's closest pair from a reference sample whose closest pair is
+/// known, so that a run's closest approach needs the search only in samples that could beat
+/// it. The rigid motion (rotation and translation, the 2-D Procrustes fit) that best maps the
+/// reference positions onto the sample's leaves each robot a residual `δᵢ`; distances are
+/// kept by rigid motions, so every pair is at least the reference's closest distance less
+/// `2 max |δᵢ|` apart. A formation moving as one body (the paper's point) has small
+/// residuals, and most samples are decided by three passes over the robots instead of a grid.
+#[derive(Debug, Clone, Default)]
+pub struct MotionBound {
+    /// The reference positions less their centroid, and the centroid.
+    reference: Vec<[f64; 2]>,
+    centroid: [f64; 2],
+    /// The reference's closest distance, and the largest |position − centroid| in it.
+    closest: f64,
+    radius: f64,
+}
+
+impl MotionBound {
+    /// `poses` become the reference; their closest pair is `closest` apart.
+    pub fn reset(&mut self, poses: &[Pose<f64>], closest: f64) {
+        self.centroid = centroid(poses);
+        let [cx, cy] = self.centroid;
+        self.reference.clear();
+        self.reference
+            .extend(poses.iter().map(|p| [p.x - cx, p.y - cy]));
+        self.radius = self
+            .reference
+            .iter()
+            .fold(0.0, |r, a| r.max(a[0].abs() + a[1].abs()));
+        self.closest = closest;
+    }
+
+    /// A distance no pair of `poses` is closer than (−∞ without a reference of as many
+    /// robots; NaN, which compares false, for non-finite poses).
+    pub fn lower_bound(&self, poses: &[Pose<f64>]) -> f64 {
+        if poses.len() != self.reference.len() || poses.is_empty() {
+            return f64::NEG_INFINITY;
+        }
+        let [bx, by] = centroid(poses);
+        let (mut dot, mut cross, mut radius) = (0.0, 0.0, 0.0_f64);
+        for (a, p) in self.reference.iter().zip(poses) {
+            let (x, y) = (p.x - bx, p.y - by);
+            dot += a[0] * x + a[1] * y;
+            cross += a[0] * y - a[1] * x;
+            radius = radius.max(x.abs() + y.abs());
+        }
+        let r = dot.hypot(cross);
+        let (cos, sin) = if r > 0.0 {
+            (dot / r, cross / r)
+        } else {
+            (1.0, 0.0)
+        };
+        let worst = self
+            .reference
+            .iter()
+            .zip(poses)
+            .map(|(a, p)| {
+                let (dx, dy) = (
+                    p.x - bx - (cos * a[0] - sin * a[1]),
+                    p.y - by - (sin * a[0] + cos * a[1]),
+                );
+                dx * dx + dy * dy
+            })
+            // The largest, NaN once any is NaN (f64::max would pass it over).
+            .fold(0.0, |w, d| if d > w || d.is_nan() { d } else { w });
+        // The residuals are computed to a few ulps of the coordinates' size; 1e-12 of it
+        // (and 1e-12 m) covers that and the distances' own rounding many times over.
+        let slack = 1e-12 * (1.0 + self.radius + radius);
+        self.closest - 2.0 * worst.sqrt() - slack
+    }
+}
+
+fn centroid(poses: &[Pose<f64>]) -> [f64; 2] {
+    let n = poses.len().max(1) as f64;
+    let [x, y] = poses
+        .iter()
+        .fold([0.0, 0.0], |s, p| [s[0] + p.x, s[1] + p.y]);
+    [x / n, y / n]
 }
 
 #[cfg(test)]
@@ -283,6 +385,55 @@ mod tests {
             }
         }
         best
+    }
+
+    #[test]
+    fn the_motion_bound_is_below_every_pair_and_tight_for_a_rigid_motion() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let reference: Vec<Pose<f64>> = (0..200)
+            .map(|k| Pose::new(f64::from(k % 20) * 0.4, f64::from(k / 20) * 0.4, 0.0))
+            .collect();
+        let (closest, _, _) = brute_force(&reference);
+        let mut bound = MotionBound::default();
+        assert_eq!(bound.lower_bound(&reference), f64::NEG_INFINITY);
+        bound.reset(&reference, closest);
+        for step in 0..200 {
+            // A rigid motion (turn, shift) and, for most, each robot off it by up to `jitter`.
+            let (turn, shift) = (
+                rng.random::<f64>() * 6.0,
+                [rng.random::<f64>() * 50.0, -30.0],
+            );
+            let jitter = if step % 4 == 0 {
+                0.0
+            } else {
+                rng.random::<f64>() * 0.05
+            };
+            let (sin, cos) = turn.sin_cos();
+            let moved: Vec<Pose<f64>> = reference
+                .iter()
+                .map(|p| {
+                    let (ex, ey) = (rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
+                    Pose::new(
+                        cos * p.x - sin * p.y + shift[0] + jitter * ex,
+                        sin * p.x + cos * p.y + shift[1] + jitter * ey,
+                        0.0,
+                    )
+                })
+                .collect();
+            let (actual, _, _) = brute_force(&moved);
+            let lower = bound.lower_bound(&moved);
+            assert!(lower <= actual, "step {step}: {lower} > {actual}");
+            if jitter == 0.0 {
+                assert!(
+                    closest - lower < 1e-9,
+                    "step {step}: a rigid motion, {lower} vs {closest}"
+                );
+            }
+        }
+        let mut far = reference.clone();
+        far[3].x = f64::NAN;
+        assert!(bound.lower_bound(&far).is_nan());
+        assert_eq!(bound.lower_bound(&reference[..10]), f64::NEG_INFINITY);
     }
 
     #[test]

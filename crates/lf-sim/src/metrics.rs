@@ -143,8 +143,12 @@ pub struct Summary {
 
 /// `p` in the frame of `of`, `R(θ)ᵀ (p − p_of)`, m.
 fn in_frame_of(of: &Pose<f64>, p: &Pose<f64>) -> [f64; 2] {
+    in_turned_frame(of, of.theta.sin_cos(), p)
+}
+
+/// [`in_frame_of`] with `of.theta.sin_cos()` given (computed once a pose, not once a use).
+fn in_turned_frame(of: &Pose<f64>, (sin, cos): (f64, f64), p: &Pose<f64>) -> [f64; 2] {
     let (dx, dy) = (p.x - of.x, p.y - of.y);
-    let (sin, cos) = of.theta.sin_cos();
     [cos * dx + sin * dy, -sin * dx + cos * dy]
 }
 
@@ -153,13 +157,16 @@ pub fn follower_in_leader_frame(s: &Sample) -> [f64; 2] {
     in_frame_of(&s.leader, &s.follower)
 }
 
-/// Largest distance from the mean of `points`, and the mean (the Theorem 2 statistics).
-fn spread(points: impl Iterator<Item = [f64; 2]> + Clone) -> (f64, [f64; 2]) {
-    let n = points.clone().count() as f64;
+/// Largest distance from the mean of `points`, and the mean (the Theorem 2 statistics): the
+/// definition [`Summarizer`]'s two-pass `tail_spreads` is tested against.
+#[cfg(test)]
+fn spread(points: &[[f64; 2]]) -> (f64, [f64; 2]) {
+    let n = points.len() as f64;
     let mean = points
-        .clone()
+        .iter()
         .fold([0.0, 0.0], |m, p| [m[0] + p[0] / n, m[1] + p[1] / n]);
     let s = points
+        .iter()
         .map(|p| (p[0] - mean[0]).hypot(p[1] - mean[1]))
         .fold(0.0, f64::max);
     (s, mean)
@@ -233,6 +240,7 @@ pub struct Summarizer {
     saturated: Vec<usize>,
     closest: Option<Approach>,
     pairs: crate::closest::Closest,
+    motion: crate::closest::MotionBound,
     /// Times and true poses (N per time) over the last window, for rigid formations.
     tail_t: VecDeque<f64>,
     tail: VecDeque<Pose<f64>>,
@@ -281,6 +289,7 @@ impl Summarizer {
             saturated: vec![0; n],
             closest: None,
             pairs: crate::closest::Closest::default(),
+            motion: crate::closest::MotionBound::default(),
             tail_t: VecDeque::with_capacity(capacity / n.max(1) + 1),
             tail: VecDeque::with_capacity(capacity),
         }
@@ -344,14 +353,19 @@ impl Summarizer {
             *p = p.max(peak(&u.wheels));
             *c += usize::from(u.acted);
         }
-        if let Some((distance, i, j)) = self.pairs.closest(f.truth)
-            && self.closest.is_none_or(|c| distance < c.distance)
-        {
-            self.closest = Some(Approach {
-                distance,
-                pair: (i, j),
-                t: f.t,
-            });
+        // A sample whose pairs are all provably at least the closest approach so far apart
+        // cannot change it (a later equal distance does not replace an earlier one).
+        let cannot_beat = |c: &Approach| self.motion.lower_bound(f.truth) >= c.distance;
+        let beaten = !self.closest.as_ref().is_some_and(cannot_beat);
+        if beaten && let Some((distance, i, j)) = self.pairs.closest(f.truth) {
+            self.motion.reset(f.truth, distance);
+            if self.closest.is_none_or(|c| distance < c.distance) {
+                self.closest = Some(Approach {
+                    distance,
+                    pair: (i, j),
+                    t: f.t,
+                });
+            }
         }
         if self.any_rigid && (self.samples - 1).is_multiple_of(self.stride) {
             self.tail_t.push_back(f.t);
@@ -369,14 +383,70 @@ impl Summarizer {
         self.last_truth.extend_from_slice(f.truth);
     }
 
-    /// True poses of robot `i` over the window.
-    fn tail_of(&self, i: usize) -> impl Iterator<Item = &Pose<f64>> + Clone {
-        self.tail.iter().skip(i).step_by(self.names.len())
+    /// For each `(of, child)`: [`spread`] of robot `child`'s true positions over the window
+    /// in the frame of robot `of`. Two passes along the window for all pairs at once (the
+    /// window is sample-major, and one pair at a time strides through all of it), each
+    /// pair's sums in the order `spread` takes them, so the figures are its to the last bit;
+    /// each sample's headings turned into `sin_cos` once, not once a use.
+    fn tail_spreads(&self, pairs: &[(usize, usize)]) -> Vec<(f64, [f64; 2])> {
+        let n = self.names.len();
+        let count = self.tail_t.len() as f64;
+        let mut turns = vec![(0.0, 1.0); n];
+        let mut out = vec![(0.0_f64, [0.0_f64; 2]); pairs.len()];
+        let (front, back) = self.tail.as_slices();
+        let pose = |g: usize| {
+            front
+                .get(g)
+                .or_else(|| back.get(g.wrapping_sub(front.len())))
+        };
+        for pass in 0..2 {
+            for k in 0..self.tail_t.len() {
+                for (i, t) in turns.iter_mut().enumerate() {
+                    if let Some(p) = pose(k * n + i) {
+                        *t = p.theta.sin_cos();
+                    }
+                }
+                for (&(of, child), (s, m)) in pairs.iter().zip(out.iter_mut()) {
+                    let (Some(p), Some(c), Some(turn)) =
+                        (pose(k * n + of), pose(k * n + child), turns.get(of))
+                    else {
+                        continue;
+                    };
+                    let q = in_turned_frame(p, *turn, c);
+                    if pass == 0 {
+                        *m = [m[0] + q[0] / count, m[1] + q[1] / count];
+                    } else {
+                        let (dx, dy) = (q[0] - m[0], q[1] - m[1]);
+                        // Only a point within rounding of the largest so far can be the
+                        // largest by `hypot`: the others are passed over without one.
+                        if dx * dx + dy * dy >= *s * *s * (1.0 - 1e-12) {
+                            *s = s.max(dx.hypot(dy));
+                        }
+                    }
+                }
+            }
+        }
+        out
     }
 
     /// The summary of the frames so far; `stop` is why the run ended early, if it did.
     pub fn finish(&self, stop: Option<Stop>) -> Summary {
         let mut edges = Vec::with_capacity(self.kinds.len());
+        // The rigid edges' spreads (child in its parent's frame), then, for a rigid formation,
+        // every robot's in the leader's frame.
+        let mut pairs: Vec<(usize, usize)> = Vec::new();
+        if self.samples > 0 {
+            for (i, kind) in self.kinds.iter().enumerate() {
+                if matches!(kind, FormationKind::RigidBody { .. }) {
+                    pairs.push((self.parents.get(i).copied().unwrap_or(0), i + 1));
+                }
+            }
+            if self.all_rigid {
+                pairs.extend((1..self.names.len()).map(|i| (0, i)));
+            }
+        }
+        let spreads = self.tail_spreads(&pairs);
+        let mut rigid_spreads = spreads.iter();
         for (i, kind) in self.kinds.iter().enumerate() {
             let (robot, parent) = (i + 1, self.parents.get(i).copied().unwrap_or(0));
             let mut e = EdgeSummary {
@@ -395,11 +465,7 @@ impl Summarizer {
             };
             match (*kind, self.samples > 0) {
                 (FormationKind::RigidBody { distance, angle }, true) => {
-                    let points = self
-                        .tail_of(parent)
-                        .zip(self.tail_of(robot))
-                        .map(|(p, c)| in_frame_of(p, c));
-                    let (s, mean) = spread(points);
+                    let (s, mean) = rigid_spreads.next().copied().unwrap_or_default();
                     let [ox, oy] = rigid_body_offset(distance, angle);
                     e.rigid_body_spread_mm = Some(s * 1e3);
                     e.rigid_body_offset_error_mm = Some((mean[0] - ox).hypot(mean[1] - oy) * 1e3);
@@ -418,14 +484,9 @@ impl Summarizer {
         }
         let formation_spread_mm = (self.all_rigid && self.samples > 0)
             .then(|| {
-                (1..self.names.len())
-                    .map(|i| {
-                        let points = self
-                            .tail_of(0)
-                            .zip(self.tail_of(i))
-                            .map(|(l, c)| in_frame_of(l, c));
-                        (spread(points).0 * 1e3, i)
-                    })
+                rigid_spreads
+                    .zip(1..self.names.len())
+                    .map(|((s, _), i)| (s * 1e3, i))
                     .reduce(first_largest)
             })
             .flatten();
@@ -832,6 +893,66 @@ mod tests {
     use lf_core::{Pose, Twist};
 
     use lf_core::{EdgeState, Saturated};
+
+    #[test]
+    fn the_window_spreads_are_each_pairs_spread_bit_for_bit() {
+        let s = crate::formations::lattice(4, 5, 0.4)
+            .and_then(|f| f.validate())
+            .expect("a lattice");
+        let mut summary = Summarizer::new(&s);
+        let mut sim = crate::Simulator::new(&s, 3);
+        while let Some(Ok(f)) = sim.step() {
+            summary.push(&f);
+        }
+        let n = s.robots();
+        let samples = summary.tail_t.len();
+        assert!(samples > 100, "{samples}");
+        let pairs: Vec<(usize, usize)> = (1..n)
+            .map(|i| (summary.parents[i - 1], i))
+            .chain((1..n).map(|i| (0, i)))
+            .collect();
+        for ((of, child), got) in pairs.iter().zip(summary.tail_spreads(&pairs)) {
+            let points: Vec<[f64; 2]> = (0..samples)
+                .map(|k| in_frame_of(&summary.tail[k * n + of], &summary.tail[k * n + child]))
+                .collect();
+            let want = spread(&points);
+            assert_eq!(got.0.to_bits(), want.0.to_bits(), "{of} -> {child}");
+            assert_eq!(
+                got.1.map(f64::to_bits),
+                want.1.map(f64::to_bits),
+                "{of} -> {child}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_closest_approach_is_every_samples_every_pair_with_the_motion_bound() {
+        for (name, s) in [
+            (
+                "lattice 9 x 9",
+                crate::formations::lattice(9, 9, 0.4).and_then(|f| f.validate()),
+            ),
+            ("wedge5", crate::Scenario::load("wedge5")),
+            ("experiment2", crate::Scenario::load("experiment2")),
+        ] {
+            let s = s.expect("a valid scenario");
+            let run = crate::simulate(&s, 5);
+            let mut want: Option<(f64, (usize, usize), f64)> = None;
+            for f in run.frames() {
+                for i in 0..f.truth.len() {
+                    for j in i + 1..f.truth.len() {
+                        let (a, b) = (f.truth[i], f.truth[j]);
+                        let d = (a.x - b.x).hypot(a.y - b.y);
+                        if want.is_none_or(|w| d < w.0) {
+                            want = Some((d, (i, j), f.t));
+                        }
+                    }
+                }
+            }
+            let got = Summary::of(&run).closest.map(|c| (c.distance, c.pair, c.t));
+            assert_eq!(got, want, "{name}");
+        }
+    }
 
     const TRUTH: [Pose<f64>; 2] = [Pose::new(0.35, 0.0, 0.0), Pose::new(0.0, 0.0, 0.0)];
 
