@@ -5,7 +5,7 @@ use crate::session::{
     progress_bar, serve_until_interrupted,
 };
 use lf_foxglove::LiveOptions;
-use lf_sim::{OwnedFrame, RunOptions, Scenario, Simulator, Stop, Summarizer, Summary};
+use lf_sim::{RunOptions, Scenario, Simulator, Stop, Summarizer, Summary};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -132,7 +132,7 @@ fn simulate(
     outputs: &mut Outputs,
     signals: &Signals,
 ) -> (Summary, Option<Stop>, Option<Failure>) {
-    if scenario.robots() >= PIPELINE_ROBOTS && outputs.live().is_none() {
+    if scenario.robots() >= lf_sim::PIPELINE_ROBOTS && outputs.live().is_none() {
         return simulate_pipelined(scenario, seed, outputs, signals);
     }
     let mut sim = Simulator::new(scenario, seed);
@@ -168,82 +168,34 @@ fn simulate(
     (summary, stop, failure)
 }
 
-/// From this many robots the summary and the files take each frame on a thread of their own
-/// while the next sample is computed: on two cores the run then goes at about the step's
-/// speed (docs BENCHMARKS.md, "Formations"); below it, handing frames over costs more than it
-/// saves. The frames go in order, so every output is the same as the sequential loop's.
-const PIPELINE_ROBOTS: usize = 256;
-
-/// [`simulate`] in two stages: this thread steps the simulator and copies each frame into a
-/// buffer; a second one pushes it into the summary and writes it, and hands the buffer back.
+/// [`simulate`] in two stages (`lf_sim::simulate_pipelined`): this thread steps the simulator;
+/// a second one pushes each frame into the summary and writes it.
 fn simulate_pipelined(
     scenario: &Scenario,
     seed: u64,
     outputs: &mut Outputs,
     signals: &Signals,
 ) -> (Summary, Option<Stop>, Option<Failure>) {
-    use std::sync::atomic::{AtomicBool, Ordering};
-    use std::sync::mpsc::sync_channel;
-    const BUFFERS: usize = 3;
-    let (full, frames) = sync_channel::<OwnedFrame>(BUFFERS);
-    let (empty, buffers) = sync_channel::<OwnedFrame>(BUFFERS);
-    for _ in 0..BUFFERS {
-        let _ = empty.send(OwnedFrame::default());
-    }
-    let failed = AtomicBool::new(false);
-    std::thread::scope(|scope| {
-        let consumer = scope.spawn(|| {
-            let mut summarizer = Summarizer::new(scenario);
-            let mut failure = None;
-            for owned in frames {
-                if failure.is_none() {
-                    let frame = owned.frame();
-                    summarizer.push(&frame);
-                    if let Err(e) = outputs.write(&frame) {
-                        failure = Some(e);
-                        failed.store(true, Ordering::Relaxed);
-                    }
-                }
-                let _ = empty.send(owned);
-            }
-            (summarizer, failure)
-        });
-        let mut sim = Simulator::new(scenario, seed);
-        let bar = progress_bar(sim.sample_count(), 100_000, "samples");
-        let mut stop = None;
-        while let Some(step) = sim.step() {
-            if signals.interrupted() || failed.load(Ordering::Relaxed) {
-                break;
-            }
-            let frame = match step {
-                Ok(frame) => frame,
-                Err(s) => {
-                    stop = Some(s);
-                    break;
-                }
-            };
-            let Ok(mut owned) = buffers.recv() else {
-                break;
-            };
-            owned.copy_from(&frame);
-            if full.send(owned).is_err() {
-                break;
-            }
-            bar.inc(1);
-        }
-        drop(full);
-        bar.finish_and_clear();
-        let (summarizer, failure) = match consumer.join() {
-            Ok(done) => done,
-            Err(_) => (
-                Summarizer::new(scenario),
-                Some(Failure::Run("the summary's thread panicked".into())),
-            ),
-        };
-        let mut summary = summarizer.finish(stop.clone());
-        summary.interrupted = signals.caught();
-        (summary, stop, failure)
-    })
+    let mut summarizer = Summarizer::new(scenario);
+    let bar = progress_bar(scenario.sample_count(), 100_000, "samples");
+    let consume = |frame: &lf_sim::Frame<'_>| {
+        summarizer.push(frame);
+        outputs.write(frame)
+    };
+    let proceed = || {
+        bar.inc(1);
+        !signals.interrupted()
+    };
+    let ended = lf_sim::simulate_pipelined(scenario, seed, consume, proceed);
+    bar.finish_and_clear();
+    let failure = if ended.panicked {
+        Some(Failure::Run("the summary's thread panicked".into()))
+    } else {
+        ended.failure
+    };
+    let mut summary = summarizer.finish(ended.stop.clone());
+    summary.interrupted = signals.caught();
+    (summary, ended.stop, failure)
 }
 
 /// `lf run`: exit 0 when the duration ran, 1 when the controller stopped it, 130 / 143 on

@@ -27,4 +27,7 @@ pub use scenario::{
     LeaderFile, MAX_ROBOTS, MAX_SAMPLES, Noise, NoiseFile, OVERRIDES, ParentTwistFile, ProfileFile,
     RobotFile, RunOptions, Scenario, ScenarioFile, TrajectoryFile, VICON_NAME_LEN, ViconFile,
 };
-pub use sim::{Frame, OwnedFrame, Run, Sample, Simulator, Stop, simulate, simulate_many};
+pub use sim::{
+    Frame, OwnedFrame, PIPELINE_ROBOTS, Pipelined, Run, Sample, Simulator, Stop, simulate,
+    simulate_many, simulate_pipelined,
+};

@@ -387,11 +387,18 @@ impl Summarizer {
     /// in the frame of robot `of`. Two passes along the window for all pairs at once (the
     /// window is sample-major, and one pair at a time strides through all of it), each
     /// pair's sums in the order `spread` takes them, so the figures are its to the last bit;
-    /// each sample's headings turned into `sin_cos` once, not once a use.
+    /// each sample's headings of the robots some pair is seen from turned into `sin_cos` once,
+    /// not once a use.
     fn tail_spreads(&self, pairs: &[(usize, usize)]) -> Vec<(f64, [f64; 2])> {
         let n = self.names.len();
         let count = self.tail_t.len() as f64;
         let mut turns = vec![(0.0, 1.0); n];
+        let mut turned = vec![false; n];
+        for &(of, _) in pairs {
+            if let Some(t) = turned.get_mut(of) {
+                *t = true;
+            }
+        }
         let mut out = vec![(0.0_f64, [0.0_f64; 2]); pairs.len()];
         let (front, back) = self.tail.as_slices();
         let pose = |g: usize| {
@@ -402,7 +409,9 @@ impl Summarizer {
         for pass in 0..2 {
             for k in 0..self.tail_t.len() {
                 for (i, t) in turns.iter_mut().enumerate() {
-                    if let Some(p) = pose(k * n + i) {
+                    if turned.get(i) == Some(&true)
+                        && let Some(p) = pose(k * n + i)
+                    {
                         *t = p.theta.sin_cos();
                     }
                 }

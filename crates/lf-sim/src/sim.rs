@@ -333,6 +333,93 @@ pub fn simulate(scenario: &Scenario, seed: u64) -> Run {
     run
 }
 
+/// From this many robots [`simulate_pipelined`] pays: on two cores a run then goes at about
+/// the step's speed (BENCHMARKS.md, "Formations"); below it, handing frames over costs more
+/// than it saves.
+pub const PIPELINE_ROBOTS: usize = 256;
+
+/// How a [`simulate_pipelined`] run ended.
+#[derive(Debug)]
+pub struct Pipelined<E> {
+    /// Why the controller stopped the run, if it did.
+    pub stop: Option<Stop>,
+    /// The consumer's first error (no frame went to it after that one).
+    pub failure: Option<E>,
+    /// Whether the consumer's thread panicked.
+    pub panicked: bool,
+}
+
+/// Runs `scenario` in two stages: this thread steps the simulator and copies each frame into
+/// one of a few recycled buffers; a second thread gives the frames, in order, to `consume`
+/// (a summary, files) while the next sample is computed, so every output is the one the
+/// sequential loop gives. `proceed` runs on this thread before each sample (a progress bar,
+/// a signal check); `false` ends the run, as does an error of `consume`.
+pub fn simulate_pipelined<E: Send>(
+    scenario: &Scenario,
+    seed: u64,
+    mut consume: impl FnMut(&Frame<'_>) -> Result<(), E> + Send,
+    mut proceed: impl FnMut() -> bool,
+) -> Pipelined<E> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::mpsc::sync_channel;
+    const BUFFERS: usize = 3;
+    let (full, frames) = sync_channel::<OwnedFrame>(BUFFERS);
+    let (empty, buffers) = sync_channel::<OwnedFrame>(BUFFERS);
+    for _ in 0..BUFFERS {
+        let _ = empty.send(OwnedFrame::default());
+    }
+    let failed = AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        let consumer = scope.spawn(|| {
+            let mut failure = None;
+            for owned in frames {
+                if failure.is_none()
+                    && let Err(e) = consume(&owned.frame())
+                {
+                    failure = Some(e);
+                    failed.store(true, Ordering::Relaxed);
+                }
+                let _ = empty.send(owned);
+            }
+            failure
+        });
+        let mut sim = Simulator::new(scenario, seed);
+        let mut stop = None;
+        while let Some(step) = sim.step() {
+            if !proceed() || failed.load(Ordering::Relaxed) {
+                break;
+            }
+            let frame = match step {
+                Ok(frame) => frame,
+                Err(s) => {
+                    stop = Some(s);
+                    break;
+                }
+            };
+            let Ok(mut owned) = buffers.recv() else {
+                break;
+            };
+            owned.copy_from(&frame);
+            if full.send(owned).is_err() {
+                break;
+            }
+        }
+        drop(full);
+        match consumer.join() {
+            Ok(failure) => Pipelined {
+                stop,
+                failure,
+                panicked: false,
+            },
+            Err(_) => Pipelined {
+                stop,
+                failure: None,
+                panicked: true,
+            },
+        }
+    })
+}
+
 /// Runs one scenario once per seed, in parallel on all cores (rayon); the runs are in the
 /// order of `seeds` and each equals `simulate(scenario, seed)`.
 pub fn simulate_many(scenario: &Scenario, seeds: &[u64]) -> Vec<Run> {
