@@ -24,6 +24,7 @@ extern crate std;
 mod angle;
 mod error;
 mod follower;
+pub mod kernels;
 mod leader;
 mod mecanum;
 mod model;

@@ -6,9 +6,9 @@ use nalgebra::{RealField, Vector3};
 
 /// The scalar of every type here: `f32` on a microcontroller, `f64` on a host.
 ///
-/// The transcendental functions of the control path come from the `libm` crate on every
-/// target: the same bits on a host as on the Cortex-M3, and faster than glibc's on the bench
-/// machine (`BENCHMARKS.md`). The names differ from `RealField`'s so that calls are unambiguous.
+/// The transcendental functions of the control path are the same code on every target, so
+/// a host computes the Cortex-M3's bits: for `f64` the `libm` crate's (faster than glibc's on
+/// the bench machine, `BENCHMARKS.md`), for `f32` single-precision ones. The names differ from `RealField`'s so that calls are unambiguous.
 pub trait Real: RealField + Copy {
     /// `(sin x, cos x)`, sharing one argument reduction.
     fn sincos(self) -> (Self, Self);
@@ -33,18 +33,21 @@ impl Real for f64 {
     }
 }
 
+/// `f32` takes its `sincos` from [`crate::kernels`] (single-precision arithmetic only, for a
+/// chip that emulates floating point in software, where `libm`'s `sincosf` runs `f64`
+/// kernels) and its `atan2` from `libm` (single precision already).
 impl Real for f32 {
     #[inline]
     fn sincos(self) -> (f32, f32) {
-        libm::sincosf(self)
+        crate::kernels::sincos(self)
     }
     #[inline]
     fn arctan2(self, x: f32) -> f32 {
-        libm::atan2f(self, x)
+        libm::atan2f(self, x) // single precision already
     }
     #[inline]
     fn sine(self) -> f32 {
-        libm::sinf(self)
+        crate::kernels::sincos(self).0
     }
 }
 
