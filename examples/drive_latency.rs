@@ -68,6 +68,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 name: scenario.names[i].clone(),
                 link: Box::new(link),
                 servos,
+                chip: None,
             });
         }
         let slot = Arc::new(MocapSlot::new(n));

@@ -11,10 +11,16 @@
 #![no_std]
 #![no_main]
 
+mod board;
+
+use board::{
+    SYSCTL_RCC, SYSCTL_RCGC1, Say, UART0, UART1, elapsed, fail, known_loop, now, reg, say,
+    uart_init, uart_write,
+};
 use core::ptr::{read_volatile, write_volatile};
-use cortex_m::peripheral::{SYST, syst::SystClkSource};
+use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::entry;
-use cortex_m_semihosting::{debug, hio};
+use cortex_m_semihosting::debug;
 use lf_core::{
     AX12W_NO_LOAD_SPEED, Circle, Drive, Edge, EdgeState, Follower, Formation, FormationTree, Gains,
     Leader, LeaderGains, Mecanum, ParentTwist, Pose, Saturated, Trajectory, Twist,
@@ -25,35 +31,6 @@ include!(concat!(env!("OUT_DIR"), "/poses.rs"));
 
 const SAMPLES: usize = POSES.len();
 const PERIOD_SECS: f32 = 0.117;
-
-// The LM3S6965's UARTs (ARM PL011) and system control block.
-const UART0: usize = 0x4000_C000;
-const UART1: usize = 0x4000_D000;
-const UART_DR: usize = 0x000;
-const UART_FR: usize = 0x018;
-const UART_CR: usize = 0x030;
-const FR_TXFF: u32 = 1 << 5;
-const SYSCTL_RCC: usize = 0x400F_E060;
-const SYSCTL_RCGC1: usize = 0x400F_E104;
-
-fn reg(addr: usize) -> *mut u32 {
-    addr as *mut u32
-}
-
-fn uart_init(base: usize) {
-    // SAFETY: the PL011's control register on this part; enable UART, TX and RX.
-    unsafe { write_volatile(reg(base + UART_CR), 0x301) };
-}
-
-fn uart_write(base: usize, bytes: &[u8]) {
-    for b in bytes {
-        // SAFETY: the PL011's flag and data registers on this part.
-        unsafe {
-            while read_volatile(reg(base + UART_FR)) & FR_TXFF != 0 {}
-            write_volatile(reg(base + UART_DR), u32::from(*b));
-        }
-    }
-}
 
 unsafe extern "C" {
     static _stack_start: u32;
@@ -95,72 +72,8 @@ fn stack_high_water() -> usize {
     }
 }
 
-/// SysTick's current value (a 24-bit down counter).
-fn now() -> u32 {
-    SYST::get_current()
-}
-
-fn elapsed(start: u32, end: u32) -> u32 {
-    start.wrapping_sub(end) & 0x00FF_FFFF
-}
-
-/// `n` iterations of `subs; bne`: exactly 2 n instructions.
-#[inline(never)]
-fn known_loop(n: u32) {
-    // SAFETY: a register-only countdown.
-    unsafe {
-        core::arch::asm!("1:", "subs {0}, #1", "bne 1b", inout(reg) n => _, options(nomem, nostack));
-    }
-}
-
 /// The sample times, kept out of the stack so that its high-water mark is the control path's.
 static mut TICKS: [u32; SAMPLES] = [0; SAMPLES];
-
-/// A piece of a line for the host: text or a number.
-enum Say<'a> {
-    Text(&'a str),
-    Num(usize),
-}
-
-/// One line to the host's stdout by semihosting. Hand-written rather than `hprintln!`, whose
-/// `core::fmt` machinery costs about 6 KB of the 32 KB flash budget.
-fn say(parts: &[Say<'_>]) {
-    let Ok(mut out) = hio::hstdout() else {
-        return;
-    };
-    for part in parts {
-        match part {
-            Say::Text(t) => {
-                let _ = out.write_all(t.as_bytes());
-            }
-            Say::Num(n) => {
-                let (mut digits, mut len, mut v) = ([0u8; 20], 0, *n);
-                loop {
-                    if let Some(d) = digits.get_mut(len) {
-                        *d = b'0' + (v % 10) as u8;
-                    }
-                    len += 1;
-                    v /= 10;
-                    if v == 0 || len == digits.len() {
-                        break;
-                    }
-                }
-                let shown = digits.get_mut(..len).unwrap_or_default();
-                shown.reverse();
-                let _ = out.write_all(shown);
-            }
-        }
-    }
-    let _ = out.write_all(b"\n");
-}
-
-fn fail(what: &str) -> ! {
-    say(&[Say::Text("firmware: "), Say::Text(what)]);
-    debug::exit(debug::EXIT_FAILURE);
-    loop {
-        cortex_m::asm::wfi();
-    }
-}
 
 #[entry]
 fn main() -> ! {

@@ -26,8 +26,10 @@ pub struct DriveArgs {
     /// port can move the robots: use it).
     #[arg(long, value_name = "HOST")]
     vicon_from: Option<String>,
-    /// A robot's servo link, `ROBOT=PATH` (a U2D2, or the robot's Bluetooth serial port):
-    /// one for every robot.
+    /// A robot's link, one for every robot: `ROBOT=PATH`, its servos straight (a U2D2, or the
+    /// robot's Bluetooth serial port to its servo bus); `ROBOT=mcu:PATH`, its chip, sent the
+    /// law's twist (it saturates and drives the servos); `ROBOT=mcu-edge:PATH`, its chip, sent
+    /// the poses its edge needs (it runs the edge's law). docs/real-robots.md.
     #[arg(long = "bus", value_name = "ROBOT=PATH")]
     bus: Vec<String>,
     /// The links' baud rate (the AX-12W's default is 1,000,000).
@@ -181,13 +183,14 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         );
         println!("open              {}", server.app_url());
     }
-    let mut robots =
-        lf_drive::open_robots(&scenario.names, &paths, args.baud).map_err(Failure::Run)?;
+    let mut robots = lf_drive::open_robots(&scenario, &paths, args.baud).map_err(Failure::Run)?;
     for (r, p) in robots.iter().zip(&paths) {
-        println!(
-            "bus               {} on {p}: 4 servos answer, wheel mode, torque on",
-            r.name
-        );
+        let what = match r.chip.as_ref().map(|c| c.wire) {
+            None => "4 servos answer, wheel mode, torque on",
+            Some(lf_drive::Wire::ChipEdge) => "its chip answers; it runs its edge's law",
+            Some(_) => "its chip answers; it saturates and drives the servos",
+        };
+        println!("bus               {} on {p}: {what}", r.name);
     }
     let mut out = DriveLog::new(&scenario, log);
     let report = lf_drive::run(&scenario, &slot, &mut robots, &guards, &mut out, &|| {
@@ -224,6 +227,9 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         println!("mcap              {}", p.display());
     }
     println!("{}", report.timing.line());
+    if let Some(chips) = &report.chips {
+        println!("{chips}");
+    }
     if let Some(e) = failure {
         eprintln!("lf: cannot write {mcap_name}: {e}");
     }

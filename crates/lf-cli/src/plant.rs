@@ -37,7 +37,8 @@ pub struct PlantArgs {
     /// Write the true poses as the long CSV, a row per robot and Vicon frame.
     #[arg(long, value_name = "PATH")]
     csv: Option<PathBuf>,
-    /// Append every byte each robot's bus receives to DIR/ROBOT.bin.
+    /// Append every byte each robot's bus receives to DIR/ROBOT.bin, and when it came to
+    /// DIR/ROBOT.times (a line `UNIX_SECONDS BYTES` a read: the bytes received by then).
     #[arg(long, value_name = "DIR")]
     capture: Option<PathBuf>,
     /// A servo that does not exist, ROBOT:ID (a fault to test against).

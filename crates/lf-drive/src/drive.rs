@@ -2,12 +2,14 @@
 //! [`lf_sim::Controller::step`] (the simulator's), each robot's SYNC WRITE on its link; the
 //! stops that keep a lab safe (docs/real-robots.md, "Safe stops").
 
+use crate::chip::{ChipLink, Wire};
 use crate::clock::Ticks;
 use crate::link::{Link, torque_off_packet, zero_packet};
 use crate::mocap::{Counts, MocapSlot};
 use crate::timing::{TickTiming, Timing};
-use lf_core::Pose;
+use lf_core::{Pose, Twist};
 use lf_dynamixel::{WHEEL_PACKET_LEN, WheelServos};
+use lf_link::Message;
 use lf_sim::{Controller, Frame, Scenario, Stop};
 use std::io;
 use std::time::{Duration, Instant};
@@ -20,6 +22,8 @@ pub struct Robot {
     pub link: Box<dyn Link>,
     /// Its servos' IDs, mounts and calibration.
     pub servos: WheelServos<f64>,
+    /// Its chip, when the link reaches the servos through one (`mcu:` / `mcu-edge:`).
+    pub chip: Option<ChipLink>,
 }
 
 /// How the loop guards the robots.
@@ -82,6 +86,8 @@ pub trait Observer {
 /// The run's end, its timing and what the motion capture counted.
 #[derive(Debug)]
 pub struct Report {
+    /// The chips' line for the summary, if any robot has one.
+    pub chips: Option<String>,
     /// How it ended.
     pub ending: Ending,
     /// Every tick's timing.
@@ -92,21 +98,48 @@ pub struct Report {
 
 struct Bus<'a> {
     robots: &'a mut [Robot],
+    /// Each robot's SYNC WRITE of this tick: what the PC sends a servo link, and what it
+    /// logs for a chip (whose own packet comes from the same registers, in f32).
     packets: Vec<[u8; WHEEL_PACKET_LEN]>,
+    /// Each chip's frame of this tick (`None`: zero speed, a `Halt`).
+    messages: Vec<Option<Message>>,
 }
 
 impl Bus<'_> {
-    /// Sends every robot its packet; the first failure is returned with the robot's index.
+    /// Sends every robot its packet (or its chip its frame); the first failure is returned
+    /// with the robot's index.
     fn send(&mut self) -> Result<(), (usize, io::Error)> {
-        for (i, (r, p)) in self.robots.iter_mut().zip(&self.packets).enumerate() {
-            r.link.send(p).map_err(|e| (i, e))?;
+        for (i, ((r, p), m)) in self
+            .robots
+            .iter_mut()
+            .zip(&self.packets)
+            .zip(&self.messages)
+            .enumerate()
+        {
+            match &mut r.chip {
+                None => r.link.send(p).map_err(|e| (i, e))?,
+                Some(chip) => {
+                    let m = m.unwrap_or(Message::Halt {
+                        seq: 0,
+                        torque_off: false,
+                    });
+                    chip.send(r.link.as_mut(), m).map_err(|e| (i, e))?;
+                    chip.drain(r.link.as_mut()).map_err(|e| (i, e))?;
+                }
+            }
         }
         Ok(())
     }
 
     fn zero_packets(&mut self) {
-        for (r, p) in self.robots.iter().zip(self.packets.iter_mut()) {
+        for ((r, p), m) in self
+            .robots
+            .iter()
+            .zip(self.packets.iter_mut())
+            .zip(self.messages.iter_mut())
+        {
             zero_packet(&r.servos, p);
+            *m = None;
         }
     }
 
@@ -117,6 +150,17 @@ impl Bus<'_> {
         let mut off = [0u8; 32];
         for (i, (r, p)) in self.robots.iter_mut().zip(&self.packets).enumerate() {
             if Some(i) == except {
+                continue;
+            }
+            if let Some(chip) = &mut r.chip {
+                let _ = chip.send(
+                    r.link.as_mut(),
+                    Message::Halt {
+                        seq: 0,
+                        torque_off: true,
+                    },
+                );
+                let _ = chip.read_for(r.link.as_mut(), Duration::from_millis(50));
                 continue;
             }
             let n = torque_off_packet(&r.servos, &mut off);
@@ -165,6 +209,7 @@ pub fn run(
     let mut measured = vec![Pose::default(); n];
     let mut bus = Bus {
         packets: vec![[0u8; WHEEL_PACKET_LEN]; robots.len()],
+        messages: vec![None; robots.len()],
         robots,
     };
     let ending = match first_frame(slot, &mut measured, options.stale_exit, stop) {
@@ -186,7 +231,9 @@ pub fn run(
         _ => None,
     };
     bus.park(failed);
+    let chips: Vec<&ChipLink> = bus.robots.iter().filter_map(|r| r.chip.as_ref()).collect();
     Report {
+        chips: crate::chip::summary_line(&chips),
         ending,
         timing,
         counts: slot.counters.counts(),
@@ -210,6 +257,7 @@ fn ticks(
     // coalesces the sleeps of normal threads); refused only outside Linux, where it is moot.
     let _ = nix::sys::prctl::set_timerslack(1);
     let mut controller = Controller::new(scenario);
+    let mut twists = vec![Twist::default(); scenario.robots()];
     let clock = Ticks::start(period);
     let mut stale_since: Option<Instant> = None;
     let mut k = 0_u64;
@@ -240,15 +288,23 @@ fn ticks(
                     reason,
                 });
             }
-            for ((r, p), u) in bus
+            let twists = &mut twists[..];
+            for (t, u) in twists.iter_mut().zip(controller.commands()) {
+                *t = u.twist;
+            }
+            for (i, ((r, p), u)) in bus
                 .robots
                 .iter()
                 .zip(bus.packets.iter_mut())
                 .zip(controller.commands())
+                .enumerate()
             {
                 // Saturated wheel speeds are finite and within the limit: this cannot refuse.
                 if r.servos.sync_write(&u.wheels, p).is_err() {
                     zero_packet(&r.servos, p);
+                }
+                if let (Some(chip), Some(m)) = (&r.chip, bus.messages.get_mut(i)) {
+                    *m = chip.message(scenario, i, t, measured, twists);
                 }
             }
         } else {
@@ -333,31 +389,55 @@ pub fn link_paths(
     Ok(paths.into_iter().flatten().collect())
 }
 
-/// Opens every robot's link (`paths` in robot index order) at `baud` and brings its servos
-/// up (PING each, wheel mode, torque on). On a failure the robots already up are sent torque
-/// off, and the error names the robot, its port and what failed; no wheel has been commanded.
-pub fn open_robots(names: &[String], paths: &[String], baud: u32) -> Result<Vec<Robot>, String> {
+/// Opens every robot's link (`paths` in robot index order, each a serial port, or
+/// `mcu:PORT` / `mcu-edge:PORT` for a robot reached through its chip) at `baud` and brings it
+/// up: a servo link's servos (PING each, wheel mode, torque on), a chip its configuration. On a
+/// failure the robots already up are sent torque off, and the error names the robot, its port
+/// and what failed; no wheel has been commanded.
+pub fn open_robots(scenario: &Scenario, paths: &[String], baud: u32) -> Result<Vec<Robot>, String> {
     let servos = WheelServos::<f64>::paper();
     let mut robots: Vec<Robot> = Vec::with_capacity(paths.len());
-    for (name, path) in names.iter().zip(paths) {
-        let failed = match crate::link::SerialLink::open(path, baud) {
-            Ok(mut link) => match crate::link::bring_up(&mut link, &servos) {
-                Ok(()) => {
-                    robots.push(Robot {
-                        name: name.clone(),
-                        link: Box::new(link),
-                        servos,
-                    });
-                    continue;
+    for (i, (name, path)) in scenario.names.iter().zip(paths).enumerate() {
+        let (wire, port) = Wire::parse(path);
+        let failed = match crate::link::SerialLink::open(port, baud) {
+            Ok(mut link) => {
+                let up = if wire == Wire::Servos {
+                    crate::link::bring_up(&mut link, &servos)
+                        .map(|()| None)
+                        .map_err(|e| e.to_string())
+                } else {
+                    let mut chip = ChipLink::new(wire, scenario.sample_count());
+                    chip.bring_up(&mut link, scenario, i).map(|()| Some(chip))
+                };
+                match up {
+                    Ok(chip) => {
+                        robots.push(Robot {
+                            name: name.clone(),
+                            link: Box::new(link),
+                            servos,
+                            chip,
+                        });
+                        continue;
+                    }
+                    Err(e) => format!("robot '{name}' on {port}: {e}; no wheel was commanded"),
                 }
-                Err(e) => format!("robot '{name}' on {path}: {e}; no wheel was commanded"),
-            },
+            }
             Err(e) => {
-                format!("robot '{name}': cannot open its link {path}: {e}; no wheel was commanded")
+                format!("robot '{name}': cannot open its link {port}: {e}; no wheel was commanded")
             }
         };
         let mut off = [0u8; 32];
         for r in &mut robots {
+            if let Some(chip) = &mut r.chip {
+                let _ = chip.send(
+                    r.link.as_mut(),
+                    Message::Halt {
+                        seq: 0,
+                        torque_off: true,
+                    },
+                );
+                continue;
+            }
             let n = torque_off_packet(&r.servos, &mut off);
             let _ = r.link.send(off.get(..n).unwrap_or_default());
         }

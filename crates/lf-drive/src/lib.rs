@@ -8,9 +8,11 @@
 //! - [`vicon`]: Vicon Tracker's UDP Object Stream, parsed whole or not at all;
 //! - [`mocap`]: the newest complete frame, shared with the receiving thread;
 //! - [`link`]: serial links and the servo bring-up (PING, wheel mode, torque);
+//! - [`chip`]: a robot reached through its chip (`lf-link` frames: twists or poses);
 //! - [`clock`]: absolute deadlines; [`timing`]: what each tick measured;
 //! - [`drive`]: the loop and its stops.
 
+pub mod chip;
 pub mod clock;
 pub mod drive;
 pub mod link;
@@ -18,6 +20,7 @@ pub mod mocap;
 pub mod timing;
 pub mod vicon;
 
+pub use chip::{ChipLink, Wire};
 pub use drive::{
     DriveOptions, Ending, LinkPathError, Observer, Report, Robot, ask_realtime, link_paths,
     open_robots, run,

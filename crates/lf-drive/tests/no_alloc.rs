@@ -58,10 +58,14 @@ fn allocations_of(ticks: usize) -> (usize, u64) {
     let mut robots: Vec<Robot> = scenario
         .names
         .iter()
-        .map(|n| Robot {
+        .enumerate()
+        .map(|(i, n)| Robot {
             name: n.clone(),
             link: Box::new(Sink),
             servos: WheelServos::paper(),
+            // The follower through a chip: its frames are encoded and its answers read in
+            // fixed buffers too.
+            chip: (i == 1).then(|| lf_drive::ChipLink::new(lf_drive::Wire::Chip, 1_000)),
         })
         .collect();
     let mut guards = DriveOptions::for_period(Duration::from_millis(5));

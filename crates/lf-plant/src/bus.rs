@@ -25,7 +25,9 @@ pub struct Bus {
 
 impl Bus {
     /// Opens a pseudo-terminal in raw mode with servos of `ids` on it; what arrives is also
-    /// appended to `capture`, if given.
+    /// appended to `capture`, if given, and beside it, in `capture` with the extension
+    /// `times`, a line `UNIX_SECONDS BYTES` after each read: when the bytes up to that count
+    /// had arrived (to time what a chip sent without the PC).
     pub fn open(ids: &[u8], capture: Option<&Path>) -> io::Result<Self> {
         let pty = openpty(None, None).map_err(io::Error::from)?;
         let mut mode = tcgetattr(&pty.slave).map_err(io::Error::from)?;
@@ -37,7 +39,11 @@ impl Bus {
         ));
         let stop = Arc::new(AtomicBool::new(false));
         let capture = match capture {
-            Some(p) => Some(File::create(p)?),
+            Some(p) => Some((
+                File::create(p)?,
+                File::create(p.with_extension("times"))?,
+                0,
+            )),
             None => None,
         };
         let (s, flag) = (Arc::clone(&servos), Arc::clone(&stop));
@@ -92,7 +98,7 @@ fn serve(
     _slave: OwnedFd,
     servos: &Mutex<Vec<Servo>>,
     stop: &AtomicBool,
-    mut capture: Option<File>,
+    mut capture: Option<(File, File, usize)>,
 ) {
     // The slave end stays open here so that the terminal lives between two openers.
     let mut file = File::from(master);
@@ -115,8 +121,13 @@ fn serve(
             Ok(n) => n,
         };
         let got = buf.get(..n).unwrap_or_default();
-        if let Some(c) = capture.as_mut() {
-            let _ = c.write_all(got);
+        if let Some((bytes, times, total)) = capture.as_mut() {
+            let _ = bytes.write_all(got);
+            *total += got.len();
+            let now = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .unwrap_or_default();
+            let _ = writeln!(times, "{:.6} {total}", now.as_secs_f64());
         }
         pending.extend_from_slice(got);
         answers.clear();

@@ -83,8 +83,8 @@ impl DriveSession {
         })?;
         lf_drive::ViconOptions::check_names(&scenario.vicon_names).map_err(value_error)?;
         let mcap = mcap.map(|p| p.display().to_string());
-        let robots = lf_drive::open_robots(&scenario.names, &paths, baud)
-            .map_err(PyRuntimeError::new_err)?;
+        let robots =
+            lf_drive::open_robots(&scenario, &paths, baud).map_err(PyRuntimeError::new_err)?;
         Ok(Self {
             slot: Arc::new(MocapSlot::new(scenario.robots())),
             scenario,
