@@ -105,9 +105,13 @@ def test_shell_commands_run(page, scratch):
             if "--live" in command:
                 run_live(command, cwd, env)
                 continue
-            where = ROOT if "cargo " in command else cwd
+            # Cargo and the project's scripts run from the checkout; the rest where a user is.
+            where = ROOT if "cargo " in command or command.startswith("bash scripts/") else cwd
             done = subprocess.run(["bash", "-c", command], cwd=where, env=env, capture_output=True, text=True, timeout=600)
             assert done.returncode == 0, f"{page.name}: {command}\n{done.stderr[-2000:]}"
+            if "scripts/hil.sh" in command:
+                # The line the page shows, with this run's numbers.
+                assert re.search(r"^hil: robots=2 chips=2 worst_true_e_d_mm=[0-9.]+ ", done.stdout, re.M), done.stdout
 
 
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
