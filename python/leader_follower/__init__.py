@@ -20,6 +20,7 @@ from ._native import (
     follower_law,
     leader_law,
     relative,
+    safety_filter,
     saturate,
     wheel_speeds,
 )
@@ -47,6 +48,7 @@ __all__ = [
     "plot",
     "read_mcap",
     "relative",
+    "safety_filter",
     "saturate",
     "simulate",
     "simulate_many",

@@ -25,6 +25,7 @@ __all__ = [
     "leader_law",
     "wheel_speeds",
     "saturate",
+    "safety_filter",
     "AX12W_NO_LOAD_SPEED",
     "CSV_COLUMNS",
     "dynamixel",
@@ -308,3 +309,19 @@ def saturate(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
     """Scales each twist (N, 3) so that no wheel exceeds `limit` (rad/s), keeping its direction.
     Returns `(twists (N, 3), wheel speeds (N, 4), acted (N,) bool)`."""
+
+def safety_filter(
+    positions: NDArray[np.float64],
+    velocities: NDArray[np.float64],
+    *,
+    separation: float,
+    rate: float,
+    sensing: float = ...,
+    mode: str = "decentralized",
+) -> NDArray[np.float64]:
+    """The safety filter between robots (docs/safety.md): planar world `velocities` (N, 2) of
+    robots at `positions` (N, 2), filtered so that `ḣ_ij ≥ −rate h_ij` with
+    `h_ij = |p_i − p_j|² − separation²` for every pair within `sensing` (m): `mode =
+    "decentralized"` each robot's own QP with half of each pair's responsibility (exact, by
+    active sets), `"centralized"` one QP of all robots (Clarabel). A robot whose velocity
+    already satisfies every constraint keeps it bit for bit. Returns (N, 2)."""

@@ -26,6 +26,8 @@ pub enum Error {
         /// The parent index it gave.
         parent: usize,
     },
+    /// A parameter outside its range, or a caller buffer too small: says which and why.
+    Invalid(&'static str),
     /// A caller slice of the wrong length; names it.
     WrongLength {
         /// Which slice.
@@ -42,6 +44,7 @@ impl fmt::Display for Error {
         match self {
             Error::NonFinite(what) => write!(f, "{what} is not finite"),
             Error::NotPositive(what) => write!(f, "{what} must be positive"),
+            Error::Invalid(what) => write!(f, "{what}"),
             Error::TooClose { distance, minimum } => write!(
                 f,
                 "robots are {distance} m apart, closer than the minimum distance {minimum} m"

@@ -29,6 +29,7 @@ mod leader;
 mod mecanum;
 mod model;
 mod reference;
+pub mod safety;
 mod trajectory;
 mod tree;
 mod types;

@@ -286,3 +286,45 @@ pub fn saturate<'py>(
     let acted = Array1::from_iter(sat.iter().map(|s| s.acted)).into_pyarray(py);
     Ok((twists, wheels, acted))
 }
+
+/// The safety filter between robots (docs/safety.md): planar world `velocities` (N, 2) of
+/// robots at `positions` (N, 2), filtered so that `ḣ_ij ≥ −rate h_ij` with
+/// `h_ij = |p_i − p_j|² − separation²` for every pair within `sensing` (m): `mode =
+/// "decentralized"` each robot's own QP with half of each pair's responsibility (exact, by
+/// active sets), `"centralized"` one QP of all robots (Clarabel). A robot whose velocity
+/// already satisfies every constraint keeps it bit for bit. Returns (N, 2).
+#[pyfunction]
+#[pyo3(signature = (positions, velocities, *, separation, rate, sensing = f64::INFINITY, mode = "decentralized"))]
+#[pyo3(
+    text_signature = "(positions, velocities, *, separation, rate, sensing=inf, mode='decentralized')"
+)]
+pub fn safety_filter<'py>(
+    py: Python<'py>,
+    positions: &Bound<'py, PyAny>,
+    velocities: &Bound<'py, PyAny>,
+    separation: f64,
+    rate: f64,
+    sensing: f64,
+    mode: &str,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (p, v) = (
+        table::<2>("positions", positions)?,
+        table::<2>("velocities", velocities)?,
+    );
+    same_length(&["positions", "velocities"], &[p.len(), v.len()])?;
+    let mode = lf_sim::safety::Mode::parse(mode).ok_or_else(|| {
+        value_error(format!(
+            "mode: 'decentralized' or 'centralized' (got {mode:?})"
+        ))
+    })?;
+    let barrier = lf_core::safety::Barrier::new(separation, rate, sensing).map_err(value_error)?;
+    let out = py
+        .detach(|| lf_sim::safety::filter_all(&barrier, mode, &p, &v))
+        .map_err(value_error)?;
+    let n = out.velocities.len();
+    Ok(
+        Array2::from_shape_vec((n, 2), out.velocities.into_iter().flatten().collect())
+            .map_err(value_error)?
+            .into_pyarray(py),
+    )
+}

@@ -29,6 +29,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(laws::leader_law, m)?)?;
     m.add_function(wrap_pyfunction!(laws::wheel_speeds, m)?)?;
     m.add_function(wrap_pyfunction!(laws::saturate, m)?)?;
+    m.add_function(wrap_pyfunction!(laws::safety_filter, m)?)?;
     m.add("AX12W_NO_LOAD_SPEED", lf_core::AX12W_NO_LOAD_SPEED)?;
     m.add("CSV_COLUMNS", lf_sim::COLUMNS.to_vec())?;
     dynamixel::register(m)?;

@@ -9,6 +9,7 @@ mod error;
 pub mod formations;
 mod metrics;
 mod noise;
+pub mod safety;
 mod scenario;
 mod sim;
 pub mod sweep;

@@ -1,0 +1,212 @@
+//! The safety filter over every robot at once: the decentralized problem of
+//! [`lf_core::safety`] solved robot by robot, or the centralized one through Clarabel.
+//!
+//! Centralized: minimize `Σ |v_i − v̂_i|²` over all planar world velocities subject to
+//! `2 (p_i − p_j)ᵀ (v_i − v_j) ≥ −γ h_ij` for every pair within sensing (a pair already closer
+//! than the separation, `h < 0`, with its bound capped at 0, as the decentralized filter caps
+//! it, so that `v = 0` stays feasible). When the nominal velocities satisfy every pair's
+//! constraint they are returned unchanged, bit for bit; otherwise Clarabel (an interior-point
+//! solver, to 1e-9 here) solves the QP: `x` the `2N` velocities, `P = 2I`, `q = −2 v̂`, a row
+//! `[−aᵀ at i, aᵀ at j] x ≤ −b` a pair in its nonnegative cone.
+
+use crate::error::SimError;
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+};
+use lf_core::safety::{Barrier, HalfPlane, filter};
+
+/// Which of the two problems the filter solves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Mode {
+    /// Each robot alone, half of each pair's responsibility (`lf_core::safety`).
+    #[default]
+    Decentralized,
+    /// All robots in one QP (Clarabel).
+    Centralized,
+}
+
+impl Mode {
+    /// `"decentralized"` or `"centralized"`.
+    pub fn parse(name: &str) -> Option<Mode> {
+        match name {
+            "decentralized" => Some(Mode::Decentralized),
+            "centralized" => Some(Mode::Centralized),
+            _ => None,
+        }
+    }
+}
+
+/// The filtered velocities of every robot, and how many robots' changed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Filtered {
+    /// Planar world velocities, one a robot.
+    pub velocities: Vec<[f64; 2]>,
+    /// Robots whose velocity the filter changed.
+    pub changed: usize,
+}
+
+fn input_error(e: impl std::fmt::Display) -> SimError {
+    SimError::Input(e.to_string())
+}
+
+/// Filters `nominal` (planar world velocities, one a robot at `positions`) with `barrier`.
+pub fn filter_all(
+    barrier: &Barrier<f64>,
+    mode: Mode,
+    positions: &[[f64; 2]],
+    nominal: &[[f64; 2]],
+) -> Result<Filtered, SimError> {
+    if positions.len() != nominal.len() {
+        return Err(SimError::Input(format!(
+            "{} positions and {} velocities: one of each a robot",
+            positions.len(),
+            nominal.len()
+        )));
+    }
+    if let Some(i) = nominal
+        .iter()
+        .position(|v| !(v[0].is_finite() && v[1].is_finite()))
+    {
+        return Err(SimError::Input(format!(
+            "velocity of robot {i} is not finite"
+        )));
+    }
+    match mode {
+        Mode::Decentralized => decentralized(barrier, positions, nominal),
+        Mode::Centralized => centralized(barrier, positions, nominal),
+    }
+}
+
+fn decentralized(
+    barrier: &Barrier<f64>,
+    positions: &[[f64; 2]],
+    nominal: &[[f64; 2]],
+) -> Result<Filtered, SimError> {
+    let mut planes = vec![HalfPlane::default(); positions.len().saturating_sub(1)];
+    let mut out = Vec::with_capacity(positions.len());
+    let mut changed = 0;
+    for (i, (p, v)) in positions.iter().zip(nominal).enumerate() {
+        let others = positions
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, q)| *q);
+        let k = barrier
+            .constraints(*p, others, &mut planes)
+            .map_err(input_error)?;
+        let f = filter(*v, planes.get(..k).unwrap_or_default());
+        changed += usize::from(f.active > 0);
+        out.push(f.velocity);
+    }
+    Ok(Filtered {
+        velocities: out,
+        changed,
+    })
+}
+
+/// A pair's constraint `(i, j, a, b)`: `a · (v_i − v_j) ≥ b`.
+type Pair = (usize, usize, [f64; 2], f64);
+
+/// Each pair within sensing.
+fn pairs(barrier: &Barrier<f64>, positions: &[[f64; 2]]) -> Result<Vec<Pair>, SimError> {
+    let mut out = Vec::new();
+    for (i, p) in positions.iter().enumerate() {
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            return Err(SimError::Input(format!(
+                "position of robot {i} is not finite"
+            )));
+        }
+        for (j, q) in positions.iter().enumerate().skip(i + 1) {
+            let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
+            if dx * dx + dy * dy > barrier.sensing() * barrier.sensing() {
+                continue;
+            }
+            let h = barrier.h(*p, *q);
+            out.push((i, j, [2.0 * dx, 2.0 * dy], -barrier.rate() * h.max(0.0)));
+        }
+    }
+    Ok(out)
+}
+
+fn centralized(
+    barrier: &Barrier<f64>,
+    positions: &[[f64; 2]],
+    nominal: &[[f64; 2]],
+) -> Result<Filtered, SimError> {
+    let rows = pairs(barrier, positions)?;
+    let holds = |v: &[[f64; 2]]| {
+        rows.iter().all(|&(i, j, a, b)| match (v.get(i), v.get(j)) {
+            (Some(vi), Some(vj)) => a[0] * (vi[0] - vj[0]) + a[1] * (vi[1] - vj[1]) >= b,
+            _ => true,
+        })
+    };
+    if holds(nominal) {
+        return Ok(Filtered {
+            velocities: nominal.to_vec(),
+            changed: 0,
+        });
+    }
+    let n = 2 * positions.len();
+    let p = {
+        let mut p = CscMatrix::<f64>::identity(n);
+        p.nzval.iter_mut().for_each(|x| *x = 2.0);
+        p
+    };
+    let q: Vec<f64> = nominal
+        .iter()
+        .flat_map(|v| [-2.0 * v[0], -2.0 * v[1]])
+        .collect();
+    let (mut ri, mut ci, mut vals, mut rhs) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for (r, &(i, j, a, b)) in rows.iter().enumerate() {
+        for (col, value) in [
+            (2 * i, -a[0]),
+            (2 * i + 1, -a[1]),
+            (2 * j, a[0]),
+            (2 * j + 1, a[1]),
+        ] {
+            ri.push(r);
+            ci.push(col);
+            vals.push(value);
+        }
+        rhs.push(-b);
+    }
+    let a = CscMatrix::new_from_triplets(rows.len(), n, ri, ci, vals);
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .tol_gap_abs(1e-10)
+        .tol_gap_rel(1e-10)
+        .tol_feas(1e-10)
+        .build()
+        .map_err(|e| SimError::Input(format!("the centralized filter's settings: {e:?}")))?;
+    let cones = [NonnegativeConeT(rows.len())];
+    let mut solver = DefaultSolver::new(&p, &q, &a, &rhs, &cones, settings)
+        .map_err(|e| SimError::Input(format!("the centralized filter's problem: {e:?}")))?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+        other => {
+            return Err(SimError::Input(format!(
+                "the centralized filter's QP was not solved ({other:?})"
+            )));
+        }
+    }
+    let x = &solver.solution.x;
+    let velocities: Vec<[f64; 2]> = (0..positions.len())
+        .map(|i| {
+            [
+                x.get(2 * i).copied().unwrap_or(0.0),
+                x.get(2 * i + 1).copied().unwrap_or(0.0),
+            ]
+        })
+        .collect();
+    let changed = velocities
+        .iter()
+        .zip(nominal)
+        .filter(|(v, w)| (v[0] - w[0]).abs() + (v[1] - w[1]).abs() > 1e-9)
+        .count();
+    Ok(Filtered {
+        velocities,
+        changed,
+    })
+}

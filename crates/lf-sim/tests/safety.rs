@@ -1,0 +1,191 @@
+//! The safety filter's two problems against independent solvers on random instances: the
+//! decentralized one (`lf_core::safety`, by active-set enumeration) against Clarabel solving
+//! each robot's QP, and the centralized one (Clarabel) against Hildreth's dual coordinate
+//! ascent written out here; both to 1e-7.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT};
+use lf_core::safety::{Barrier, HalfPlane, filter};
+use lf_sim::safety::{Mode, filter_all};
+use rand::{RngExt, SeedableRng};
+
+const TOL: f64 = 1e-7;
+
+/// Random robots no closer than the separation, and random nominal velocities.
+fn instance(rng: &mut rand_chacha::ChaCha8Rng, n: usize, d: f64) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
+    let mut p: Vec<[f64; 2]> = Vec::new();
+    while p.len() < n {
+        let q = [rng.random::<f64>() * 1.5, rng.random::<f64>() * 1.5];
+        if p.iter().all(|r| (r[0] - q[0]).hypot(r[1] - q[1]) >= d) {
+            p.push(q);
+        }
+    }
+    let v = (0..n)
+        .map(|_| {
+            [
+                rng.random::<f64>() * 2.0 - 1.0,
+                rng.random::<f64>() * 2.0 - 1.0,
+            ]
+        })
+        .collect();
+    (p, v)
+}
+
+/// min |v − v̂|² s.t. a · v ≥ b for each plane, by Clarabel.
+fn clarabel_2d(nominal: [f64; 2], planes: &[HalfPlane<f64>]) -> [f64; 2] {
+    let p = CscMatrix::from(&[[2.0, 0.0], [0.0, 2.0]]);
+    let q = [-2.0 * nominal[0], -2.0 * nominal[1]];
+    let rows: Vec<[f64; 2]> = planes.iter().map(|c| [-c.a[0], -c.a[1]]).collect();
+    let a = CscMatrix::from(&rows);
+    let b: Vec<f64> = planes.iter().map(|c| -c.b).collect();
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .tol_gap_abs(1e-10)
+        .tol_gap_rel(1e-10)
+        .tol_feas(1e-10)
+        .build()
+        .unwrap();
+    let mut s =
+        DefaultSolver::new(&p, &q, &a, &b, &[NonnegativeConeT(planes.len())], settings).unwrap();
+    s.solve();
+    assert_eq!(
+        s.solution.status,
+        clarabel::solver::SolverStatus::Solved,
+        "{planes:?}"
+    );
+    [s.solution.x[0], s.solution.x[1]]
+}
+
+#[test]
+fn the_decentralized_filter_is_clarabels_answer_on_random_instances() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(20);
+    let mut active = 0;
+    for trial in 0..300 {
+        let n = 2 + trial % 10;
+        let barrier = Barrier::new(0.3, 1.0 + rng.random::<f64>() * 4.0, f64::INFINITY).unwrap();
+        let (p, v) = instance(&mut rng, n, 0.3);
+        for i in 0..n {
+            let others = p
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, q)| *q);
+            let mut planes = vec![HalfPlane::default(); n];
+            let k = barrier.constraints(p[i], others, &mut planes).unwrap();
+            let ours = filter(v[i], &planes[..k]);
+            active += usize::from(ours.active > 0);
+            let theirs = clarabel_2d(v[i], &planes[..k]);
+            let diff = (ours.velocity[0] - theirs[0])
+                .abs()
+                .max((ours.velocity[1] - theirs[1]).abs());
+            assert!(
+                diff <= TOL,
+                "trial {trial}, robot {i}: ours {ours:?}, Clarabel {theirs:?}"
+            );
+        }
+    }
+    assert!(
+        active > 100,
+        "the instances must bind: {active} robots filtered"
+    );
+}
+
+/// Hildreth's method: min |x − x̂|² s.t. g_r · x ≥ h_r, by coordinate ascent on the dual.
+fn hildreth(nominal: &[f64], rows: &[(Vec<f64>, f64)]) -> Vec<f64> {
+    let mut x = nominal.to_vec();
+    let mut lambda = vec![0.0; rows.len()];
+    for _ in 0..200_000 {
+        let mut moved: f64 = 0.0;
+        for (r, (g, h)) in rows.iter().enumerate() {
+            let gx: f64 = g.iter().zip(&x).map(|(a, b)| a * b).sum();
+            let gg: f64 = g.iter().map(|a| a * a).sum();
+            let new = (lambda[r] + 2.0 * (h - gx) / gg).max(0.0);
+            let step = new - lambda[r];
+            if step != 0.0 {
+                for (xi, gi) in x.iter_mut().zip(g) {
+                    *xi += 0.5 * step * gi;
+                }
+                lambda[r] = new;
+                moved = moved.max(step.abs());
+            }
+        }
+        if moved < 1e-15 {
+            break;
+        }
+    }
+    x
+}
+
+#[test]
+fn the_centralized_filter_is_the_qps_optimum_on_random_instances() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+    let mut changed = 0;
+    for trial in 0..60 {
+        let n = 2 + trial % 5;
+        let rate = 1.0 + rng.random::<f64>() * 4.0;
+        let barrier = Barrier::new(0.3, rate, f64::INFINITY).unwrap();
+        let (p, v) = instance(&mut rng, n, 0.3);
+        let ours = filter_all(&barrier, Mode::Centralized, &p, &v).unwrap();
+        changed += ours.changed;
+        let mut rows = Vec::new();
+        for i in 0..n {
+            for j in i + 1..n {
+                let (dx, dy) = (p[i][0] - p[j][0], p[i][1] - p[j][1]);
+                let mut g = vec![0.0; 2 * n];
+                (g[2 * i], g[2 * i + 1], g[2 * j], g[2 * j + 1]) =
+                    (2.0 * dx, 2.0 * dy, -2.0 * dx, -2.0 * dy);
+                rows.push((g, -rate * barrier.h(p[i], p[j])));
+            }
+        }
+        let flat: Vec<f64> = v.iter().flatten().copied().collect();
+        let theirs = hildreth(&flat, &rows);
+        for (i, got) in ours.velocities.iter().enumerate() {
+            let diff = (got[0] - theirs[2 * i])
+                .abs()
+                .max((got[1] - theirs[2 * i + 1]).abs());
+            assert!(
+                diff <= TOL,
+                "trial {trial}, robot {i}: {got:?} vs Hildreth {:?}",
+                &theirs[2 * i..2 * i + 2]
+            );
+        }
+    }
+    assert!(
+        changed > 20,
+        "the instances must bind: {changed} robots changed"
+    );
+}
+
+#[test]
+fn both_filters_leave_a_safe_nominal_alone_and_satisfy_every_pair_otherwise() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(22);
+    let barrier = Barrier::new(0.3, 2.0, f64::INFINITY).unwrap();
+    // Far apart and still: nothing to do, the nominal back bit for bit.
+    let p = vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
+    let v = vec![[0.1, 0.0], [0.0, 0.2], [-0.3, 0.1]];
+    for mode in [Mode::Decentralized, Mode::Centralized] {
+        let f = filter_all(&barrier, mode, &p, &v).unwrap();
+        assert_eq!(
+            (f.velocities.clone(), f.changed),
+            (v.clone(), 0),
+            "{mode:?}"
+        );
+    }
+    for _ in 0..50 {
+        let (p, v) = instance(&mut rng, 6, 0.3);
+        for mode in [Mode::Decentralized, Mode::Centralized] {
+            let f = filter_all(&barrier, mode, &p, &v).unwrap().velocities;
+            for i in 0..6 {
+                for j in i + 1..6 {
+                    let (dx, dy) = (p[i][0] - p[j][0], p[i][1] - p[j][1]);
+                    let hdot = 2.0 * (dx * (f[i][0] - f[j][0]) + dy * (f[i][1] - f[j][1]));
+                    assert!(
+                        hdot >= -2.0 * barrier.h(p[i], p[j]) - 1e-7,
+                        "{mode:?}: pair {i} {j}"
+                    );
+                }
+            }
+        }
+    }
+    assert!(filter_all(&barrier, Mode::Centralized, &p, &v[..2]).is_err());
+}

@@ -1,0 +1,106 @@
+"""`lf.safety_filter` against Clarabel's Python package solving the same QPs, formulated here
+from their definitions (docs/safety.md): each robot's own QP (decentralized) and the one QP of
+all robots (centralized), on random instances, to 1e-7."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import leader_follower as lf
+
+clarabel = pytest.importorskip("clarabel")
+sparse = pytest.importorskip("scipy.sparse")
+
+TOL = 1e-7
+SEP = 0.3
+
+
+def instance(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+    p: list[np.ndarray] = []
+    while len(p) < n:
+        q = rng.uniform(0, 1.5, 2)
+        if all(np.hypot(*(q - r)) >= SEP for r in p):
+            p.append(q)
+    return np.array(p), rng.uniform(-1, 1, (n, 2))
+
+
+def qp(nominal: np.ndarray, rows: list[tuple[np.ndarray, float]]) -> np.ndarray:
+    """min |x − x̂|² s.t. g · x ≥ h for each (g, h), by Clarabel."""
+    n = nominal.size
+    P = sparse.csc_matrix(2.0 * np.eye(n))
+    q = -2.0 * nominal
+    A = sparse.csc_matrix(np.array([-g for g, _ in rows]))
+    b = np.array([-h for _, h in rows])
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-10
+    solution = clarabel.DefaultSolver(P, q, A, b, [clarabel.NonnegativeConeT(len(rows))], settings).solve()
+    assert str(solution.status) == "Solved"
+    return np.array(solution.x)
+
+
+def test_decentralized_is_each_robots_qp():
+    rng = np.random.default_rng(3)
+    for trial in range(60):
+        n, rate = 2 + trial % 8, rng.uniform(1, 5)
+        p, v = instance(rng, n)
+        ours = lf.safety_filter(p, v, separation=SEP, rate=rate)
+        for i in range(n):
+            rows = []
+            for j in range(n):
+                if j != i:
+                    d = p[i] - p[j]
+                    rows.append((2 * d, min(-(rate / 2) * (d @ d - SEP**2), 0.0)))
+            np.testing.assert_allclose(ours[i], qp(v[i], rows), atol=TOL, err_msg=f"trial {trial} robot {i}")
+
+
+def test_centralized_is_the_one_qp_of_all_robots():
+    rng = np.random.default_rng(4)
+    for trial in range(30):
+        n, rate = 2 + trial % 6, rng.uniform(1, 5)
+        p, v = instance(rng, n)
+        ours = lf.safety_filter(p, v, separation=SEP, rate=rate, mode="centralized")
+        rows = []
+        for i in range(n):
+            for j in range(i + 1, n):
+                d = p[i] - p[j]
+                g = np.zeros(2 * n)
+                g[2 * i : 2 * i + 2], g[2 * j : 2 * j + 2] = 2 * d, -2 * d
+                rows.append((g, -rate * max(d @ d - SEP**2, 0.0)))
+        np.testing.assert_allclose(ours.ravel(), qp(v.ravel(), rows), atol=TOL, err_msg=f"trial {trial}")
+
+
+def test_a_safe_nominal_is_returned_bit_for_bit_and_sensing_limits_the_pairs():
+    p = np.array([[0.0, 0.0], [0.5, 0.0]])
+    v = np.array([[0.3, 0.1], [0.0, 0.0]])  # closing in on the other at 0.3 m/s
+    for mode in ("decentralized", "centralized"):
+        # Beyond sensing the other robot is not seen: nothing changes.
+        np.testing.assert_array_equal(lf.safety_filter(p, v, separation=0.3, rate=1.0, sensing=0.4, mode=mode), v)
+        slowed = lf.safety_filter(p, v, separation=0.3, rate=1.0, mode=mode)
+        assert slowed[0, 0] < 0.3 and slowed[0, 1] == pytest.approx(0.1, abs=1e-9)
+    far = np.array([[0.0, 0.0], [5.0, 5.0]])
+    np.testing.assert_array_equal(lf.safety_filter(far, v, separation=0.3, rate=1.0), v)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        (dict(separation=0.0, rate=1.0), "separation must be positive"),
+        (dict(separation=0.3, rate=-1.0), "rate must be positive"),
+        (dict(separation=0.3, rate=1.0, sensing=0.1), "sensing must be at least the separation"),
+        (dict(separation=0.3, rate=1.0, mode="pairwise"), "mode: 'decentralized' or 'centralized'"),
+    ],
+)
+def test_bad_parameters_name_themselves(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        lf.safety_filter(np.zeros((2, 2)) + [[0, 0], [1, 0]], np.zeros((2, 2)), **kwargs)
+
+
+def test_bad_arrays_name_themselves():
+    with pytest.raises(ValueError, match=r"positions: expected shape \(N, 2\)"):
+        lf.safety_filter(np.zeros((3, 3)), np.zeros((3, 2)), separation=0.3, rate=1.0)
+    with pytest.raises(ValueError, match="velocities has 2 rows but positions has 3"):
+        lf.safety_filter(np.zeros((3, 2)), np.zeros((2, 2)), separation=0.3, rate=1.0)
+    with pytest.raises(ValueError, match="not finite"):
+        lf.safety_filter(np.array([[np.nan, 0], [1, 0]]), np.zeros((2, 2)), separation=0.3, rate=1.0)
