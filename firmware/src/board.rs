@@ -4,6 +4,7 @@
 
 use core::ptr::{read_volatile, write_volatile};
 use cortex_m::peripheral::SYST;
+use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_semihosting::{debug, hio};
 
 // The LM3S6965's UARTs (ARM PL011) and system control block.
@@ -114,4 +115,23 @@ pub fn fail(what: &str) -> ! {
     loop {
         cortex_m::asm::wfi();
     }
+}
+
+/// The part brought up as both binaries run it: clocks to the UARTs and timers, the system
+/// clock undivided (QEMU's model then ticks it every 5 ns: one SysTick per 5 instructions
+/// under `-icount shift=0`), both UARTs on, SysTick counting down from `reload` on the core
+/// clock.
+pub fn start(syst: &mut SYST, reload: u32) {
+    // SAFETY: the clock configuration registers of this part; SYSDIV = 0.
+    unsafe {
+        write_volatile(reg(SYSCTL_RCGC1), 0b111);
+        let rcc = read_volatile(reg(SYSCTL_RCC));
+        write_volatile(reg(SYSCTL_RCC), rcc & !(0xF << 23));
+    }
+    uart_init(UART0);
+    uart_init(UART1);
+    syst.set_clock_source(SystClkSource::Core);
+    syst.set_reload(reload);
+    syst.clear_current();
+    syst.enable_counter();
 }

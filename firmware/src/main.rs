@@ -13,12 +13,8 @@
 
 mod board;
 
-use board::{
-    SYSCTL_RCC, SYSCTL_RCGC1, Say, UART0, UART1, elapsed, fail, known_loop, now, reg, say,
-    uart_init, uart_write,
-};
+use board::{Say, UART0, UART1, elapsed, fail, known_loop, now, say, uart_write};
 use core::ptr::{read_volatile, write_volatile};
-use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::debug;
 use lf_core::{
@@ -79,19 +75,7 @@ static mut TICKS: [u32; SAMPLES] = [0; SAMPLES];
 fn main() -> ! {
     paint_stack();
     let mut cp = cortex_m::Peripherals::take().unwrap_or_else(|| fail("no peripherals"));
-    // SAFETY: the clock configuration registers of this part. SYSDIV = 0: QEMU's model then
-    // ticks the system clock every 5 ns (one SysTick per 5 instructions with -icount 0).
-    unsafe {
-        write_volatile(reg(SYSCTL_RCGC1), 0b111);
-        let rcc = read_volatile(reg(SYSCTL_RCC));
-        write_volatile(reg(SYSCTL_RCC), rcc & !(0xF << 23));
-    }
-    uart_init(UART0);
-    uart_init(UART1);
-    cp.SYST.set_clock_source(SystClkSource::Core);
-    cp.SYST.set_reload(0x00FF_FFFF);
-    cp.SYST.clear_current();
-    cp.SYST.enable_counter();
+    board::start(&mut cp.SYST, 0x00FF_FFFF);
 
     const CALIBRATION_LOOPS: u32 = 100_000;
     let t0 = now();

@@ -25,13 +25,8 @@
 #[path = "../board.rs"]
 mod board;
 
-use board::{
-    SYSCTL_RCC, SYSCTL_RCGC1, UART0, UART1, fail, known_loop, now, reg, uart_init, uart_read,
-    uart_write,
-};
-use core::ptr::{read_volatile, write_volatile};
+use board::{UART0, UART1, fail, known_loop, now, uart_read, uart_write};
 use core::sync::atomic::{AtomicU32, Ordering};
-use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::{entry, exception};
 use lf_core::{AX12W_NO_LOAD_SPEED, Drive, Follower, Formation, Gains, Mecanum, Pose, Twist};
 use lf_dynamixel::{WHEEL_PACKET_LEN, WheelServos, ax12w, sync_write};
@@ -170,18 +165,7 @@ impl Chip {
 #[entry]
 fn main() -> ! {
     let mut cp = cortex_m::Peripherals::take().unwrap_or_else(|| fail("no peripherals"));
-    // SAFETY: the clock configuration registers of this part (as the table-driven binary).
-    unsafe {
-        write_volatile(reg(SYSCTL_RCGC1), 0b111);
-        let rcc = read_volatile(reg(SYSCTL_RCC));
-        write_volatile(reg(SYSCTL_RCC), rcc & !(0xF << 23));
-    }
-    uart_init(UART0);
-    uart_init(UART1);
-    cp.SYST.set_clock_source(SystClkSource::Core);
-    cp.SYST.set_reload(TICKS_PER_WAKE - 1);
-    cp.SYST.clear_current();
-    cp.SYST.enable_counter();
+    board::start(&mut cp.SYST, TICKS_PER_WAKE - 1);
 
     cp.SYST.enable_interrupt();
     // Instructions per SysTick tick, on a loop of a known count, timed as frames are.
