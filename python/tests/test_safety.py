@@ -104,3 +104,20 @@ def test_bad_arrays_name_themselves():
         lf.safety_filter(np.zeros((3, 2)), np.zeros((2, 2)), separation=0.3, rate=1.0)
     with pytest.raises(ValueError, match="not finite"):
         lf.safety_filter(np.array([[np.nan, 0], [1, 0]]), np.zeros((2, 2)), separation=0.3, rate=1.0)
+
+
+def test_a_scenario_with_safety_keeps_its_robots_apart_and_says_so():
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "crates/lf-sim/tests/data/cross.toml").read_text()
+    bare = lf.simulate(lf.Scenario.from_toml(text))
+    assert bare.summary["closest_approach"]["distance_m"] < 0.1
+    assert "safety" not in bare.summary
+    safe = lf.simulate(lf.Scenario.from_toml(text + "\n[safety]\nseparation = 0.3\nrate = 4.0\n"))
+    seen = safe.summary["safety"]
+    assert seen["active_samples"] > 0 and seen["separation_m"] == 0.3
+    assert seen["closest_approach_m"] >= 0.298
+    # The true poses say the same as the summary.
+    poses = safe.poses[:, :, :2]
+    gaps = np.hypot(*(poses[:, 1] - poses[:, 2]).T)
+    assert gaps.min() == pytest.approx(seen["closest_approach_m"], abs=1e-12)

@@ -190,6 +190,37 @@ impl<'a, T: Real> FormationTree<'a, T> {
         commands: &mut [Saturated<T>],
         states: &mut [EdgeState<T>],
     ) -> Result<(), RobotError> {
+        self.step_shaped(
+            leader,
+            drive,
+            t,
+            target,
+            measured,
+            parent_twist,
+            commands,
+            states,
+            |_, _, _, u| Ok(u),
+        )
+    }
+
+    /// [`FormationTree::step`] with `shape(robot, measured pose, (sin θ, cos θ), twist)` applied
+    /// to each robot's law's twist before it is saturated (the safety filter between robots,
+    /// docs/safety.md); its children then feed forward the shaped, saturated command. `step`
+    /// is this with the identity.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn step_shaped(
+        &self,
+        leader: &Leader<T>,
+        drive: &Drive<T>,
+        t: T,
+        target: &TrajectorySample<T>,
+        measured: &[Pose<T>],
+        parent_twist: ParentTwist<'_, T>,
+        commands: &mut [Saturated<T>],
+        states: &mut [EdgeState<T>],
+        mut shape: impl FnMut(usize, &Pose<T>, (T, T), Twist<T>) -> Result<Twist<T>, Error>,
+    ) -> Result<(), RobotError> {
         let n = self.robots();
         let on = |robot: usize| move |error: Error| RobotError { robot, error };
         crate::error::finite(t, "time").map_err(on(0))?;
@@ -213,6 +244,7 @@ impl<'a, T: Real> FormationTree<'a, T> {
         let leader_trig = leader_pose.theta.sincos();
         let u0 = leader
             .control_trig(leader_pose, leader_trig, target)
+            .and_then(|u| shape(0, leader_pose, leader_trig, u))
             .and_then(|u| drive.apply(&u))
             .map_err(on(0))?;
         let mut last = (0, leader_trig);
@@ -257,7 +289,7 @@ impl<'a, T: Real> FormationTree<'a, T> {
                     &u_parent,
                     &reference,
                 )?;
-                let u = drive.apply(&step.twist)?;
+                let u = drive.apply(&shape(robot, own, own_trig, step.twist)?)?;
                 *state = EdgeState {
                     relative: step.relative,
                     reference,

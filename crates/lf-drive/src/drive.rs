@@ -330,6 +330,7 @@ fn ticks(
                 target: controller.target(),
                 commands: controller.commands(),
                 edges: controller.edges(),
+                filtered: controller.filtered(),
             };
             observer.control(&frame, &tick, &bus.packets);
         }

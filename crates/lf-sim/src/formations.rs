@@ -128,6 +128,7 @@ pub fn from_edges(
         robot: RobotFile::default(),
         followers,
         vicon: None,
+        safety: None,
     })
 }
 

@@ -26,7 +26,8 @@ pub use noise::MotionCapture;
 pub use scenario::{
     BUILTIN, FOLLOWER_NAME, FollowerEntry, FollowerFile, FormationFile, GainsFile, LEADER_NAME,
     LeaderFile, MAX_ROBOTS, MAX_SAMPLES, Noise, NoiseFile, OVERRIDES, ParentTwistFile, ProfileFile,
-    RobotFile, RunOptions, Scenario, ScenarioFile, TrajectoryFile, VICON_NAME_LEN, ViconFile,
+    RobotFile, RunOptions, Safety, SafetyFile, Scenario, ScenarioFile, TrajectoryFile,
+    VICON_NAME_LEN, ViconFile,
 };
 pub use sim::{
     Frame, OwnedFrame, PIPELINE_ROBOTS, Pipelined, Run, Sample, Simulator, Stop, simulate,

@@ -139,6 +139,19 @@ pub struct Summary {
     /// Which poses the numbers come from, as the text says it: `true poses` (the simulator's)
     /// or `measured poses` (a real run's, where the motion capture's are the only ones).
     pub poses: &'static str,
+    /// What the safety filter did, in a run with `[safety]`.
+    pub safety: Option<SafetySeen>,
+}
+
+/// What the safety filter between robots did over a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SafetySeen {
+    /// Samples in which it changed at least one robot's twist.
+    pub active_samples: usize,
+    /// The separation asked for, m.
+    pub separation: f64,
+    /// What the filter added to it for the measurement, m.
+    pub margin: f64,
 }
 
 /// `p` in the frame of `of`, `R(θ)ᵀ (p − p_of)`, m.
@@ -241,6 +254,7 @@ pub struct Summarizer {
     closest: Option<Approach>,
     pairs: crate::closest::Closest,
     motion: crate::closest::MotionBound,
+    safety: Option<SafetySeen>,
     /// Times and true poses (N per time) over the last window, for rigid formations.
     tail_t: VecDeque<f64>,
     tail: VecDeque<Pose<f64>>,
@@ -290,6 +304,11 @@ impl Summarizer {
             closest: None,
             pairs: crate::closest::Closest::default(),
             motion: crate::closest::MotionBound::default(),
+            safety: scenario.safety.map(|s| SafetySeen {
+                active_samples: 0,
+                separation: s.separation,
+                margin: s.margin,
+            }),
             tail_t: VecDeque::with_capacity(capacity / n.max(1) + 1),
             tail: VecDeque::with_capacity(capacity),
         }
@@ -299,6 +318,11 @@ impl Summarizer {
     pub fn push(&mut self, f: &Frame<'_>) {
         let n = f.robots();
         self.samples += 1;
+        if let Some(s) = &mut self.safety
+            && f.filtered > 0
+        {
+            s.active_samples += 1;
+        }
         self.end_secs = f.t;
         for (i, (edge, truth)) in f
             .edges
@@ -519,6 +543,7 @@ impl Summarizer {
             stop,
             interrupted: None,
             poses: "true poses",
+            safety: self.safety,
         }
     }
 }
@@ -588,7 +613,7 @@ impl Summary {
                 })
             })
             .collect();
-        serde_json::json!({
+        let mut json = serde_json::json!({
             "samples": self.samples,
             "end_secs": self.end_secs,
             "final_error": first.map(|e| e.final_error.to_array()),
@@ -626,7 +651,20 @@ impl Summary {
             })),
             "stop": self.stop.as_ref().map(|s| s.to_string()),
             "interrupted": self.interrupted,
-        })
+        });
+        // Only with `[safety]`: every other run's summary keeps its keys.
+        if let (Some(s), Some(map)) = (&self.safety, json.as_object_mut()) {
+            map.insert(
+                "safety".into(),
+                serde_json::json!({
+                    "active_samples": s.active_samples,
+                    "separation_m": s.separation,
+                    "margin_m": s.margin,
+                    "closest_approach_m": self.closest.map(|c| c.distance),
+                }),
+            );
+        }
+        json
     }
 
     /// Writes the summary; `verbose` lists every edge of a large formation.
@@ -667,6 +705,16 @@ impl Summary {
                 self.name(c.pair.1),
                 c.t,
                 self.poses
+            )?;
+        }
+        if let Some(s) = &self.safety {
+            writeln!(
+                f,
+                "safety: active in {} samples, closest approach {} m (separation {} m)",
+                s.active_samples,
+                self.closest
+                    .map_or("-".to_string(), |c| format!("{:.4}", c.distance)),
+                s.separation
             )?;
         }
         let limit = self
@@ -998,6 +1046,7 @@ mod tests {
                     target: Pose::default(),
                     commands: &commands,
                     edges: &edges,
+                    filtered: 0,
                 });
             }
             s.finish(None)

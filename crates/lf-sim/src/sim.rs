@@ -58,6 +58,8 @@ pub struct Frame<'a> {
     pub commands: &'a [Saturated<f64>],
     /// Each follower's `η`, `η*` and `e`, N − 1 (`edges[i − 1]` for robot `i`).
     pub edges: &'a [EdgeState<f64>],
+    /// Robots whose twist the safety filter changed (0 without `[safety]`).
+    pub filtered: usize,
 }
 
 impl Frame<'_> {
@@ -136,6 +138,8 @@ pub struct Run {
     pub commands: Vec<Saturated<f64>>,
     /// Edge states, samples × (N − 1).
     pub edges: Vec<EdgeState<f64>>,
+    /// Robots the safety filter changed, per sample.
+    pub filtered: Vec<u32>,
     /// `Some` when the controller refused before the end.
     pub stop: Option<Stop>,
 }
@@ -168,6 +172,7 @@ impl Run {
             target: *self.targets.get(k)?,
             commands: self.commands.get(robots)?,
             edges: self.edges.get(edges)?,
+            filtered: self.filtered.get(k).map_or(0, |&f| f as usize),
         })
     }
 
@@ -188,6 +193,7 @@ impl Run {
         self.measured.extend_from_slice(f.measured);
         self.commands.extend_from_slice(f.commands);
         self.edges.extend_from_slice(f.edges);
+        self.filtered.push(f.filtered as u32);
     }
 }
 
@@ -201,6 +207,7 @@ pub struct OwnedFrame {
     target: Pose<f64>,
     commands: Vec<Saturated<f64>>,
     edges: Vec<EdgeState<f64>>,
+    filtered: usize,
 }
 
 impl OwnedFrame {
@@ -216,6 +223,7 @@ impl OwnedFrame {
         self.commands.extend_from_slice(f.commands);
         self.edges.clear();
         self.edges.extend_from_slice(f.edges);
+        self.filtered = f.filtered;
     }
 
     /// The copy as a frame.
@@ -227,6 +235,7 @@ impl OwnedFrame {
             target: self.target,
             commands: &self.commands,
             edges: &self.edges,
+            filtered: self.filtered,
         }
     }
 }
@@ -305,6 +314,7 @@ impl<'a> Simulator<'a> {
             target: self.controller.target(),
             commands: self.controller.commands(),
             edges: self.controller.edges(),
+            filtered: self.controller.filtered(),
         }))
     }
 }
@@ -322,6 +332,7 @@ pub fn simulate(scenario: &Scenario, seed: u64) -> Run {
         measured: Vec::with_capacity(samples * n),
         commands: Vec::with_capacity(samples * n),
         edges: Vec::with_capacity(samples * n.saturating_sub(1)),
+        filtered: Vec::with_capacity(samples),
         stop: None,
     };
     while let Some(r) = sim.step() {

@@ -189,3 +189,87 @@ fn both_filters_leave_a_safe_nominal_alone_and_satisfy_every_pair_otherwise() {
     }
     assert!(filter_all(&barrier, Mode::Centralized, &p, &v[..2]).is_err());
 }
+
+fn cross(extra: &str, period: f64) -> lf_sim::Scenario {
+    let path = format!("{}/tests/data/cross.toml", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(path)
+        .unwrap()
+        .replace("period_secs = 0.117", &format!("period_secs = {period}"));
+    lf_sim::Scenario::from_toml(&format!("{text}\n{extra}"), "cross.toml").unwrap()
+}
+
+/// The crossing of `tests/data/cross.toml`: two followers swap sides behind their leader.
+/// Without the filter they pass 5 cm apart; with it the true poses never come closer than the
+/// separation less 2 mm (the filter sees measured poses, and keeps its default margin for
+/// them: √2 (q/2 + 3σ) a robot, twice), at the paper's 117 ms and at 10 ms, noise on, for
+/// several seeds and both problems; and both edges still settle.
+#[test]
+fn in_the_sampled_loop_the_filter_keeps_the_crossing_robots_apart_and_the_edges_settle() {
+    let separation = 0.3;
+    for period in [0.117, 0.01] {
+        let bare = lf_sim::Summary::of(&lf_sim::simulate(&cross("", period), 0));
+        let closest = bare.closest.unwrap().distance;
+        assert!(closest < 0.1, "the crossing is real: {closest}");
+        assert!(bare.safety.is_none());
+        for mode in ["decentralized", "centralized"] {
+            let s = cross(
+                &format!("[safety]\nseparation = {separation}\nrate = 4.0\nmode = \"{mode}\"\n"),
+                period,
+            );
+            for seed in 0..4 {
+                let summary = lf_sim::Summary::of(&lf_sim::simulate(&s, seed));
+                let closest = summary.closest.unwrap().distance;
+                assert!(
+                    closest >= separation - 0.002,
+                    "T = {period}, {mode}, seed {seed}: closest approach {closest}"
+                );
+                let seen = summary.safety.unwrap();
+                assert!(seen.active_samples > 0 && seen.margin > 0.01, "{seen:?}");
+                assert!(
+                    summary
+                        .edges
+                        .iter()
+                        .all(|e| e.settling_secs.iter().all(Option::is_some)),
+                    "T = {period}, {mode}, seed {seed}: an edge did not settle"
+                );
+                assert!(summary.stop.is_none());
+            }
+        }
+    }
+}
+
+#[test]
+fn a_bad_safety_table_is_refused_naming_its_field() {
+    let path = format!("{}/tests/data/cross.toml", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(path).unwrap();
+    for (table, message) in [
+        (
+            "separation = 0.0\nrate = 1.0",
+            "safety.separation: must be positive and finite",
+        ),
+        (
+            "separation = 0.3\nrate = 9.0",
+            "safety.rate: rate × period_secs must be at most 1",
+        ),
+        (
+            "separation = 0.3\nrate = 1.0\nmode = \"pairwise\"",
+            "safety.mode: 'decentralized' or 'centralized'",
+        ),
+        (
+            "separation = 0.3\nrate = 1.0\nmargin = -0.1",
+            "safety.margin: must be non-negative",
+        ),
+        (
+            "separation = 0.3\nrate = 1.0\nsensing = 0.2",
+            "safety.sensing: must be at least separation + margin",
+        ),
+        (
+            "separation = 0.3\nrate = 1.0\nradius = 2.0",
+            "unknown field `radius`",
+        ),
+    ] {
+        let e = lf_sim::Scenario::from_toml(&format!("{text}\n[safety]\n{table}\n"), "cross.toml")
+            .unwrap_err();
+        assert!(e.to_string().contains(message), "{table}: {e}");
+    }
+}

@@ -177,6 +177,28 @@ pub struct ScenarioFile {
     /// How the motion capture names the robots, for `lf drive` (default: by their names).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vicon: Option<ViconFile>,
+    /// The safety filter between robots (docs/safety.md); none without it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub safety: Option<SafetyFile>,
+}
+
+/// `[safety]`: the barrier filter between robots (docs/safety.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SafetyFile {
+    /// The separation `D` to keep, centre to centre, m.
+    pub separation: f64,
+    /// `γ`, 1/s (`γ T ≤ 1`).
+    pub rate: f64,
+    /// Only robots this close are constraints, m (default: every robot).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensing: Option<f64>,
+    /// `"decentralized"` (the default) or `"centralized"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mode: Option<String>,
+    /// Added to `D` for what the measured poses can be off, m (default: from `[noise]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub margin: Option<f64>,
 }
 
 /// `[vicon]`: the Vicon object name of a robot whose object is not named as the robot.

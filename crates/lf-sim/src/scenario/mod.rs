@@ -9,6 +9,6 @@ mod validated;
 pub use file::{
     BUILTIN, FOLLOWER_NAME, FollowerEntry, FollowerFile, FormationFile, GainsFile, LEADER_NAME,
     LeaderFile, MAX_ROBOTS, MAX_SAMPLES, NoiseFile, OVERRIDES, ParentTwistFile, ProfileFile,
-    RobotFile, ScenarioFile, TrajectoryFile, ViconFile,
+    RobotFile, SafetyFile, ScenarioFile, TrajectoryFile, ViconFile,
 };
-pub use validated::{Noise, RunOptions, Scenario, VICON_NAME_LEN};
+pub use validated::{Noise, RunOptions, Safety, Scenario, VICON_NAME_LEN};

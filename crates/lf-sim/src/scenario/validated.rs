@@ -3,7 +3,7 @@
 
 use super::file::{
     BUILTIN, FollowerEntry, FormationFile, LEADER_NAME, MAX_SAMPLES, NoiseFile, ParentTwistFile,
-    ProfileFile, RobotFile, ScenarioFile, ViconFile,
+    ProfileFile, RobotFile, SafetyFile, ScenarioFile, ViconFile,
 };
 use super::topology::{FieldPaths, robot_order};
 use crate::error::{SimError, check, field};
@@ -78,6 +78,92 @@ pub struct Scenario {
     pub drive: Drive<f64>,
     /// Each robot's Vicon object name, in index order (its name unless `[vicon]` maps it).
     pub vicon_names: Vec<String>,
+    /// The safety filter between robots, if `[safety]` asks for it.
+    pub safety: Option<Safety>,
+}
+
+/// `[safety]` validated: the barrier the filter keeps (its separation is `D` plus the margin
+/// for what the measured poses can be off) and which problem it solves (docs/safety.md).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Safety {
+    /// `D`, the separation asked for, m.
+    pub separation: f64,
+    /// What the filter adds to `D` for the measurement, m.
+    pub margin: f64,
+    /// The barrier at `D + margin`.
+    pub barrier: lf_core::safety::Barrier<f64>,
+    /// Decentralized or centralized.
+    pub mode: crate::safety::Mode,
+}
+
+/// The default margin: twice the largest error of a measured position, each axis off by up
+/// to half a quantum and three standard deviations (`√2 (q/2 + 3σ)` a robot), and for a delay
+/// of `d` samples what a robot at the wheel limit's speed covers in `d T` (zero without noise).
+fn default_margin(noise: &Noise, period: f64, top_speed: f64) -> f64 {
+    if !noise.enabled {
+        return 0.0;
+    }
+    let position = std::f64::consts::SQRT_2 * (noise.quantum / 2.0 + 3.0 * noise.sigma_xy);
+    let stale = top_speed * f64::from(noise.delay_samples) * period;
+    2.0 * (position + stale)
+}
+
+fn safety(
+    file: Option<&SafetyFile>,
+    noise: &Noise,
+    period: f64,
+    drive: &Drive<f64>,
+) -> Result<Option<Safety>, SimError> {
+    let Some(f) = file else {
+        return Ok(None);
+    };
+    positive_field("safety.separation", f.separation)?;
+    positive_field("safety.rate", f.rate)?;
+    check(
+        "safety.rate",
+        f.rate * period <= 1.0,
+        format!(
+            "rate × period_secs must be at most 1 for the barrier to hold from sample to sample (got {} × {period} = {})",
+            f.rate,
+            f.rate * period
+        ),
+    )?;
+    let mode = match f.mode.as_deref() {
+        None => crate::safety::Mode::Decentralized,
+        Some(m) => crate::safety::Mode::parse(m).ok_or_else(|| {
+            SimError::Input(format!(
+                "safety.mode: 'decentralized' or 'centralized' (got '{m}')"
+            ))
+        })?,
+    };
+    let top_speed = drive
+        .limit()
+        .map_or(0.0, |w| w * drive.base().wheel_radius());
+    let margin = f
+        .margin
+        .unwrap_or_else(|| default_margin(noise, period, top_speed));
+    check(
+        "safety.margin",
+        margin.is_finite() && margin >= 0.0,
+        format!("must be non-negative and finite (got {margin})"),
+    )?;
+    let sensing = f.sensing.unwrap_or(f64::INFINITY);
+    check(
+        "safety.sensing",
+        sensing >= f.separation + margin,
+        format!(
+            "must be at least separation + margin, {} m (got {sensing})",
+            f.separation + margin
+        ),
+    )?;
+    let barrier = lf_core::safety::Barrier::new(f.separation + margin, f.rate, sensing)
+        .map_err(|e| SimError::Input(format!("safety: {e}")))?;
+    Ok(Some(Safety {
+        separation: f.separation,
+        margin,
+        barrier,
+        mode,
+    }))
 }
 
 fn positive_field(path: &str, v: f64) -> Result<(), SimError> {
@@ -115,6 +201,7 @@ impl ScenarioFile {
         let noise = noise(&self.noise)?;
         let drive = drive(&self.robot)?;
         let vicon_names = vicon_names(self.vicon.as_ref(), &names)?;
+        let safety = safety(self.safety.as_ref(), &noise, self.period_secs, &drive)?;
         Ok(Scenario {
             file: self.clone(),
             period_secs: self.period_secs,
@@ -128,6 +215,7 @@ impl ScenarioFile {
             noise,
             drive,
             vicon_names,
+            safety,
         })
     }
 
