@@ -150,13 +150,14 @@ pub type Column = (&'static str, Vec<f64>);
 
 /// The metric columns that count (samples, saturated samples, settled edges) or say yes/no
 /// (`stopped`): whole numbers, written without a decimal point.
-pub const COUNT_COLUMNS: [&str; 6] = [
+pub const COUNT_COLUMNS: [&str; 7] = [
     "samples",
     "stopped",
     "saturated_leader",
     "saturated_follower",
     "saturated",
     "edges_settled",
+    "safety_active_samples",
 ];
 
 fn opt(v: Option<f64>) -> f64 {
@@ -166,7 +167,8 @@ fn opt(v: Option<f64>) -> f64 {
 /// The metric columns of a sweep's runs: for the paper's pair its edge's final errors,
 /// settling times, Theorem 2 and Corollary 4 residuals and both robots' wheel figures; for a
 /// formation the worst of each over its edges and robots; for both the samples, whether the
-/// controller stopped the run, and the closest approach of any two robots. `pair` chooses
+/// controller stopped the run, and the closest approach of any two robots (and, with
+/// `[safety]`, the samples the filter acted in and its separation). `pair` chooses
 /// (a sweep runs one scenario's variants, so all runs have one size).
 pub fn metric_columns(summaries: &[&Summary], pair: bool) -> Vec<Column> {
     let col = |name: &'static str, f: &dyn Fn(&Summary) -> f64| -> Column {
@@ -282,6 +284,15 @@ pub fn metric_columns(summaries: &[&Summary], pair: bool) -> Vec<Column> {
     cols.push(col("closest_approach_m", &|s| {
         opt(s.closest.map(|c| c.distance))
     }));
+    // Only for scenarios with `[safety]`: every other sweep keeps its columns.
+    if summaries.iter().any(|s| s.safety.is_some()) {
+        cols.push(col("safety_active_samples", &|s| {
+            opt(s.safety.map(|x| x.active_samples as f64))
+        }));
+        cols.push(col("safety_separation_m", &|s| {
+            opt(s.safety.map(|x| x.separation))
+        }));
+    }
     cols
 }
 

@@ -273,3 +273,31 @@ fn a_bad_safety_table_is_refused_naming_its_field() {
         assert!(e.to_string().contains(message), "{table}: {e}");
     }
 }
+
+#[test]
+fn sweeps_get_the_safety_columns_only_when_the_scenario_has_safety() {
+    let bare = lf_sim::Summary::of(&lf_sim::simulate(&cross("", 0.117), 0));
+    let safe = lf_sim::Summary::of(&lf_sim::simulate(
+        &cross("[safety]\nseparation = 0.3\nrate = 4.0\n", 0.117),
+        0,
+    ));
+    let names = |s: &lf_sim::Summary| -> Vec<&'static str> {
+        lf_sim::sweep::metric_columns(&[s], false)
+            .into_iter()
+            .map(|(n, _)| n)
+            .collect()
+    };
+    assert!(!names(&bare).iter().any(|n| n.starts_with("safety_")));
+    let cols = lf_sim::sweep::metric_columns(&[&safe], false);
+    let value = |name: &str| {
+        cols.iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, v)| v[0])
+            .unwrap()
+    };
+    assert_eq!(
+        value("safety_active_samples"),
+        safe.safety.unwrap().active_samples as f64
+    );
+    assert_eq!(value("safety_separation_m"), 0.3);
+}
