@@ -77,7 +77,7 @@ impl ChipLink {
     /// Sends `message` with the next sequence number (the one given is replaced).
     pub fn send(&mut self, link: &mut dyn Link, message: Message) -> io::Result<()> {
         self.seq = self.seq.wrapping_add(1);
-        let m = with_seq(message, self.seq);
+        let m = message.with_seq(self.seq);
         let n = m.encode(&mut self.frame);
         link.send(self.frame.get(..n).unwrap_or_default())
     }
@@ -179,42 +179,6 @@ impl ChipLink {
                 })
             }
         }
-    }
-}
-
-fn with_seq(m: Message, seq: u16) -> Message {
-    match m {
-        Message::Twist { twist, .. } => Message::Twist { seq, twist },
-        Message::Poses {
-            t,
-            own,
-            parent,
-            parent_twist,
-            ..
-        } => Message::Poses {
-            seq,
-            t,
-            own,
-            parent,
-            parent_twist,
-        },
-        Message::Halt { torque_off, .. } => Message::Halt { seq, torque_off },
-        Message::Config {
-            period_us,
-            gains,
-            distance,
-            angle,
-            min_distance,
-            ..
-        } => Message::Config {
-            seq,
-            period_us,
-            gains,
-            distance,
-            angle,
-            min_distance,
-        },
-        Message::Ack { .. } => m,
     }
 }
 

@@ -185,6 +185,18 @@ impl Message {
         }
     }
 
+    /// The same message with sequence number `seq`.
+    pub fn with_seq(mut self, seq: u16) -> Message {
+        match &mut self {
+            Message::Twist { seq: s, .. }
+            | Message::Poses { seq: s, .. }
+            | Message::Halt { seq: s, .. }
+            | Message::Config { seq: s, .. }
+            | Message::Ack { seq: s, .. } => *s = seq,
+        }
+        self
+    }
+
     fn payload(&self, w: &mut Writer<'_>) {
         w.u16(self.seq());
         match *self {
@@ -466,6 +478,15 @@ mod tests {
         assert_eq!(CRC.checksum(b"123456789"), 0x29B1);
         let crc = CRC.checksum(&bytes[2..18]);
         assert_eq!(&bytes[18..], &crc.to_le_bytes());
+    }
+
+    #[test]
+    fn with_seq_changes_the_sequence_number_only() {
+        for m in samples() {
+            let n = m.with_seq(4321);
+            assert_eq!(n.seq(), 4321);
+            assert_eq!(n.with_seq(m.seq()), m);
+        }
     }
 
     #[test]

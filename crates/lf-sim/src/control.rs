@@ -18,7 +18,8 @@ pub const STILL: Saturated<f64> = Saturated {
     acted: false,
 };
 
-/// The controller of a scenario's formation; each [`Controller::step`] allocates nothing.
+/// The controller of a scenario's formation; each [`Controller::step`] allocates nothing,
+/// unless the scenario asks for the centralized safety filter (its QP is built each sample).
 #[derive(Debug, Clone)]
 pub struct Controller<'a> {
     scenario: &'a Scenario,
@@ -98,17 +99,23 @@ impl<'a> Controller<'a> {
         } else {
             ParentTwist::Commanded
         };
-        let result = match &mut self.safety {
-            None => tree.step(
-                &self.leader_law,
+        let leader_law = &self.leader_law;
+        // The formation's sample without the safety filter: the whole of it without `[safety]`,
+        // the nominal commands for the centralized filter.
+        let plain = |commands: &mut [Saturated<f64>], edges: &mut [EdgeState<f64>]| {
+            tree.step(
+                leader_law,
                 &s.drive,
                 t,
                 &target,
                 measured,
                 parent_twist,
-                &mut self.commands,
-                &mut self.edges,
-            ),
+                commands,
+                edges,
+            )
+        };
+        let result = match &mut self.safety {
+            None => plain(&mut self.commands, &mut self.edges),
             Some(f) => {
                 for (q, p) in f.positions.iter_mut().zip(measured) {
                     *q = [p.x, p.y];
@@ -116,17 +123,7 @@ impl<'a> Controller<'a> {
                 f.filtered = 0;
                 if f.safety.mode == Mode::Centralized {
                     // The nominal commands of the whole formation first, then one QP of all.
-                    tree.step(
-                        &self.leader_law,
-                        &s.drive,
-                        t,
-                        &target,
-                        measured,
-                        parent_twist,
-                        &mut self.commands,
-                        &mut self.edges,
-                    )
-                    .map_err(|e| (e.robot, e.error))?;
+                    plain(&mut self.commands, &mut self.edges).map_err(|e| (e.robot, e.error))?;
                     let nominal: Vec<[f64; 2]> = self
                         .commands
                         .iter()
@@ -152,7 +149,7 @@ impl<'a> Controller<'a> {
                 let (positions, planes, solved) = (&f.positions, &mut f.planes, &f.solved);
                 let mut filtered = 0;
                 let shaped = tree.step_shaped(
-                    &self.leader_law,
+                    leader_law,
                     &s.drive,
                     t,
                     &target,
