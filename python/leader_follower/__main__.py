@@ -20,8 +20,22 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-noise", action="store_true", help="measure the true poses (scenarios only)")
     p.add_argument("--seed", type=int, default=0, help="noise seed (scenarios only)")
     p.add_argument("--duration", type=float, default=None, help="simulated time, s (scenarios only)")
+    p.add_argument("--safety", action="store_true",
+                   help="for a scenario with [safety]: the paths with and without the filter and the closest approach of both")
     args = parser.parse_args(argv)
     try:
+        if args.safety:
+            if args.source.endswith(".mcap"):
+                raise ValueError("--safety runs the scenario twice: give a scenario, not an .mcap")
+            options = dict(noise=not args.no_noise, seed=args.seed, duration=args.duration)
+            safe = simulate(args.source, **options)
+            if "safety" not in safe.summary:
+                raise ValueError(f"{args.source} has no [safety] to compare")
+            bare = simulate(args.source, safety=False, **options)
+            figure = plot.safety_figure(safe, bare, separation=safe.summary["safety"]["separation_m"])
+            figure.savefig(args.output, dpi=120)
+            print(args.output)
+            return 0
         if args.source.endswith(".mcap"):
             run = read_mcap(args.source)
         else:

@@ -234,3 +234,55 @@ def formation_figure(run, *, instants: int = 4, rms_secs: float = 2.0) -> "Figur
     noisy = not np.array_equal(run.measured, run.poses)
     fig.suptitle(f"{run.name}: {n} robots ({'noise on' if noisy else 'noise off'}, seed {run.seed})")
     return fig
+
+
+def safety_figure(safe, bare, *, separation: float, duration: float | None = None) -> "Figure":
+    """The safety filter's effect on one scenario in three panels: (a) the robots' paths in
+    the plane without the filter (``bare``) and (b) with it (``safe``), each robot's body drawn
+    as a circle of diameter ``separation`` where the two closest robots of the run met; (c) the
+    closest approach of any two robots against time for both runs, with the separation
+    marked. ``duration`` (s) clips the paths to the crossing."""
+    from matplotlib import colormaps
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Circle
+
+    fig = Figure(figsize=(13.5, 4.6), layout="constrained")
+    axes = fig.subplots(1, 3, gridspec_kw={"width_ratios": [1, 1, 1.15]})
+    colours = colormaps["tab10"].colors
+    for ax, run, title in ((axes[0], bare, "(a) without the filter"), (axes[1], safe, "(b) with the filter")):
+        poses, t = run.poses, run.t
+        end = len(t) if duration is None else int(np.searchsorted(t, duration, side="right"))
+        ks, d = closest_approach(poses[:end])
+        k = int(ks[np.argmin(d)])
+        xy = poses[k, :, :2]
+        pair = np.linalg.norm(xy[:, None] - xy[None], axis=-1) + np.diag(np.full(len(xy), np.inf))
+        i, j = np.unravel_index(np.argmin(pair), pair.shape)
+        for r, name in enumerate(run.names):
+            c = colours[r % len(colours)]
+            ax.plot(poses[:end, r, 0], poses[:end, r, 1], color=c, linewidth=1.3, label=name)
+            ax.plot(*poses[0, r, :2], "o", color=c, markersize=4)
+            ax.add_patch(Circle(tuple(poses[k, r, :2]), separation / 2, fill=False, edgecolor=c,
+                                linewidth=1.6 if r in (i, j) else 0.6, linestyle="-" if r in (i, j) else ":"))
+        ax.set_title(f"{title}: closest {pair[i, j] * 100:.1f} cm at t = {t[k]:.1f} s", fontsize=10)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, loc="best")
+    lim = [min(a.get_xlim()[0] for a in axes[:2]), max(a.get_xlim()[1] for a in axes[:2])]
+    ylim = [min(a.get_ylim()[0] for a in axes[:2]), max(a.get_ylim()[1] for a in axes[:2])]
+    for ax in axes[:2]:
+        ax.set_xlim(lim)
+        ax.set_ylim(ylim)
+    ax = axes[2]
+    for run, label, c in ((bare, "without", "tab:red"), (safe, "with", "tab:blue")):
+        ks, d = closest_approach(run.poses)
+        ax.plot(run.t[ks], d, color=c, label=f"{label} the filter")
+    ax.axhline(separation, color="k", linestyle="--", linewidth=1, label=f"separation {separation} m")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("closest approach, any two robots [m]")
+    ax.set_title("(c) closest approach (true poses)", fontsize=10)
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig

@@ -31,7 +31,7 @@ CLI = [
     ("CLI flags", "zero period", ["run", "experiment1", "--period", "0"], "lf: --period must be positive and finite (got 0)"),
     ("CLI flags", "a period longer than the duration", ["run", "experiment1", "--period", "100", "--duration", "10"], "lf: period_secs: 100 s is longer than duration_secs = 10 s: the run would hold t = 0 only"),
     ("CLI flags", "more than 10⁹ samples", ["run", "experiment1", "--duration", "1e9", "--period", "0.001"], "lf: duration_secs: 1000000000 s at a period of 0.001 s is 1000000000001 samples, more than this program runs (1000000000)"),
-    ("CLI flags", "an unknown scenario", ["run", "nope"], "lf: unknown scenario 'nope': not a built-in (experiment1, experiment2, flexible, wedge5, chain10, lattice3x3) nor a .toml file"),
+    ("CLI flags", "an unknown scenario", ["run", "nope"], "lf: unknown scenario 'nope': not a built-in (experiment1, experiment2, flexible, wedge5, chain10, lattice3x3, swap4, overtake) nor a .toml file"),
     ("CLI flags", "an output that cannot be created", ["run", "experiment1", "--mcap", "/nonexistent/x.mcap"], "lf: cannot create /nonexistent/x.mcap: No such file or directory (os error 2)"),
     ("CLI flags", "the wide CSV of a formation", ["run", "wedge5", "--csv", "/tmp/lf-catalogue.csv", "--csv-format", "wide"], "lf: --csv-format wide is the two-robot layout; wedge5 has 5 robots (use long)"),
     ("CLI flags", "a seed range backwards", ["sweep", "experiment1", "--seeds", "3..1"], "lf: --seeds 3..1: expected A..B with 0 <= A < B, or one seed"),

@@ -24,6 +24,10 @@ pub struct RunArgs {
     /// Measure the true poses (no quantization, jitter, delay or dropouts).
     #[arg(long)]
     no_noise: bool,
+    /// Run without the scenario's safety filter between robots (`[safety]`), to see what it
+    /// prevents.
+    #[arg(long)]
+    no_safety: bool,
     /// MCAP log path (default: NAME.mcap in the current directory, NAME the scenario's name).
     #[arg(long, value_name = "PATH")]
     mcap: Option<PathBuf>,
@@ -90,6 +94,11 @@ fn configure(args: &RunArgs) -> Result<Scenario, Failure> {
         options
             .overrides
             .push(("parent_twist".into(), toml::Value::String(name.into())));
+    }
+    if args.no_safety {
+        options
+            .overrides
+            .push(("safety".into(), toml::Value::Boolean(false)));
     }
     Ok(Scenario::load(&args.scenario)?.configured(&options)?)
 }

@@ -28,6 +28,8 @@ fn list_names_the_built_ins() {
         "wedge5",
         "chain10",
         "lattice3x3",
+        "swap4",
+        "overtake",
     ] {
         assert!(text.lines().any(|l| l.starts_with(name)), "{text}");
     }

@@ -611,3 +611,70 @@ fn the_laws_too_close_stop_parks_every_robot_and_exits_1() {
         .fold(f64::INFINITY, f64::min);
     assert!(closest < 0.12, "closest {closest} m");
 }
+
+/// `lf drive` on a scenario with `[safety]` runs the simulator's filter (the same Controller):
+/// the two followers that cross behind their leader (4.95 cm apart under `lf run
+/// --no-safety`, checked here) are kept apart in the emulated lab too. From the true poses
+/// the plant integrated (its CSV): never closer than the separation less 2 mm, though the
+/// loop sees poses up to a Vicon period plus transport old (at the 0.6 m/s they close at,
+/// 7 mm, inside the default margin of 15.6 mm the filter keeps); and the drive's summary has
+/// the `safety:` line.
+#[test]
+fn the_real_time_loop_keeps_the_crossing_robots_apart_with_the_same_filter() {
+    let scenario = format!("{}/tests/data/drive_cross.toml", env!("CARGO_MANIFEST_DIR"));
+    let bare = Command::new(LF)
+        .args(["run", &scenario, "--no-safety", "--no-mcap"])
+        .output()
+        .unwrap();
+    let bare = String::from_utf8_lossy(&bare.stdout).into_owned();
+    let line = bare.lines().find(|l| l.starts_with("closest approach")).unwrap();
+    let touching: f64 = line.split_whitespace().nth(2).unwrap().parse().unwrap();
+    assert!(touching < 0.06, "the crossing is real: {line}");
+
+    let d = dir("safety");
+    let csv = d.join("plant.csv");
+    let port = free_port();
+    let plant = Plant::start(
+        &scenario,
+        port,
+        &["--no-noise", "--csv", csv.to_str().unwrap()],
+    );
+    let out = drive(&scenario, port, &plant.bus_flags(), &[])
+        .output()
+        .unwrap();
+    let (stdout, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
+    let (stopped, _) = plant.stop();
+    assert!(stopped);
+    assert!(
+        stdout.lines().any(|l| l.starts_with("safety: active in ")),
+        "{stdout}"
+    );
+    // The plant's true poses, a row per robot and frame: the two followers' distance per frame.
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut rows = text.lines();
+    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (t, robot, x, y) = (col("t"), col("robot"), col("x"), col("y"));
+    let mut at: std::collections::BTreeMap<String, [Option<[f64; 2]>; 2]> = Default::default();
+    for row in rows {
+        let f: Vec<&str> = row.split(',').collect();
+        let slot = match f[robot] {
+            "left" => 0,
+            "right" => 1,
+            _ => continue,
+        };
+        at.entry(f[t].to_string()).or_default()[slot] =
+            Some([f[x].parse().unwrap(), f[y].parse().unwrap()]);
+    }
+    let gaps: Vec<f64> = at
+        .values()
+        .filter_map(|[a, b]| Some((a.as_ref()?, b.as_ref()?)))
+        .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+        .collect();
+    assert!(gaps.len() > 200, "{} frames", gaps.len());
+    let closest = gaps.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(closest >= 0.3 - 0.002, "closest approach in the lab {closest}");
+    // Not vacuous: they did come to the barrier.
+    assert!(closest < 0.34, "they never met: {closest}");
+}

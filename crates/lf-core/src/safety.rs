@@ -37,6 +37,15 @@ pub struct HalfPlane<T> {
     pub b: T,
 }
 
+impl<T: Real> HalfPlane<T> {
+    /// Whether `v` lies on this plane's line (to 1e-9 of the terms' size): the constraint is
+    /// active at `v`, as it is at a filtered velocity it bent.
+    pub fn is_tight(&self, v: [T; 2]) -> bool {
+        let scale = T::one() + self.b.abs() + (self.a[0] * v[0]).abs() + (self.a[1] * v[1]).abs();
+        (dot(self.a, v) - self.b).abs() <= lit::<T>(1e-9) * scale
+    }
+}
+
 /// The barrier's parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Barrier<T> {
@@ -87,6 +96,29 @@ impl<T: Real> Barrier<T> {
         dx * dx + dy * dy - self.separation * self.separation
     }
 
+    /// Robot `p`'s half-plane from a neighbour at `q`: `None` beyond sensing. Refuses
+    /// non-finite positions.
+    pub fn plane(&self, p: [T; 2], q: [T; 2]) -> Result<Option<HalfPlane<T>>, Error> {
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            return Err(Error::NonFinite("robot position"));
+        }
+        if !(q[0].is_finite() && q[1].is_finite()) {
+            return Err(Error::NonFinite("neighbour position"));
+        }
+        let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
+        let d2 = dx * dx + dy * dy;
+        if d2 > self.sensing * self.sensing {
+            return Ok(None);
+        }
+        let h = d2 - self.separation * self.separation;
+        let b = -self.rate * lit(0.5) * h;
+        let two: T = lit(2.0);
+        Ok(Some(HalfPlane {
+            a: [two * dx, two * dy],
+            b: if b > T::zero() { T::zero() } else { b },
+        }))
+    }
+
     /// Robot `p`'s half-planes from the robots at `others` (itself excluded by the caller)
     /// within sensing, into `out`; returns how many. Refuses non-finite positions and more
     /// neighbours within sensing than `out` holds (dropping one would drop its guarantee).
@@ -99,27 +131,15 @@ impl<T: Real> Barrier<T> {
         if !(p[0].is_finite() && p[1].is_finite()) {
             return Err(Error::NonFinite("robot position"));
         }
-        let half_rate = self.rate * lit(0.5);
-        let two: T = lit(2.0);
         let mut n = 0;
         for q in others {
-            if !(q[0].is_finite() && q[1].is_finite()) {
-                return Err(Error::NonFinite("neighbour position"));
-            }
-            let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
-            let d2 = dx * dx + dy * dy;
-            if d2 > self.sensing * self.sensing {
+            let Some(plane) = self.plane(p, q)? else {
                 continue;
-            }
-            let h = d2 - self.separation * self.separation;
-            let b = -half_rate * h;
+            };
             let slot = out.get_mut(n).ok_or(Error::Invalid(
                 "more neighbours within sensing than the buffer holds",
             ))?;
-            *slot = HalfPlane {
-                a: [two * dx, two * dy],
-                b: if b > T::zero() { T::zero() } else { b },
-            };
+            *slot = plane;
             n += 1;
         }
         Ok(n)
@@ -204,6 +224,126 @@ pub fn filter<T: Real>(nominal: [T; 2], planes: &[HalfPlane<T>]) -> Filtered<T> 
             velocity: [T::zero(); 2],
             active: planes.len(),
         },
+    }
+}
+
+/// How a robot held still by the filter against its law is handled (docs/safety.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Breaking {
+    /// Detected, and broken by keeping right: the robot's nominal velocity turns 45° to its
+    /// right (and grows by √2) for [`Deadlock::hold`] samples, then its law resumes.
+    #[default]
+    KeepRight,
+    /// Detected and counted only; the robot waits.
+    Wait,
+}
+
+/// One robot's deadlock state: samples stuck so far, samples of breaking left.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Stuck {
+    stuck: u32,
+    breaking: u32,
+}
+
+impl Stuck {
+    /// Whether the robot is breaking a deadlock now (its nominal turned to its right).
+    pub fn is_breaking(&self) -> bool {
+        self.breaking > 0
+    }
+}
+
+/// Deadlock detection and breaking. A robot is *stuck* in a sample when the filter is active
+/// for it, its law asks for at least [`Deadlock::MIN_SPEED`] and the filtered velocity is at
+/// most [`Deadlock::RATIO`] of the law's: two robots pushing against each other, or a ring of
+/// them around a point, are held so forever when the scene is symmetric. Stuck for
+/// [`Deadlock::detect`] samples in a row (1 s) is a deadlock. Keeping right turns the nominal,
+/// never the filter: every constraint still holds while a deadlock is broken, and a ring of
+/// robots all keeping right circulates one way round, as traffic at a roundabout does.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Deadlock {
+    detect: u32,
+    hold: u32,
+    breaking: Breaking,
+}
+
+impl Deadlock {
+    /// Least speed of the law's velocity for a robot to count as held back, m/s.
+    pub const MIN_SPEED: f64 = 0.01;
+    /// Filtered over nominal speed at or under which a robot is held back.
+    pub const RATIO: f64 = 0.1;
+    /// Time stuck before a deadlock is declared, s.
+    pub const DETECT_SECS: f64 = 1.0;
+    /// Time a robot keeps right once a deadlock is declared, s.
+    pub const HOLD_SECS: f64 = 2.0;
+
+    /// For a control period `period_secs` (s, > 0): the times above in whole samples, at
+    /// least one each.
+    pub fn new<T: Real>(period_secs: T, breaking: Breaking) -> Self {
+        let samples = |secs: f64| {
+            // Whole samples, rounded up (less rounding's 1e-9), at least one; `as` saturates.
+            let n = libm::ceil(crate::types::to_f64(lit::<T>(secs) / period_secs) - 1e-9);
+            if n >= 1.0 { n as u32 } else { 1 }
+        };
+        Self {
+            detect: samples(Self::DETECT_SECS),
+            hold: samples(Self::HOLD_SECS),
+            breaking,
+        }
+    }
+
+    /// Samples stuck before a deadlock is declared.
+    pub fn detect(&self) -> u32 {
+        self.detect
+    }
+
+    /// Samples a robot keeps right.
+    pub fn hold(&self) -> u32 {
+        self.hold
+    }
+
+    /// The velocity to filter for a robot whose law asks for `nominal`: turned 45° to its
+    /// right and √2 longer while it breaks a deadlock, `nominal` itself otherwise.
+    pub fn nominal<T: Real>(&self, state: &Stuck, nominal: [T; 2]) -> [T; 2] {
+        if state.breaking > 0 {
+            [nominal[0] + nominal[1], nominal[1] - nominal[0]]
+        } else {
+            nominal
+        }
+    }
+
+    /// After a sample: `nominal` the law's velocity (not turned), `filtered` what the filter
+    /// let through, `active` whether the filter bent it. Returns true in the sample a deadlock
+    /// is declared (once an episode: a robot that keeps waiting is not counted again).
+    pub fn update<T: Real>(
+        &self,
+        state: &mut Stuck,
+        nominal: [T; 2],
+        filtered: [T; 2],
+        active: bool,
+    ) -> bool {
+        if state.breaking > 0 {
+            state.breaking -= 1;
+            state.stuck = 0;
+            return false;
+        }
+        let speed2 = dot(nominal, nominal);
+        let min: T = lit(Self::MIN_SPEED);
+        let ratio: T = lit(Self::RATIO);
+        let held =
+            active && speed2 >= min * min && dot(filtered, filtered) <= ratio * ratio * speed2;
+        if !held {
+            state.stuck = 0;
+            return false;
+        }
+        state.stuck = state.stuck.saturating_add(1);
+        if state.stuck != self.detect {
+            return false;
+        }
+        if self.breaking == Breaking::KeepRight {
+            state.breaking = self.hold;
+            state.stuck = 0;
+        }
+        true
     }
 }
 
@@ -379,6 +519,55 @@ mod tests {
                 acted > 0 && closest < 0.01,
                 "trial {trial}: {acted} filtered, h ≥ {closest}"
             );
+        }
+    }
+
+    /// Two single integrators head on, mirror images of each other: the filter alone holds
+    /// them at the separation for good (a deadlock, detected once each); keeping right, both
+    /// reach their goals and are never closer than the separation.
+    #[test]
+    fn a_head_on_deadlock_is_detected_and_broken_by_keeping_right() {
+        let b = Barrier::new(0.3, 4.0, f64::INFINITY).unwrap();
+        let period = 0.05;
+        for breaking in [Breaking::Wait, Breaking::KeepRight] {
+            let rule = Deadlock::new(period, breaking);
+            assert_eq!((rule.detect(), rule.hold()), (20, 40));
+            let goals: [[f64; 2]; 2] = [[0.0, -0.6], [0.0, 0.6]];
+            let mut p: [[f64; 2]; 2] = [[0.0, 0.6], [0.0, -0.6]];
+            let mut states = [Stuck::default(); 2];
+            let (mut declared, mut closest) = ([0; 2], f64::INFINITY);
+            for _ in 0..1200 {
+                let mut next = p;
+                for i in 0..2 {
+                    let law = [
+                        (goals[i][0] - p[i][0]).clamp(-0.3, 0.3),
+                        (goals[i][1] - p[i][1]).clamp(-0.3, 0.3),
+                    ];
+                    let mut planes = [HalfPlane::default(); 1];
+                    let k = b.constraints(p[i], [p[1 - i]], &mut planes).unwrap();
+                    let f = filter(rule.nominal(&states[i], law), &planes[..k]);
+                    declared[i] +=
+                        usize::from(rule.update(&mut states[i], law, f.velocity, f.active > 0));
+                    next[i] = [
+                        p[i][0] + period * f.velocity[0],
+                        p[i][1] + period * f.velocity[1],
+                    ];
+                }
+                p = next;
+                closest = closest.min(b.h(p[0], p[1]));
+            }
+            assert!(closest >= -1e-12, "{breaking:?}: h = {closest}");
+            let off = |i: usize| (p[i][0] - goals[i][0]).hypot(p[i][1] - goals[i][1]);
+            match breaking {
+                Breaking::Wait => {
+                    assert_eq!(declared, [1, 1]);
+                    assert!(off(0) > 0.4 && off(1) > 0.4, "{p:?}");
+                }
+                Breaking::KeepRight => {
+                    assert!(declared[0] >= 1 && declared[1] >= 1, "{declared:?}");
+                    assert!(off(0) < 1e-3 && off(1) < 1e-3, "{p:?}");
+                }
+            }
         }
     }
 }

@@ -330,7 +330,7 @@ fn ticks(
                 target: controller.target(),
                 commands: controller.commands(),
                 edges: controller.edges(),
-                filtered: controller.filtered(),
+                safety: controller.safety(),
             };
             observer.control(&frame, &tick, &bus.packets);
         }

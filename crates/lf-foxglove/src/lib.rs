@@ -24,5 +24,5 @@ pub use log::{
 pub use messages::{
     CHANNELS, DriveControl, DriveLinks, DriveTiming, Eta, EtaError, FollowerFormation,
     FormationEdge, FormationEdges, FormationSummary, LinkBytes, PLOT_CHANNEL_ROBOTS, Pose2D,
-    Twist2D, Wheels, nanos, robot_channels,
+    SAFETY_CHANNEL, SafetyActive, SafetyConstraint, Twist2D, Wheels, nanos, robot_channels,
 };

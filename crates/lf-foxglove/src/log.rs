@@ -13,7 +13,8 @@
 use crate::live::{Live, LiveOptions};
 use crate::messages::{
     FollowerFormation, FormationEdge, FormationEdges, FormationSummary, PLOT_CHANNEL_ROBOTS,
-    Pose2D, Twist2D, Wheels, eta, eta_error, nanos, pose2d, twist,
+    Pose2D, SAFETY_CHANNEL, SafetyActive, SafetyConstraint, Twist2D, Wheels, eta, eta_error, nanos,
+    pose2d, twist,
 };
 use crate::scene;
 use foxglove::messages::{FrameTransforms, SceneUpdate};
@@ -98,7 +99,8 @@ fn open_mcap<W: Write + Seek + Send + 'static>(
     scenario: &Scenario,
     seed: u64,
 ) -> Result<McapWriterHandle<Checked<W>>, SimError> {
-    let channels = 4 + 6 * scenario.robots().min(PLOT_CHANNEL_ROBOTS);
+    let channels =
+        4 + usize::from(scenario.safety.is_some()) + 6 * scenario.robots().min(PLOT_CHANNEL_ROBOTS);
     let options = mcap::WriteOptions::new()
         // zstd level 1 on the calling thread: the default level and worker threads cost more
         // than the encoding itself (BENCHMARKS.md).
@@ -180,6 +182,8 @@ pub struct McapLog<W: Write + Seek + Send + 'static> {
     scene: Typed<SceneUpdate>,
     edges: Typed<FormationEdges>,
     formation: Typed<FormationSummary>,
+    /// `/safety/active`, with `[safety]` only (every other log keeps its channels).
+    safety: Option<Typed<SafetyActive>>,
     /// The encoding buffer, reused by every message.
     buf: Vec<u8>,
     robots: Vec<RobotChannels>,
@@ -299,6 +303,10 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
         let scene = channel(&ctx, "/scene");
         let edges = channel(&ctx, "/formation/edges");
         let formation = channel(&ctx, "/formation/summary");
+        let safety = scenario
+            .safety
+            .is_some()
+            .then(|| channel(&ctx, SAFETY_CHANNEL.0));
         let robots = RobotChannels::of(&ctx, scenario);
         let static_scene = scene::static_scene(scenario);
         let mut buf = Vec::with_capacity(1 << 16);
@@ -316,6 +324,7 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
             scene,
             edges,
             formation,
+            safety,
             buf,
             robots,
             closest: Closest::default(),
@@ -396,6 +405,7 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
         self.count += 1;
         let truths: Vec<lf_core::Relative<f64>> = true_errors(&self.edge_defs, frame).collect();
         self.write_formation(frame, &truths);
+        self.write_safety(frame);
         let ns = nanos(t);
         for (i, ch) in self.robots.iter().enumerate() {
             let (Some(pose), Some(measured), Some(u)) = (
@@ -447,6 +457,33 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
             mcap.flush().map_err(out)?;
         }
         self.check()
+    }
+
+    fn write_safety(&mut self, frame: &Frame<'_>) {
+        let Some(channel) = &self.safety else {
+            return;
+        };
+        let name = |i: u32| self.names.get(i as usize).cloned().unwrap_or_default();
+        let s = &frame.safety;
+        let message = SafetyActive {
+            filtered: s.filtered as u32,
+            constraints: s
+                .constraints
+                .iter()
+                .map(|c| {
+                    let at = |i: u32| frame.measured.get(i as usize).copied().unwrap_or_default();
+                    let (p, q) = (at(c.robot), at(c.neighbour));
+                    SafetyConstraint {
+                        robot: name(c.robot),
+                        neighbour: name(c.neighbour),
+                        distance_m: (p.x - q.x).hypot(p.y - q.y),
+                    }
+                })
+                .collect(),
+            deadlocks: s.deadlocks as u32,
+            keeping_right: s.breaking.iter().map(|&i| name(i)).collect(),
+        };
+        channel.log(&mut self.buf, &message, nanos(frame.t));
     }
 
     fn write_formation(&mut self, frame: &Frame<'_>, truths: &[lf_core::Relative<f64>]) {
@@ -543,7 +580,8 @@ pub fn write_mcap<W: Write + Seek + Send + 'static>(sink: W, run: &Run) -> Resul
 
 /// Messages in the log of `samples` samples of `robots` robots at `period_secs`: `/tf`,
 /// `/formation/edges`, `/formation/summary` and each robot's plot channel once a sample,
-/// `/scene` every [`scene_stride`] samples plus the static scene at `t = 0`.
+/// `/scene` every [`scene_stride`] samples plus the static scene at `t = 0`; a run with
+/// `[safety]` adds one a sample on `/safety/active`.
 pub fn expected_message_count(samples: usize, period_secs: f64, robots: usize) -> usize {
     let plotted = robots.min(PLOT_CHANNEL_ROBOTS);
     let plot_channels = 6 * plotted - usize::from(plotted > 0);

@@ -126,6 +126,35 @@ pub struct FormationSummary {
     pub closest: [String; 2],
 }
 
+/// One constraint of the safety filter active in a sample: robot `robot`'s velocity held by
+/// `neighbour` (decentralized), or the pair's joint constraint (centralized).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, Encode)]
+pub struct SafetyConstraint {
+    /// The robot.
+    pub robot: String,
+    /// The neighbour.
+    pub neighbour: String,
+    /// Their distance, m (measured poses: what the filter saw).
+    pub distance_m: f64,
+}
+
+/// What the safety filter did in a sample, schema `safetyactive.SafetyActive`
+/// (`/safety/active`, every sample of a run with `[safety]`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, Encode)]
+pub struct SafetyActive {
+    /// Robots whose twist it changed.
+    pub filtered: u32,
+    /// The constraints active at the filtered velocities.
+    pub constraints: Vec<SafetyConstraint>,
+    /// Deadlocks declared in this sample.
+    pub deadlocks: u32,
+    /// Robots keeping right to break a deadlock.
+    pub keeping_right: Vec<String>,
+}
+
+/// The channel of [`SafetyActive`]: topic and schema name.
+pub const SAFETY_CHANNEL: (&str, &str) = ("/safety/active", "safetyactive.SafetyActive");
+
 /// Schema names as the SDK derives them (`lowercase.Name`).
 const POSE2D: &str = "pose2d.Pose2D";
 const TWIST2D: &str = "twist2d.Twist2D";

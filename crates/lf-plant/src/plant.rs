@@ -199,7 +199,7 @@ impl<'a> Plant<'a> {
                     target: s.path.sample(t).pose,
                     commands: &commands,
                     edges: &edges,
-                    filtered: 0,
+                    safety: Default::default(),
                 };
                 w.write(&frame)?;
             }

@@ -5,9 +5,9 @@
 //! it on its simulated measurements; a real-time loop calls it on the motion capture's. One
 //! code path, two clocks.
 
-use crate::safety::Mode;
+use crate::safety::{Mode, Neighbours, Pair};
 use crate::scenario::{ParentTwistFile, Safety, Scenario};
-use lf_core::safety::{HalfPlane, filter};
+use lf_core::safety::{Deadlock, HalfPlane, Stuck, filter};
 use lf_core::{EdgeState, FormationTree, Leader, ParentTwist, Pose, Saturated, Trajectory, Twist};
 
 /// A command of zero twist and zero wheel speeds.
@@ -37,12 +37,87 @@ pub struct Controller<'a> {
 #[derive(Debug, Clone)]
 struct Filter {
     safety: Safety,
+    deadlock: Deadlock,
+    near: Neighbours,
     positions: Vec<[f64; 2]>,
     planes: Vec<HalfPlane<f64>>,
-    /// The centralized filter's answer, world frame, one a robot.
+    /// The neighbour each of `planes` came from.
+    from: Vec<u32>,
+    /// Each robot's deadlock state.
+    stuck: Vec<Stuck>,
+    /// The centralized filter's pairs, nominal (the laws', then turned) and answer, world
+    /// frame, one a robot.
+    pairs: Vec<Pair>,
+    law: Vec<[f64; 2]>,
     solved: Vec<[f64; 2]>,
-    /// Robots whose twist the filter changed in the last sample.
-    filtered: usize,
+    /// What it did in the last sample.
+    seen: SafetyRecord,
+}
+
+/// One constraint of the safety filter active in a sample: in the decentralized filter robot
+/// `robot`'s own half-plane from `neighbour`; in the centralized one the pair's constraint
+/// (`robot < neighbour`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Constraint {
+    /// Index of the robot.
+    pub robot: u32,
+    /// Index of the neighbour.
+    pub neighbour: u32,
+}
+
+/// What the safety filter did in one sample, borrowed (empty without `[safety]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SafetyFrame<'a> {
+    /// Robots whose twist the filter changed.
+    pub filtered: usize,
+    /// Deadlocks declared in this sample (robots stuck for a second).
+    pub deadlocks: usize,
+    /// The constraints active at the filtered velocities.
+    pub constraints: &'a [Constraint],
+    /// Robots keeping right to break a deadlock.
+    pub breaking: &'a [u32],
+}
+
+/// A [`SafetyFrame`] owned: one a sample in a run with `[safety]`.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct SafetyRecord {
+    /// Robots whose twist the filter changed.
+    pub filtered: u32,
+    /// Deadlocks declared in the sample.
+    pub deadlocks: u32,
+    /// The constraints active at the filtered velocities.
+    pub constraints: Vec<Constraint>,
+    /// Robots keeping right.
+    pub breaking: Vec<u32>,
+}
+
+impl SafetyRecord {
+    /// Becomes a copy of `f`, reusing its buffers.
+    pub fn copy_from(&mut self, f: &SafetyFrame<'_>) {
+        self.filtered = f.filtered as u32;
+        self.deadlocks = f.deadlocks as u32;
+        self.constraints.clear();
+        self.constraints.extend_from_slice(f.constraints);
+        self.breaking.clear();
+        self.breaking.extend_from_slice(f.breaking);
+    }
+
+    /// Borrowed.
+    pub fn frame(&self) -> SafetyFrame<'_> {
+        SafetyFrame {
+            filtered: self.filtered as usize,
+            deadlocks: self.deadlocks as usize,
+            constraints: &self.constraints,
+            breaking: &self.breaking,
+        }
+    }
+
+    fn clear(&mut self) {
+        self.filtered = 0;
+        self.deadlocks = 0;
+        self.constraints.clear();
+        self.breaking.clear();
+    }
 }
 
 /// The planar part of a body twist in the world frame, for a heading's `(sin, cos)`.
@@ -69,17 +144,25 @@ impl<'a> Controller<'a> {
             target: Pose::default(),
             safety: scenario.safety.map(|safety| Filter {
                 safety,
+                deadlock: Deadlock::new(scenario.period_secs, safety.breaking),
+                near: Neighbours::default(),
                 positions: vec![[0.0; 2]; n],
                 planes: vec![HalfPlane::default(); n.saturating_sub(1)],
+                from: vec![0; n.saturating_sub(1)],
+                stuck: vec![Stuck::default(); n],
+                pairs: Vec::new(),
+                law: vec![[0.0; 2]; n],
                 solved: vec![[0.0; 2]; n],
-                filtered: 0,
+                seen: SafetyRecord::default(),
             }),
         }
     }
 
-    /// Robots whose twist the safety filter changed in the last sample (0 without `[safety]`).
-    pub fn filtered(&self) -> usize {
-        self.safety.as_ref().map_or(0, |f| f.filtered)
+    /// What the safety filter did in the last sample (empty without `[safety]`).
+    pub fn safety(&self) -> SafetyFrame<'_> {
+        self.safety
+            .as_ref()
+            .map_or_else(SafetyFrame::default, |f| f.seen.frame())
     }
 
     /// One sample at trajectory time `t` (s) from the N measured poses in index order: writes
@@ -120,21 +203,32 @@ impl<'a> Controller<'a> {
                 for (q, p) in f.positions.iter_mut().zip(measured) {
                     *q = [p.x, p.y];
                 }
-                f.filtered = 0;
+                f.seen.clear();
+                f.near.update(&f.safety.barrier, &f.positions)?;
                 if f.safety.mode == Mode::Centralized {
                     // The nominal commands of the whole formation first, then one QP of all.
                     plain(&mut self.commands, &mut self.edges).map_err(|e| (e.robot, e.error))?;
-                    let nominal: Vec<[f64; 2]> = self
-                        .commands
-                        .iter()
+                    for (i, ((law, u), p)) in f
+                        .law
+                        .iter_mut()
+                        .zip(&self.commands)
                         .zip(measured)
-                        .map(|(u, p)| to_world(&u.twist, lf_core::Real::sincos(p.theta)))
-                        .collect();
+                        .enumerate()
+                    {
+                        *law = to_world(&u.twist, lf_core::Real::sincos(p.theta));
+                        let turned = f
+                            .stuck
+                            .get(i)
+                            .map_or(*law, |st| f.deadlock.nominal(st, *law));
+                        if let Some(v) = f.solved.get_mut(i) {
+                            *v = turned;
+                        }
+                    }
                     let out = crate::safety::filter_all(
                         &f.safety.barrier,
                         Mode::Centralized,
                         &f.positions,
-                        &nominal,
+                        &f.solved,
                     )
                     .map_err(|_| {
                         (
@@ -142,13 +236,33 @@ impl<'a> Controller<'a> {
                             lf_core::Error::Invalid("the centralized safety filter failed"),
                         )
                     })?;
-                    f.filtered = out.changed;
+                    f.seen.filtered = out.changed as u32;
+                    crate::safety::pairs(&f.safety.barrier, &f.near, &f.positions, &mut f.pairs);
+                    if out.changed > 0 {
+                        for pair in &f.pairs {
+                            if crate::safety::is_active(pair, &out.velocities) {
+                                f.seen.constraints.push(Constraint {
+                                    robot: pair.0 as u32,
+                                    neighbour: pair.1 as u32,
+                                });
+                            }
+                        }
+                    }
+                    for (i, st) in f.stuck.iter_mut().enumerate() {
+                        let (law, v, asked) = (f.law[i], out.velocities[i], f.solved[i]);
+                        let changed = (v[0] - asked[0]).abs() + (v[1] - asked[1]).abs() > 1e-9;
+                        if st.is_breaking() {
+                            f.seen.breaking.push(i as u32);
+                        }
+                        f.seen.deadlocks += u32::from(f.deadlock.update(st, law, v, changed));
+                    }
                     f.solved = out.velocities;
                 }
-                let (barrier, mode) = (f.safety.barrier, f.safety.mode);
-                let (positions, planes, solved) = (&f.positions, &mut f.planes, &f.solved);
-                let mut filtered = 0;
-                let shaped = tree.step_shaped(
+                let (barrier, mode, deadlock) = (f.safety.barrier, f.safety.mode, f.deadlock);
+                let near = &f.near;
+                let (positions, planes, from) = (&f.positions, &mut f.planes, &mut f.from);
+                let (solved, stuck, seen) = (&f.solved, &mut f.stuck, &mut f.seen);
+                tree.step_shaped(
                     leader_law,
                     &s.drive,
                     t,
@@ -161,25 +275,36 @@ impl<'a> Controller<'a> {
                         if mode == Mode::Centralized {
                             return Ok(solved.get(i).map_or(u, |v| to_body(*v, trig, u.omega)));
                         }
-                        let own = positions.get(i).copied().unwrap_or_default();
-                        let others = positions
-                            .iter()
-                            .enumerate()
-                            .filter(|(j, _)| *j != i)
-                            .map(|(_, q)| *q);
-                        let k = barrier.constraints(own, others, planes)?;
-                        let out = filter(to_world(&u, trig), planes.get(..k).unwrap_or_default());
-                        if out.active == 0 {
+                        let k = near.planes(&barrier, positions, i, planes, from)?;
+                        let planes = planes.get(..k).unwrap_or_default();
+                        let law = to_world(&u, trig);
+                        let state = stuck.get_mut(i);
+                        let turned = state.as_deref().map_or(law, |st| deadlock.nominal(st, law));
+                        let out = filter(turned, planes);
+                        if out.active > 0 {
+                            seen.filtered += 1;
+                            for (c, &j) in planes.iter().zip(from.iter()) {
+                                if c.is_tight(out.velocity) {
+                                    seen.constraints.push(Constraint {
+                                        robot: i as u32,
+                                        neighbour: j,
+                                    });
+                                }
+                            }
+                        }
+                        if let Some(st) = state {
+                            if st.is_breaking() {
+                                seen.breaking.push(i as u32);
+                            }
+                            seen.deadlocks +=
+                                u32::from(deadlock.update(st, law, out.velocity, out.active > 0));
+                        }
+                        if out.active == 0 && turned == law {
                             return Ok(u);
                         }
-                        filtered += 1;
                         Ok(to_body(out.velocity, trig, u.omega))
                     },
-                );
-                if mode == Mode::Decentralized {
-                    f.filtered = filtered;
-                }
-                shaped
+                )
             }
         };
         if estimated {

@@ -7,6 +7,7 @@ pub mod control;
 mod csv;
 mod error;
 pub mod formations;
+pub mod grid;
 mod metrics;
 mod noise;
 pub mod safety;
@@ -16,7 +17,7 @@ pub mod sweep;
 
 pub use crate::csv::{COLUMNS, CsvWriter, LONG_COLUMNS, LongCsvWriter, row, write_csv};
 pub use closest::Closest;
-pub use control::{Controller, STILL};
+pub use control::{Constraint, Controller, STILL, SafetyFrame, SafetyRecord};
 pub use error::SimError;
 pub use metrics::{
     Approach, EdgeSummary, NOISE_RESERVOIR, NoiseSeen, SETTLING_TOLERANCE, Summarizer, Summary,

@@ -152,6 +152,10 @@ pub struct SafetySeen {
     pub separation: f64,
     /// What the filter added to it for the measurement, m.
     pub margin: f64,
+    /// Deadlocks declared (a robot held still against its law for a second).
+    pub deadlocks: usize,
+    /// Samples in which some robot kept right to break one.
+    pub breaking_samples: usize,
 }
 
 /// `p` in the frame of `of`, `R(θ)ᵀ (p − p_of)`, m.
@@ -308,6 +312,8 @@ impl Summarizer {
                 active_samples: 0,
                 separation: s.separation,
                 margin: s.margin,
+                deadlocks: 0,
+                breaking_samples: 0,
             }),
             tail_t: VecDeque::with_capacity(capacity / n.max(1) + 1),
             tail: VecDeque::with_capacity(capacity),
@@ -318,10 +324,10 @@ impl Summarizer {
     pub fn push(&mut self, f: &Frame<'_>) {
         let n = f.robots();
         self.samples += 1;
-        if let Some(s) = &mut self.safety
-            && f.filtered > 0
-        {
-            s.active_samples += 1;
+        if let Some(s) = &mut self.safety {
+            s.active_samples += usize::from(f.safety.filtered > 0);
+            s.deadlocks += f.safety.deadlocks;
+            s.breaking_samples += usize::from(!f.safety.breaking.is_empty());
         }
         self.end_secs = f.t;
         for (i, (edge, truth)) in f
@@ -661,6 +667,8 @@ impl Summary {
                     "separation_m": s.separation,
                     "margin_m": s.margin,
                     "closest_approach_m": self.closest.map(|c| c.distance),
+                    "deadlocks": s.deadlocks,
+                    "breaking_samples": s.breaking_samples,
                 }),
             );
         }
@@ -716,6 +724,19 @@ impl Summary {
                     .map_or("-".to_string(), |c| format!("{:.4}", c.distance)),
                 s.separation
             )?;
+            if s.deadlocks > 0 {
+                writeln!(
+                    f,
+                    "deadlocks         {} declared (a robot held still against its law for {} s); {}",
+                    s.deadlocks,
+                    lf_core::safety::Deadlock::DETECT_SECS,
+                    if s.breaking_samples > 0 {
+                        format!("broken by keeping right in {} samples", s.breaking_samples)
+                    } else {
+                        "waited (deadlock = \"wait\")".to_string()
+                    }
+                )?;
+            }
         }
         let limit = self
             .wheel_limit
@@ -1046,7 +1067,7 @@ mod tests {
                     target: Pose::default(),
                     commands: &commands,
                     edges: &edges,
-                    filtered: 0,
+                    safety: Default::default(),
                 });
             }
             s.finish(None)

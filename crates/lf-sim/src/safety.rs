@@ -10,6 +10,7 @@
 //! `[−aᵀ at i, aᵀ at j] x ≤ −b` a pair in its nonnegative cone.
 
 use crate::error::SimError;
+use crate::grid::Grid;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
@@ -78,22 +79,109 @@ pub fn filter_all(
     }
 }
 
+/// Formations of more robots than this, with a finite sensing radius, find each robot's
+/// neighbours through a [`Grid`] of cells as wide as the radius; smaller ones or unlimited
+/// sensing compare every robot with every other.
+pub const GRID_MIN_ROBOTS: usize = 32;
+
+/// Which robots can constrain which in a sample.
+#[derive(Debug, Clone, Default)]
+pub struct Neighbours {
+    grid: Grid,
+    gridded: bool,
+    robots: usize,
+}
+
+impl Neighbours {
+    /// Ready for the sample of robots at `positions`; refuses a non-finite position (by
+    /// robot index).
+    pub fn update(
+        &mut self,
+        barrier: &Barrier<f64>,
+        positions: &[[f64; 2]],
+    ) -> Result<(), (usize, lf_core::Error)> {
+        if let Some(i) = positions
+            .iter()
+            .position(|p| !(p[0].is_finite() && p[1].is_finite()))
+        {
+            return Err((i, lf_core::Error::NonFinite("robot position")));
+        }
+        self.robots = positions.len();
+        self.gridded = barrier.sensing().is_finite() && positions.len() > GRID_MIN_ROBOTS;
+        if self.gridded {
+            self.grid.build(positions, barrier.sensing());
+        }
+        Ok(())
+    }
+
+    /// Calls `each` with every robot other than `i` that may be within sensing of it (some
+    /// farther, which the barrier passes over), in index order without the grid.
+    pub fn candidates<E>(
+        &self,
+        positions: &[[f64; 2]],
+        i: usize,
+        mut each: impl FnMut(usize) -> Result<(), E>,
+    ) -> Result<(), E> {
+        if self.gridded {
+            if let Some(&p) = positions.get(i) {
+                for j in self.grid.around(p) {
+                    if j != i {
+                        each(j)?;
+                    }
+                }
+            }
+            return Ok(());
+        }
+        for j in (0..self.robots).filter(|&j| j != i) {
+            each(j)?;
+        }
+        Ok(())
+    }
+
+    /// Robot `i`'s half-planes into `planes`, the neighbour each came from into `from`;
+    /// returns how many (both buffers hold one less than the robots).
+    pub fn planes(
+        &self,
+        barrier: &Barrier<f64>,
+        positions: &[[f64; 2]],
+        i: usize,
+        planes: &mut [HalfPlane<f64>],
+        from: &mut [u32],
+    ) -> Result<usize, lf_core::Error> {
+        let own = positions.get(i).copied().unwrap_or_default();
+        let mut k = 0;
+        self.candidates(positions, i, |j| {
+            let q = positions.get(j).copied().unwrap_or_default();
+            if let Some(c) = barrier.plane(own, q)? {
+                let (Some(slot), Some(who)) = (planes.get_mut(k), from.get_mut(k)) else {
+                    return Err(lf_core::Error::Invalid(
+                        "more neighbours within sensing than the buffer holds",
+                    ));
+                };
+                (*slot, *who) = (c, j as u32);
+                k += 1;
+            }
+            Ok(())
+        })?;
+        Ok(k)
+    }
+}
+
 fn decentralized(
     barrier: &Barrier<f64>,
     positions: &[[f64; 2]],
     nominal: &[[f64; 2]],
 ) -> Result<Filtered, SimError> {
+    let mut near = Neighbours::default();
+    near.update(barrier, positions)
+        .map_err(|(i, _)| SimError::Input(format!("position of robot {i} is not finite")))?;
     let mut planes = vec![HalfPlane::default(); positions.len().saturating_sub(1)];
+    let mut from = vec![0; planes.len()];
     let mut out = Vec::with_capacity(positions.len());
     let mut changed = 0;
-    for (i, (p, v)) in positions.iter().zip(nominal).enumerate() {
-        let others = positions
-            .iter()
-            .enumerate()
-            .filter(|(j, _)| *j != i)
-            .map(|(_, q)| *q);
-        let k = barrier
-            .constraints(*p, others, &mut planes)
+    for (i, v) in nominal.iter().enumerate() {
+        let k = near
+            .planes(barrier, positions, i, &mut planes, &mut from)
             .map_err(input_error)?;
         let f = filter(*v, planes.get(..k).unwrap_or_default());
         changed += usize::from(f.active > 0);
@@ -106,27 +194,43 @@ fn decentralized(
 }
 
 /// A pair's constraint `(i, j, a, b)`: `a · (v_i − v_j) ≥ b`.
-type Pair = (usize, usize, [f64; 2], f64);
+pub type Pair = (usize, usize, [f64; 2], f64);
 
-/// Each pair within sensing.
-fn pairs(barrier: &Barrier<f64>, positions: &[[f64; 2]]) -> Result<Vec<Pair>, SimError> {
-    let mut out = Vec::new();
+/// Each pair `i < j` within sensing, with its constraint, into `out` (cleared first).
+pub fn pairs(
+    barrier: &Barrier<f64>,
+    near: &Neighbours,
+    positions: &[[f64; 2]],
+    out: &mut Vec<Pair>,
+) {
+    out.clear();
     for (i, p) in positions.iter().enumerate() {
-        if !(p[0].is_finite() && p[1].is_finite()) {
-            return Err(SimError::Input(format!(
-                "position of robot {i} is not finite"
-            )));
-        }
-        for (j, q) in positions.iter().enumerate().skip(i + 1) {
-            let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
-            if dx * dx + dy * dy > barrier.sensing() * barrier.sensing() {
-                continue;
+        let _ = near.candidates(positions, i, |j| {
+            if j > i
+                && let Some(q) = positions.get(j)
+            {
+                let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
+                if dx * dx + dy * dy <= barrier.sensing() * barrier.sensing() {
+                    let h = barrier.h(*p, *q);
+                    out.push((i, j, [2.0 * dx, 2.0 * dy], -barrier.rate() * h.max(0.0)));
+                }
             }
-            let h = barrier.h(*p, *q);
-            out.push((i, j, [2.0 * dx, 2.0 * dy], -barrier.rate() * h.max(0.0)));
-        }
+            Ok::<(), ()>(())
+        });
     }
-    Ok(out)
+}
+
+/// Whether pair `(i, j, a, b)` is active at the velocities `v`: its slack within `1e-6` of
+/// its terms' size (the interior-point answer meets an active constraint to about that).
+pub fn is_active(pair: &Pair, v: &[[f64; 2]]) -> bool {
+    let &(i, j, a, b) = pair;
+    let (Some(vi), Some(vj)) = (v.get(i), v.get(j)) else {
+        return false;
+    };
+    let d = [vi[0] - vj[0], vi[1] - vj[1]];
+    let lhs = a[0] * d[0] + a[1] * d[1];
+    let scale = 1.0 + b.abs() + (a[0] * d[0]).abs() + (a[1] * d[1]).abs();
+    (lhs - b).abs() <= 1e-6 * scale
 }
 
 fn centralized(
@@ -134,7 +238,11 @@ fn centralized(
     positions: &[[f64; 2]],
     nominal: &[[f64; 2]],
 ) -> Result<Filtered, SimError> {
-    let rows = pairs(barrier, positions)?;
+    let mut near = Neighbours::default();
+    near.update(barrier, positions)
+        .map_err(|(i, _)| SimError::Input(format!("position of robot {i} is not finite")))?;
+    let mut rows = Vec::new();
+    pairs(barrier, &near, positions, &mut rows);
     let holds = |v: &[[f64; 2]]| {
         rows.iter().all(|&(i, j, a, b)| match (v.get(i), v.get(j)) {
             (Some(vi), Some(vj)) => a[0] * (vi[0] - vj[0]) + a[1] * (vi[1] - vj[1]) >= b,

@@ -2,7 +2,7 @@
 //! is N = 2): measure every robot at `t_k`, the leader law, each follower's law in index order,
 //! hold every twist over `[t_k, t_{k+1})` and integrate eq. (1) exactly.
 
-use crate::control::Controller;
+use crate::control::{Controller, SafetyFrame, SafetyRecord};
 use crate::noise::MotionCapture;
 use crate::scenario::Scenario;
 use lf_core::{EdgeState, Pose, Relative, Saturated, Twist, WheelSpeeds};
@@ -58,8 +58,8 @@ pub struct Frame<'a> {
     pub commands: &'a [Saturated<f64>],
     /// Each follower's `η`, `η*` and `e`, N − 1 (`edges[i − 1]` for robot `i`).
     pub edges: &'a [EdgeState<f64>],
-    /// Robots whose twist the safety filter changed (0 without `[safety]`).
-    pub filtered: usize,
+    /// What the safety filter did (empty without `[safety]`).
+    pub safety: SafetyFrame<'a>,
 }
 
 impl Frame<'_> {
@@ -138,8 +138,8 @@ pub struct Run {
     pub commands: Vec<Saturated<f64>>,
     /// Edge states, samples × (N − 1).
     pub edges: Vec<EdgeState<f64>>,
-    /// Robots the safety filter changed, per sample.
-    pub filtered: Vec<u32>,
+    /// What the safety filter did, per sample (empty without `[safety]`).
+    pub safety: Vec<SafetyRecord>,
     /// `Some` when the controller refused before the end.
     pub stop: Option<Stop>,
 }
@@ -172,7 +172,10 @@ impl Run {
             target: *self.targets.get(k)?,
             commands: self.commands.get(robots)?,
             edges: self.edges.get(edges)?,
-            filtered: self.filtered.get(k).map_or(0, |&f| f as usize),
+            safety: self
+                .safety
+                .get(k)
+                .map_or_else(SafetyFrame::default, SafetyRecord::frame),
         })
     }
 
@@ -193,7 +196,11 @@ impl Run {
         self.measured.extend_from_slice(f.measured);
         self.commands.extend_from_slice(f.commands);
         self.edges.extend_from_slice(f.edges);
-        self.filtered.push(f.filtered as u32);
+        if self.scenario.safety.is_some() {
+            let mut r = SafetyRecord::default();
+            r.copy_from(&f.safety);
+            self.safety.push(r);
+        }
     }
 }
 
@@ -207,7 +214,7 @@ pub struct OwnedFrame {
     target: Pose<f64>,
     commands: Vec<Saturated<f64>>,
     edges: Vec<EdgeState<f64>>,
-    filtered: usize,
+    safety: SafetyRecord,
 }
 
 impl OwnedFrame {
@@ -223,7 +230,7 @@ impl OwnedFrame {
         self.commands.extend_from_slice(f.commands);
         self.edges.clear();
         self.edges.extend_from_slice(f.edges);
-        self.filtered = f.filtered;
+        self.safety.copy_from(&f.safety);
     }
 
     /// The copy as a frame.
@@ -235,7 +242,7 @@ impl OwnedFrame {
             target: self.target,
             commands: &self.commands,
             edges: &self.edges,
-            filtered: self.filtered,
+            safety: self.safety.frame(),
         }
     }
 }
@@ -314,7 +321,7 @@ impl<'a> Simulator<'a> {
             target: self.controller.target(),
             commands: self.controller.commands(),
             edges: self.controller.edges(),
-            filtered: self.controller.filtered(),
+            safety: self.controller.safety(),
         }))
     }
 }
@@ -332,7 +339,7 @@ pub fn simulate(scenario: &Scenario, seed: u64) -> Run {
         measured: Vec::with_capacity(samples * n),
         commands: Vec::with_capacity(samples * n),
         edges: Vec::with_capacity(samples * n.saturating_sub(1)),
-        filtered: Vec::with_capacity(samples),
+        safety: Vec::new(),
         stop: None,
     };
     while let Some(r) = sim.step() {

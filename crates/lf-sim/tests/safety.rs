@@ -301,3 +301,170 @@ fn sweeps_get_the_safety_columns_only_when_the_scenario_has_safety() {
     );
     assert_eq!(value("safety_separation_m"), 0.3);
 }
+
+/// A built-in at `period`, with `overrides` (short names or `section__field`).
+fn builtin(name: &str, period: f64, overrides: &[(&str, toml::Value)]) -> lf_sim::Scenario {
+    configured(name, period, true, overrides)
+}
+
+fn configured(
+    name: &str,
+    period: f64,
+    noise: bool,
+    overrides: &[(&str, toml::Value)],
+) -> lf_sim::Scenario {
+    let options = lf_sim::RunOptions {
+        period: Some(period),
+        noise,
+        overrides: overrides
+            .iter()
+            .map(|(k, v)| ((*k).to_string(), v.clone()))
+            .collect(),
+        ..lf_sim::RunOptions::default()
+    };
+    lf_sim::Scenario::load(name)
+        .unwrap()
+        .configured(&options)
+        .unwrap()
+}
+
+fn settled(summary: &lf_sim::Summary) -> bool {
+    summary
+        .edges
+        .iter()
+        .all(|e| e.settling_secs.iter().all(Option::is_some))
+}
+
+/// `swap4` and `overtake` at the paper's 117 ms and at 10 ms, noise on, both problems, two
+/// seeds each: without the filter two robots come within 3 cm of each other; with it the
+/// true poses are never closer than the separation less 2 mm and every edge settles.
+#[test]
+fn the_built_ins_of_the_filter_cross_without_contact_and_settle() {
+    use toml::Value::{Boolean, String as S};
+    for name in ["swap4", "overtake"] {
+        for period in [0.117, 0.01] {
+            let bare = builtin(name, period, &[("safety", Boolean(false))]);
+            let bare = lf_sim::Summary::of(&lf_sim::simulate(&bare, 0));
+            let touching = bare.closest.unwrap().distance;
+            assert!(
+                touching < 0.03,
+                "{name} at {period}: the crossing is real: {touching}"
+            );
+            for mode in ["decentralized", "centralized"] {
+                let s = builtin(name, period, &[("safety__mode", S(mode.into()))]);
+                let separation = s.safety.unwrap().separation;
+                for seed in 0..2 {
+                    let summary = lf_sim::Summary::of(&lf_sim::simulate(&s, seed));
+                    let closest = summary.closest.unwrap().distance;
+                    assert!(
+                        closest >= separation - 0.002,
+                        "{name} at {period}, {mode}, seed {seed}: closest approach {closest}"
+                    );
+                    assert!(
+                        settled(&summary),
+                        "{name} at {period}, {mode}, seed {seed}: an edge did not settle"
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// `overtake` without noise is a deadlock of the filter: with `deadlock = "wait"` both robots
+/// stay pressed together at the separation to the end (declared once each, the formation
+/// never settled), while keeping right breaks it and both edges settle.
+#[test]
+fn the_overtake_deadlock_is_declared_and_keeping_right_breaks_it() {
+    use toml::Value::String as S;
+    for mode in ["decentralized", "centralized"] {
+        let run = |deadlock: &str| {
+            let s = configured(
+                "overtake",
+                0.117,
+                false,
+                &[
+                    ("safety__mode", S(mode.into())),
+                    ("safety__deadlock", S(deadlock.into())),
+                ],
+            );
+            let run = lf_sim::simulate(&s, 0);
+            (lf_sim::Summary::of(&run), run)
+        };
+        let (waiting, waited) = run("wait");
+        let seen = waiting.safety.unwrap();
+        assert_eq!(seen.deadlocks, 2, "{mode}: {seen:?}");
+        assert_eq!(seen.breaking_samples, 0);
+        // Held pressed together to the end: the filter active in the last sample, the two
+        // robots within 5 cm of the separation (D: no margin without noise) and one of them
+        // (the one that met the other's back: the other reached its place) still more than
+        // 20 cm from its own.
+        assert!(!settled(&waiting), "{mode}: settled while waiting");
+        let last = waited.frame(waited.len() - 1).unwrap();
+        assert!(last.safety.filtered > 0 && !last.safety.constraints.is_empty());
+        let (a, b) = (last.truth[1], last.truth[2]);
+        let gap = (a.x - b.x).hypot(a.y - b.y);
+        assert!((0.3 - 1e-6..0.35).contains(&gap), "{mode}: {gap}");
+        assert!(
+            last.edges.iter().any(|e| e.error.distance.abs() > 0.2),
+            "{mode}: {:?}",
+            last.edges
+        );
+
+        let (broken, _) = run("keep_right");
+        let seen = broken.safety.unwrap();
+        assert!(
+            seen.deadlocks >= 1 && seen.breaking_samples > 0,
+            "{mode}: {seen:?}"
+        );
+        assert!(settled(&broken), "{mode}: keeping right did not settle");
+        assert!(broken.closest.unwrap().distance >= 0.3 - 1e-6);
+    }
+}
+
+/// Sixty robots with a sensing radius: the decentralized filter through the neighbour grid
+/// finds the same neighbours as comparing every pair, so the same velocities (to 1e-12: the
+/// planes come in another order).
+#[test]
+fn the_neighbour_grid_gives_the_all_pairs_answer() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let d = 0.3;
+    for trial in 0..20 {
+        // 60 robots at least D apart in a 4 m square (instance()'s 1.5 m holds fewer).
+        let (mut p, mut v) = (Vec::new(), Vec::new());
+        while p.len() < 60 {
+            let q = [rng.random::<f64>() * 4.0, rng.random::<f64>() * 4.0];
+            if p.iter()
+                .all(|r: &[f64; 2]| (r[0] - q[0]).hypot(r[1] - q[1]) >= d)
+            {
+                p.push(q);
+                v.push([
+                    rng.random::<f64>() * 2.0 - 1.0,
+                    rng.random::<f64>() * 2.0 - 1.0,
+                ]);
+            }
+        }
+        let sensing = 0.4 + 0.05 * f64::from(trial % 5);
+        let gridded = Barrier::new(d, 3.0, sensing).unwrap();
+        let ours = filter_all(&gridded, Mode::Decentralized, &p, &v).unwrap();
+        let mut bent = 0;
+        for (i, (pi, vi)) in p.iter().zip(&v).enumerate() {
+            let others = p
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, q)| *q);
+            let mut planes = vec![HalfPlane::default(); 59];
+            let k = gridded.constraints(*pi, others, &mut planes).unwrap();
+            let f = filter(*vi, &planes[..k]);
+            bent += usize::from(f.active > 0);
+            let got = ours.velocities[i];
+            assert!(
+                (got[0] - f.velocity[0]).abs() < 1e-12 && (got[1] - f.velocity[1]).abs() < 1e-12,
+                "trial {trial} robot {i}: {got:?} vs {:?}",
+                f.velocity
+            );
+        }
+        assert_eq!(bent, ours.changed);
+        assert!(bent > 0, "vacuous");
+    }
+}

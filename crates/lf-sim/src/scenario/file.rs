@@ -25,7 +25,7 @@ pub const LEADER_NAME: &str = "leader";
 pub const FOLLOWER_NAME: &str = "follower";
 
 /// The built-in scenarios: name and TOML source.
-pub const BUILTIN: [(&str, &str); 6] = [
+pub const BUILTIN: [(&str, &str); 8] = [
     (
         "experiment1",
         include_str!("../../../../scenarios/experiment1.toml"),
@@ -46,6 +46,11 @@ pub const BUILTIN: [(&str, &str); 6] = [
     (
         "lattice3x3",
         include_str!("../../../../scenarios/lattice3x3.toml"),
+    ),
+    ("swap4", include_str!("../../../../scenarios/swap4.toml")),
+    (
+        "overtake",
+        include_str!("../../../../scenarios/overtake.toml"),
     ),
 ];
 
@@ -199,6 +204,10 @@ pub struct SafetyFile {
     /// Added to `D` for what the measured poses can be off, m (default: from `[noise]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub margin: Option<f64>,
+    /// What a robot the filter holds still against its law does: `"keep_right"` (the
+    /// default) or `"wait"` (docs/safety.md, "Deadlocks").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub deadlock: Option<String>,
 }
 
 /// `[vicon]`: the Vicon object name of a robot whose object is not named as the robot.
@@ -643,13 +652,32 @@ impl ScenarioFile {
                 .ok_or_else(|| SimError::Input("override mode: expected a string".into()))?;
             return self.set_mode(mode);
         }
+        if key == "safety" {
+            // `false` drops `[safety]`; `true` keeps the scenario's (there is no default
+            // separation to switch on).
+            return match value {
+                toml::Value::Boolean(false) => {
+                    self.safety = None;
+                    Ok(())
+                }
+                toml::Value::Boolean(true) if self.safety.is_some() => Ok(()),
+                toml::Value::Boolean(true) => Err(SimError::Input(
+                    "override safety: true needs the scenario's own [safety] (separation, rate)"
+                        .into(),
+                )),
+                _ => Err(SimError::Input(
+                    "override safety: false (drop the scenario's [safety]) or true (keep it)"
+                        .into(),
+                )),
+            };
+        }
         let path = match OVERRIDES.iter().find(|(k, _)| *k == key) {
             Some((_, path)) => (*path).to_string(),
             None if key.contains("__") => key.replace("__", "."),
             None => {
                 let names: Vec<&str> = OVERRIDES.iter().map(|(k, _)| *k).collect();
                 return Err(SimError::Input(format!(
-                    "unknown override '{key}': use one of {}, mode, or a dotted path with __ (e.g. noise__sigma_xy)",
+                    "unknown override '{key}': use one of {}, mode, safety, or a dotted path with __ (e.g. noise__sigma_xy)",
                     names.join(", ")
                 )));
             }

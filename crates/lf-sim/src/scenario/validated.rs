@@ -94,6 +94,8 @@ pub struct Safety {
     pub barrier: lf_core::safety::Barrier<f64>,
     /// Decentralized or centralized.
     pub mode: crate::safety::Mode,
+    /// What a robot held still against its law does.
+    pub breaking: lf_core::safety::Breaking,
 }
 
 /// The default margin: twice the largest error of a measured position, each axis off by up
@@ -136,6 +138,15 @@ fn safety(
             ))
         })?,
     };
+    let breaking = match f.deadlock.as_deref() {
+        None | Some("keep_right") => lf_core::safety::Breaking::KeepRight,
+        Some("wait") => lf_core::safety::Breaking::Wait,
+        Some(m) => {
+            return Err(SimError::Input(format!(
+                "safety.deadlock: 'keep_right' or 'wait' (got '{m}')"
+            )));
+        }
+    };
     let top_speed = drive
         .limit()
         .map_or(0.0, |w| w * drive.base().wheel_radius());
@@ -163,6 +174,7 @@ fn safety(
         margin,
         barrier,
         mode,
+        breaking,
     }))
 }
 
