@@ -239,15 +239,16 @@ def formation_figure(run, *, instants: int = 4, rms_secs: float = 2.0) -> "Figur
 def safety_figure(safe, bare, *, separation: float, duration: float | None = None) -> "Figure":
     """The safety filter's effect on one scenario in three panels: (a) the robots' paths in
     the plane without the filter (``bare``) and (b) with it (``safe``), each robot's body drawn
-    as a circle of diameter ``separation`` where the two closest robots of the run met; (c) the
-    closest approach of any two robots against time for both runs, with the separation
-    marked. ``duration`` (s) clips the paths to the crossing."""
+    as a circle of diameter ``separation`` at the sample where the two closest robots of the
+    run met (those two bold); (c) the closest approach of any two robots against time for
+    both runs, with the separation marked. ``duration`` (s) clips all three to the start."""
     from matplotlib import colormaps
     from matplotlib.figure import Figure
     from matplotlib.patches import Circle
 
-    fig = Figure(figsize=(13.5, 4.6), layout="constrained")
-    axes = fig.subplots(1, 3, gridspec_kw={"width_ratios": [1, 1, 1.15]})
+    fig = Figure(figsize=(12.5, 6.2), layout="constrained")
+    mosaic = fig.subplot_mosaic([["a", "c"], ["b", "c"]], width_ratios=[1.5, 1])
+    axes = [mosaic["a"], mosaic["b"], mosaic["c"]]
     colours = colormaps["tab10"].colors
     for ax, run, title in ((axes[0], bare, "(a) without the filter"), (axes[1], safe, "(b) with the filter")):
         poses, t = run.poses, run.t
@@ -276,7 +277,8 @@ def safety_figure(safe, bare, *, separation: float, duration: float | None = Non
         ax.set_ylim(ylim)
     ax = axes[2]
     for run, label, c in ((bare, "without", "tab:red"), (safe, "with", "tab:blue")):
-        ks, d = closest_approach(run.poses)
+        end = len(run.t) if duration is None else int(np.searchsorted(run.t, duration, side="right"))
+        ks, d = closest_approach(run.poses[:end])
         ax.plot(run.t[ks], d, color=c, label=f"{label} the filter")
     ax.axhline(separation, color="k", linestyle="--", linewidth=1, label=f"separation {separation} m")
     ax.set_xlabel("t [s]")

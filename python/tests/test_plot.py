@@ -101,3 +101,23 @@ def test_beyond_ten_edges_a_band_and_the_worst_four_named():
     labels = [text.get_text() for text in ax_a.get_legend().get_texts()]
     assert labels[:2] == ["leader reference", "leader"] and labels[-1] == "the other 11 robots"
     assert len(labels) == 2 + lf.plot.WORST_NAMED + 1
+
+
+def test_the_safety_figure_of_swap4_draws_both_runs_and_the_module_cli_refuses_a_scenario_without_safety(tmp_path):
+    safe = lf.simulate("swap4", duration=12.0)
+    bare = lf.simulate("swap4", duration=12.0, safety=False)
+    fig = lf.plot.safety_figure(safe, bare, separation=0.3)
+    axes = {ax.get_label(): ax for ax in fig.get_axes()}
+    ax_a, ax_b, ax_c = axes["a"], axes["b"], axes["c"]
+    # A path a robot in each plane, and the two closest approaches against time.
+    assert len(ax_a.get_lines()) == len(ax_b.get_lines()) == 2 * len(safe.names)
+    (without, with_, sep) = ax_c.get_lines()
+    assert np.min(without.get_ydata()) < 0.03 and np.min(with_.get_ydata()) >= 0.298
+    assert np.allclose(sep.get_ydata(), 0.3)
+    assert "closest 1." in ax_a.get_title() or "closest 0." in ax_a.get_title()
+    out = tmp_path / "s.png"
+    done = subprocess.run([sys.executable, "-m", "leader_follower", "plot", "swap4", "--safety", "--duration", "8", "-o", str(out)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert out.read_bytes()[:4] == b"\x89PNG"
+    done = subprocess.run([sys.executable, "-m", "leader_follower", "plot", "experiment1", "--safety", "-o", str(out)], capture_output=True, text=True)
+    assert done.returncode == 2 and "experiment1 has no [safety] to compare" in done.stderr

@@ -121,3 +121,73 @@ def test_a_scenario_with_safety_keeps_its_robots_apart_and_says_so():
     poses = safe.poses[:, :, :2]
     gaps = np.hypot(*(poses[:, 1] - poses[:, 2]).T)
     assert gaps.min() == pytest.approx(seen["closest_approach_m"], abs=1e-12)
+
+
+def test_through_the_neighbour_grid_sixty_robots_with_a_sensing_radius_are_each_robots_qp():
+    """Past 32 robots with a finite sensing radius each robot meets only the robots of the
+    cells around its own; the answer is still each robot's own QP over every robot within
+    sensing, by Clarabel."""
+    rng = np.random.default_rng(8)
+    for trial in range(4):
+        p: list[np.ndarray] = []
+        while len(p) < 60:
+            q = rng.uniform(0, 4.0, 2)
+            if all(np.hypot(*(q - r)) >= SEP for r in p):
+                p.append(q)
+        pos, v = np.array(p), rng.uniform(-1, 1, (60, 2))
+        sensing, rate = 0.45 + 0.05 * trial, 3.0
+        ours = lf.safety_filter(pos, v, separation=SEP, rate=rate, sensing=sensing)
+        bent = 0
+        for i in range(60):
+            rows = []
+            for j in range(60):
+                d = pos[i] - pos[j]
+                if j != i and d @ d <= sensing**2:
+                    rows.append((2 * d, min(-(rate / 2) * (d @ d - SEP**2), 0.0)))
+            want = qp(v[i], rows) if rows else v[i]
+            bent += int(not np.array_equal(ours[i], v[i]))
+            np.testing.assert_allclose(ours[i], want, atol=TOL, err_msg=f"trial {trial} robot {i}")
+        assert bent > 0
+
+
+def test_swap4_with_and_without_the_filter_and_its_log_of_active_constraints(tmp_path):
+    """The built-in `swap4`: `safety=False` drops its [safety] (two robots then pass about a
+    centimetre apart); with it the closest approach is at least the separation less 2 mm. Its
+    MCAP carries `/safety/active` a sample, read back with the `mcap` reader: the constraints
+    name robots of the scenario, and a constraint is listed exactly in the samples the filter
+    changed some robot."""
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    bare = lf.simulate("swap4", safety=False, duration=15.0)
+    assert "safety" not in bare.summary and bare.summary["closest_approach"]["distance_m"] < 0.03
+    path = tmp_path / "swap4.mcap"
+    safe = lf.simulate("swap4", duration=15.0, mcap=path)
+    seen = safe.summary["safety"]
+    assert seen["closest_approach_m"] >= 0.3 - 0.002
+    names = set(safe.names)
+    samples, active, filtered = 0, 0, 0
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, _, _, m in reader.iter_decoded_messages(topics=["/safety/active"]):
+            samples += 1
+            filtered += m.filtered > 0
+            active += len(m.constraints) > 0
+            assert (len(m.constraints) > 0) == (m.filtered > 0)
+            for c in m.constraints:
+                assert {c.robot, c.neighbour} <= names and c.robot != c.neighbour
+                assert c.distance_m < 1.0
+    assert samples == len(safe.t)
+    assert filtered == seen["active_samples"] > 0 and active == filtered
+
+
+def test_overtake_deadlocks_waiting_and_breaks_keeping_right():
+    """The built-in `overtake` without noise: `safety__deadlock="wait"` declares the deadlock
+    and the formation never settles; the default (keep right) declares it, breaks it and both
+    edges settle."""
+    wait = lf.simulate("overtake", noise=False, safety__deadlock="wait")
+    keep = lf.simulate("overtake", noise=False)
+    assert wait.summary["safety"]["deadlocks"] == 2 and wait.summary["safety"]["breaking_samples"] == 0
+    assert keep.summary["safety"]["deadlocks"] >= 1 and keep.summary["safety"]["breaking_samples"] > 0
+    settled = lambda run: all(all(s is not None for s in e["settling_secs"]) for e in run.summary["edges"])
+    assert not settled(wait) and settled(keep)

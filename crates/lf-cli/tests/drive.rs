@@ -627,7 +627,10 @@ fn the_real_time_loop_keeps_the_crossing_robots_apart_with_the_same_filter() {
         .output()
         .unwrap();
     let bare = String::from_utf8_lossy(&bare.stdout).into_owned();
-    let line = bare.lines().find(|l| l.starts_with("closest approach")).unwrap();
+    let line = bare
+        .lines()
+        .find(|l| l.starts_with("closest approach"))
+        .unwrap();
     let touching: f64 = line.split_whitespace().nth(2).unwrap().parse().unwrap();
     assert!(touching < 0.06, "the crossing is real: {line}");
 
@@ -674,7 +677,10 @@ fn the_real_time_loop_keeps_the_crossing_robots_apart_with_the_same_filter() {
         .collect();
     assert!(gaps.len() > 200, "{} frames", gaps.len());
     let closest = gaps.iter().copied().fold(f64::INFINITY, f64::min);
-    assert!(closest >= 0.3 - 0.002, "closest approach in the lab {closest}");
+    assert!(
+        closest >= 0.3 - 0.002,
+        "closest approach in the lab {closest}"
+    );
     // Not vacuous: they did come to the barrier.
     assert!(closest < 0.34, "they never met: {closest}");
 }

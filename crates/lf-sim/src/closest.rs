@@ -1,8 +1,8 @@
 //! The closest pair of robots in a sample, for the summary's collision check (Robotarium
-//! counts the same). Brute force for small formations; for large ones a uniform grid whose
-//! cell size is a little over the previous sample's minimum, filled by a counting sort, so each robot meets
-//! only its neighbours: expected O(N) a sample instead of O(N²) (a sorted list of cells, O(N
-//! log N), where the robots spread over far more cells than there are robots). Squared
+//! counts the same). Brute force for small formations; for large ones the neighbour grid of
+//! [`crate::grid`] (the safety filter's too) with cells a little over the previous sample's
+//! minimum, so each robot meets only its neighbours: expected O(N) a sample instead of O(N²)
+//! (O(N log N) where the robots spread over far more cells than there are robots). Squared
 //! distances screen the pairs; `hypot` decides between those within rounding of the best, so
 //! the answer is bit for bit the one of comparing every pair by `hypot`. Hand-written because
 //! the spatial-index crates answer nearest-neighbour queries per point, while this needs one
@@ -16,19 +16,13 @@ const BRUTE_FORCE_MAX: usize = 64;
 /// Reusable state of the closest-pair search.
 #[derive(Debug, Clone, Default)]
 pub struct Closest {
-    cells: Vec<(i64, i64, usize)>,
-    /// The counting sort's buffers: each robot's cell, the cells' starts, robots by cell.
-    cell_of: Vec<u32>,
-    starts: Vec<u32>,
-    by_cell: Vec<u32>,
+    grid: crate::grid::Grid,
+    points: Vec<[f64; 2]>,
     hint: Option<f64>,
 }
 
 /// The next sample's cell size over this sample's closest distance.
 const HINT_MARGIN: f64 = 1.05;
-
-/// A grid of cells may have this many cells a robot before the sorted list is used instead.
-const CELLS_PER_ROBOT: usize = 4;
 
 /// The best pair so far, by `hypot`, ties to the smaller pair; squared distances beyond its
 /// square (with room for rounding) are passed over without a `hypot`.
@@ -110,7 +104,7 @@ impl Closest {
             // span / h) shares a cell or touches one; if the closest pair seen is that close it
             // is the closest of all. Past the diagonal every pair is seen.
             let sure = h * (1.0 - 8.0 * f64::EPSILON * (span / h + 1.0));
-            if let Some(best) = self.within(poses, lo, h)
+            if let Some(best) = self.within(poses, h)
                 && (best.0 < sure || h > diagonal)
             {
                 // Cells a little wider than the closest pair: about one robot a cell in a
@@ -122,136 +116,27 @@ impl Closest {
         }
     }
 
-    fn within(
-        &mut self,
-        poses: &[Pose<f64>],
-        origin: [f64; 2],
-        h: f64,
-    ) -> Option<(f64, usize, usize)> {
-        // Measured from the lower corner every coordinate is ≥ 0, so truncation is the floor
-        // (a call to `floor` a robot otherwise, on x86-64's baseline without SSE4.1).
-        let inv = 1.0 / h;
-        let cell = |p: &Pose<f64>| {
-            (
-                ((p.x - origin[0]) * inv) as i64,
-                ((p.y - origin[1]) * inv) as i64,
-            )
-        };
-        let mut hi = (0, 0);
-        for p in poses {
-            let (cx, cy) = cell(p);
-            hi = (hi.0.max(cx), hi.1.max(cy));
-        }
-        let (w, rows) = (hi.0 + 1, hi.1 + 1);
-        let count = w.checked_mul(rows).and_then(|c| usize::try_from(c).ok());
-        match count {
-            Some(c) if c <= CELLS_PER_ROBOT * poses.len() + 64 => {
-                self.counting_grid(poses, cell, (0, 0), w, rows, c)
-            }
-            _ => self.sorted_cells(poses, cell),
-        }
-    }
-
-    /// The grid as `w` × `rows` cells from `lo`, robots placed by a counting sort.
-    fn counting_grid(
-        &mut self,
-        poses: &[Pose<f64>],
-        cell: impl Fn(&Pose<f64>) -> (i64, i64),
-        lo: (i64, i64),
-        w: i64,
-        rows: i64,
-        cells: usize,
-    ) -> Option<(f64, usize, usize)> {
-        // Column-major (x, then y) as the sorted list was, so neighbours are the same cells.
-        let index = |cx: i64, cy: i64| ((cx - lo.0) * rows + (cy - lo.1)) as usize;
-        self.cell_of.clear();
-        self.starts.clear();
-        self.starts.resize(cells + 1, 0);
-        for p in poses {
-            let (cx, cy) = cell(p);
-            let c = index(cx, cy);
-            self.cell_of.push(c as u32);
-            if let Some(s) = self.starts.get_mut(c + 1) {
-                *s += 1;
-            }
-        }
-        for c in 1..self.starts.len() {
-            self.starts[c] += self.starts[c - 1];
-        }
-        self.by_cell.clear();
-        self.by_cell.resize(poses.len(), 0);
-        {
-            // Fill from each cell's start; `starts` is restored below.
-            for (i, &c) in self.cell_of.iter().enumerate() {
-                let slot = &mut self.starts[c as usize];
-                self.by_cell[*slot as usize] = i as u32;
-                *slot += 1;
-            }
-            for c in (1..self.starts.len()).rev() {
-                self.starts[c] = self.starts[c - 1];
-            }
-            self.starts[0] = 0;
-        }
-        let members = |c: usize| {
-            let (a, b) = (self.starts[c] as usize, self.starts[c + 1] as usize);
-            &self.by_cell[a..b]
-        };
+    fn within(&mut self, poses: &[Pose<f64>], h: f64) -> Option<(f64, usize, usize)> {
+        // The shared neighbour grid (crate::grid, also the safety filter's), over the
+        // positions copied once into a reused buffer.
+        self.points.clear();
+        self.points.extend(poses.iter().map(|p| [p.x, p.y]));
+        self.grid.build(&self.points, h);
+        let grid = &self.grid;
         let mut best = Best::new();
-        for cx in lo.0..lo.0 + w {
-            for cy in lo.1..lo.1 + rows {
-                let own = members(index(cx, cy));
-                for (k, &i) in own.iter().enumerate() {
-                    for &j in &own[k + 1..] {
-                        best.consider(poses, i as usize, j as usize);
-                    }
+        for (cx, cy) in grid.occupied() {
+            let own = grid.members(cx, cy);
+            for (k, &i) in own.iter().enumerate() {
+                for &j in &own[k + 1..] {
+                    best.consider(poses, i as usize, j as usize);
                 }
-                for (dx, dy) in [(0, 1), (1, -1), (1, 0), (1, 1)] {
-                    let (nx, ny) = (cx + dx, cy + dy);
-                    if nx >= lo.0 + w || ny < lo.1 || ny >= lo.1 + rows {
-                        continue;
-                    }
-                    let theirs = members(index(nx, ny));
-                    for &i in own {
-                        for &j in theirs {
-                            best.consider(poses, i as usize, j as usize);
-                        }
-                    }
-                }
-            }
-        }
-        best.best
-    }
-
-    /// The grid as a sorted list of occupied cells, for robots spread over many cells.
-    fn sorted_cells(
-        &mut self,
-        poses: &[Pose<f64>],
-        cell: impl Fn(&Pose<f64>) -> (i64, i64),
-    ) -> Option<(f64, usize, usize)> {
-        self.cells.clear();
-        self.cells.extend(poses.iter().enumerate().map(|(i, p)| {
-            let (cx, cy) = cell(p);
-            (cx, cy, i)
-        }));
-        self.cells.sort_unstable();
-        let cells = &self.cells;
-        let range = |cx: i64, cy: i64| {
-            let a = cells.partition_point(|c| (c.0, c.1) < (cx, cy));
-            let b = cells.partition_point(|c| (c.0, c.1) <= (cx, cy));
-            cells.get(a..b).unwrap_or_default()
-        };
-        let mut best = Best::new();
-        for (k, &(cx, cy, i)) in cells.iter().enumerate() {
-            // The rest of its own cell, then the four neighbours "after" it.
-            for &(ox, oy, j) in cells.get(k + 1..).unwrap_or_default() {
-                if (ox, oy) != (cx, cy) {
-                    break;
-                }
-                best.consider(poses, i, j);
             }
             for (dx, dy) in [(0, 1), (1, -1), (1, 0), (1, 1)] {
-                for &(_, _, j) in range(cx + dx, cy + dy) {
-                    best.consider(poses, i, j);
+                let theirs = grid.members(cx + dx, cy + dy);
+                for &i in own {
+                    for &j in theirs {
+                        best.consider(poses, i as usize, j as usize);
+                    }
                 }
             }
         }

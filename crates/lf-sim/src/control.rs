@@ -257,6 +257,11 @@ impl<'a> Controller<'a> {
                         f.seen.deadlocks += u32::from(f.deadlock.update(st, law, v, changed));
                     }
                     f.solved = out.velocities;
+                    if out.changed == 0 && f.seen.breaking.is_empty() {
+                        // Nothing filtered or turned: the nominal pass is the sample (`step` is
+                        // `step_shaped` with the identity), bit for bit.
+                        return self.finish(estimated, measured, Ok(()));
+                    }
                 }
                 let (barrier, mode, deadlock) = (f.safety.barrier, f.safety.mode, f.deadlock);
                 let near = &f.near;
@@ -307,11 +312,21 @@ impl<'a> Controller<'a> {
                 )
             }
         };
+        self.finish(estimated, measured, result.map_err(|e| (e.robot, e.error)))
+    }
+
+    /// The end of a sample: the measurements kept for the next one's estimated twist.
+    fn finish(
+        &mut self,
+        estimated: bool,
+        measured: &[Pose<f64>],
+        result: Result<(), (usize, lf_core::Error)>,
+    ) -> Result<(), (usize, lf_core::Error)> {
         if estimated {
             self.previous.clear();
             self.previous.extend_from_slice(measured);
         }
-        result.map_err(|e| (e.robot, e.error))
+        result
     }
 
     /// The commands of the last sample, N.

@@ -90,6 +90,11 @@ pub struct Neighbours {
     grid: Grid,
     gridded: bool,
     robots: usize,
+    /// With the grid: every robot's neighbours within sensing, `list[starts[i]..starts[i + 1]]`
+    /// (each pair found once, from a cell and the four cells after it, then listed both ways).
+    starts: Vec<u32>,
+    list: Vec<u32>,
+    found: Vec<(u32, u32)>,
 }
 
 impl Neighbours {
@@ -109,26 +114,75 @@ impl Neighbours {
         self.robots = positions.len();
         self.gridded = barrier.sensing().is_finite() && positions.len() > GRID_MIN_ROBOTS;
         if self.gridded {
+            let r2 = barrier.sensing() * barrier.sensing();
             self.grid.build(positions, barrier.sensing());
+            self.found.clear();
+            let (grid, found) = (&self.grid, &mut self.found);
+            let mut near = |i: u32, j: u32| {
+                let (p, q) = (positions[i as usize], positions[j as usize]);
+                let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
+                if dx * dx + dy * dy <= r2 {
+                    found.push((i, j));
+                }
+            };
+            for (cx, cy) in grid.occupied() {
+                let own = grid.members(cx, cy);
+                for (k, &i) in own.iter().enumerate() {
+                    for &j in &own[k + 1..] {
+                        near(i, j);
+                    }
+                }
+                for (dx, dy) in [(0, 1), (1, -1), (1, 0), (1, 1)] {
+                    for &j in grid.members(cx + dx, cy + dy) {
+                        for &i in own {
+                            near(i, j);
+                        }
+                    }
+                }
+            }
+            // Counting sort of both directions into each robot's list.
+            self.starts.clear();
+            self.starts.resize(positions.len() + 1, 0);
+            for &(i, j) in &self.found {
+                self.starts[i as usize + 1] += 1;
+                self.starts[j as usize + 1] += 1;
+            }
+            for k in 1..self.starts.len() {
+                self.starts[k] += self.starts[k - 1];
+            }
+            self.list.clear();
+            self.list.resize(2 * self.found.len(), 0);
+            for &(i, j) in &self.found {
+                for (a, b) in [(i, j), (j, i)] {
+                    let slot = &mut self.starts[a as usize];
+                    self.list[*slot as usize] = b;
+                    *slot += 1;
+                }
+            }
+            for k in (1..self.starts.len()).rev() {
+                self.starts[k] = self.starts[k - 1];
+            }
+            self.starts[0] = 0;
         }
         Ok(())
     }
 
-    /// Calls `each` with every robot other than `i` that may be within sensing of it (some
-    /// farther, which the barrier passes over), in index order without the grid.
+    /// Calls `each` with every robot other than `i` that may be within sensing of it: with the
+    /// grid exactly those within sensing; otherwise every other robot in index order (the
+    /// barrier passes over those beyond).
     pub fn candidates<E>(
         &self,
-        positions: &[[f64; 2]],
+        _positions: &[[f64; 2]],
         i: usize,
         mut each: impl FnMut(usize) -> Result<(), E>,
     ) -> Result<(), E> {
         if self.gridded {
-            if let Some(&p) = positions.get(i) {
-                for j in self.grid.around(p) {
-                    if j != i {
-                        each(j)?;
-                    }
-                }
+            let (a, b) = match (self.starts.get(i), self.starts.get(i + 1)) {
+                (Some(&a), Some(&b)) => (a as usize, b as usize),
+                _ => return Ok(()),
+            };
+            for &j in self.list.get(a..b).unwrap_or_default() {
+                each(j as usize)?;
             }
             return Ok(());
         }
