@@ -191,3 +191,18 @@ def test_overtake_deadlocks_waiting_and_breaks_keeping_right():
     assert keep.summary["safety"]["deadlocks"] >= 1 and keep.summary["safety"]["breaking_samples"] > 0
     settled = lambda run: all(all(s is not None for s in e["settling_secs"]) for e in run.summary["edges"])
     assert not settled(wait) and settled(keep)
+
+
+def test_a_sweep_over_the_safety_fields_has_its_columns():
+    """`lf.sweep` of `swap4` over `safety__rate` and `safety__mode`: one row a point, the
+    safety columns filled (integers where they count), every closest approach at least the
+    separation less 2 mm."""
+    table = lf.sweep("swap4", grid={"safety__rate": [2.0, 4.0], "safety__mode": ["decentralized", "centralized"]}, seeds=range(2), duration=15.0)
+    assert len(table) == 8
+    assert {"safety_active_samples", "safety_separation_m", "safety_deadlocks"} <= set(table.columns)
+    assert (table["safety_separation_m"] == 0.3).all() and (table["safety_active_samples"] > 0).all()
+    assert str(table["safety_deadlocks"].dtype).startswith(("int", "Int"))
+    assert (table["closest_approach_m"] >= 0.298).all()
+    # The rate shows: a smaller γ brakes earlier, so the filter acts in more samples.
+    by_rate = table.groupby("safety__rate")["safety_active_samples"].median()
+    assert by_rate[2.0] != by_rate[4.0]

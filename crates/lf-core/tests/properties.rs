@@ -201,3 +201,78 @@ fn f32_follower_agrees_with_f64() {
         assert_abs_diff_eq!(*a, f64::from(b), epsilon = 1e-5);
     }
 }
+
+/// `h ≥ 0` stays `≥ 0` in the closed loop of single integrators `ṗ_i = v_i` under the
+/// decentralized filter (each robot's `v_i` the filtered velocity toward its goal), integrated
+/// with a step of 1 ms (γ T ≤ 0.02: the continuous-time loop to first order) for 4 s, γ from 2 to 20 1/s, for
+/// 2 to 6 robots started at least the separation apart on a ring, each with its goal across
+/// it: every pair's `h` at every step at least −1e-12 (rounding), and the robots did meet.
+mod barrier {
+    use lf_core::safety::{Barrier, HalfPlane, filter};
+    use proptest::prelude::*;
+
+    fn robots() -> impl Strategy<Value = (Vec<[f64; 2]>, Vec<[f64; 2]>)> {
+        (2..=6_usize).prop_flat_map(|n| {
+            (
+                proptest::collection::vec((-0.1..0.1_f64, -0.1..0.1_f64), n),
+                proptest::collection::vec((-0.3..0.3_f64, -0.3..0.3_f64), n),
+            )
+                .prop_map(move |(jitter, goals)| {
+                    // On a ring of radius 0.8 m (neighbours ≥ 0.8 m apart for 6), jittered by
+                    // at most 0.14 m: every pair starts ≥ 0.5 m apart, above D = 0.3 m.
+                    let starts: Vec<[f64; 2]> = jitter
+                        .iter()
+                        .enumerate()
+                        .map(|(k, (dx, dy))| {
+                            let a = k as f64 * std::f64::consts::TAU / n as f64;
+                            [0.8 * a.cos() + dx, 0.8 * a.sin() + dy]
+                        })
+                        .collect();
+                    // Goals across the ring, so that every robot heads through the middle.
+                    let goals = starts
+                        .iter()
+                        .zip(goals)
+                        .map(|(s, (x, y)): (&[f64; 2], _)| [-s[0] + x, -s[1] + y])
+                        .collect();
+                    (starts, goals)
+                })
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        #[test]
+        fn h_stays_nonnegative_in_the_continuous_time_loop((mut p, goals) in robots(), rate in 2.0..20.0_f64) {
+            let b = Barrier::new(0.3, rate, f64::INFINITY).unwrap();
+            let dt = 1e-3;
+            let n = p.len();
+            let mut planes = vec![HalfPlane::default(); n];
+            let mut closest = f64::INFINITY;
+            for _ in 0..4000 {
+                let mut v = vec![[0.0; 2]; n];
+                for i in 0..n {
+                    let nominal = [
+                        (goals[i][0] - p[i][0]).clamp(-0.5, 0.5),
+                        (goals[i][1] - p[i][1]).clamp(-0.5, 0.5),
+                    ];
+                    let others = p.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, q)| *q);
+                    let k = b.constraints(p[i], others, &mut planes).unwrap();
+                    v[i] = filter(nominal, &planes[..k]).velocity;
+                }
+                for (q, w) in p.iter_mut().zip(&v) {
+                    q[0] += dt * w[0];
+                    q[1] += dt * w[1];
+                }
+                for i in 0..n {
+                    for j in i + 1..n {
+                        let h = b.h(p[i], p[j]);
+                        closest = closest.min(h);
+                        prop_assert!(h >= -1e-12, "h = {}", h);
+                    }
+                }
+            }
+            // Not vacuous: some pair came within 0.44 m (h < 0.1 m²) of each other.
+            prop_assert!(closest < 0.1, "they never met: h ≥ {}", closest);
+        }
+    }
+}

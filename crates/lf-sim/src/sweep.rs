@@ -150,7 +150,7 @@ pub type Column = (&'static str, Vec<f64>);
 
 /// The metric columns that count (samples, saturated samples, settled edges) or say yes/no
 /// (`stopped`): whole numbers, written without a decimal point.
-pub const COUNT_COLUMNS: [&str; 7] = [
+pub const COUNT_COLUMNS: [&str; 8] = [
     "samples",
     "stopped",
     "saturated_leader",
@@ -158,6 +158,7 @@ pub const COUNT_COLUMNS: [&str; 7] = [
     "saturated",
     "edges_settled",
     "safety_active_samples",
+    "safety_deadlocks",
 ];
 
 fn opt(v: Option<f64>) -> f64 {
@@ -291,6 +292,9 @@ pub fn metric_columns(summaries: &[&Summary], pair: bool) -> Vec<Column> {
         }));
         cols.push(col("safety_separation_m", &|s| {
             opt(s.safety.map(|x| x.separation))
+        }));
+        cols.push(col("safety_deadlocks", &|s| {
+            opt(s.safety.map(|x| x.deadlocks as f64))
         }));
     }
     cols

@@ -468,3 +468,31 @@ fn the_neighbour_grid_gives_the_all_pairs_answer() {
         assert!(bent > 0, "vacuous");
     }
 }
+
+/// A formation that moves as one rigid body changes no pair's distance, so the centralized
+/// filter (relative velocities) never acts on it: `lattice3x3` on its figure-eight with
+/// `[safety]` (0.3 m, sensing 0.6 m) gives the run without it bit for bit. The decentralized
+/// filter treats each neighbour as standing still and slows a robot that follows another in
+/// its direction of travel faster than `γ (d² − D'²) / (4 d)` (0.15 m/s here, for the grid's
+/// 0.27 m/s): the grid is distorted (documented in docs/safety.md, "Limits").
+#[test]
+fn a_rigid_formation_is_untouched_by_the_centralized_filter_bit_for_bit() {
+    let run = |safety: &str| {
+        let text = format!("{}\n{safety}", lf_sim::BUILTIN[5].1);
+        assert_eq!(lf_sim::BUILTIN[5].0, "lattice3x3");
+        lf_sim::simulate(&lf_sim::Scenario::from_toml(&text, "l.toml").unwrap(), 0)
+    };
+    let bare = run("");
+    let table = "[safety]\nseparation = 0.3\nrate = 4.0\nsensing = 0.6\n";
+    let central = run(&format!("{table}mode = \"centralized\"\n"));
+    assert_eq!(central.truth, bare.truth);
+    assert_eq!(central.commands, bare.commands);
+    assert!(central.safety.iter().all(|s| s.filtered == 0));
+    let local = run(table);
+    let summary = lf_sim::Summary::of(&local);
+    assert!(summary.safety.unwrap().active_samples > 100);
+    assert!(
+        !settled(&summary),
+        "the decentralized limit is documented as seen"
+    );
+}
