@@ -80,6 +80,15 @@ fn buses(flags: &[String], scenario: &Scenario) -> Result<Vec<String>, Failure> 
         let Some((robot, path)) = flag.split_once('=') else {
             return Err(Failure::Input(format!("--bus {flag}: expected ROBOT=PATH")));
         };
+        // A chip running its own edge law takes no twist from the PC, so the safety filter
+        // between robots could not act on it: refused before any port is opened.
+        if scenario.safety.is_some() && path.starts_with("mcu-edge:") {
+            return Err(Failure::Input(format!(
+                "--bus {flag}: a chip on mcu-edge runs its own law, outside the safety filter of {}'s [safety]; use mcu:{} (the PC filters every robot's twist)",
+                scenario.name(),
+                &path["mcu-edge:".len()..]
+            )));
+        }
         pairs.push((robot.to_string(), path.to_string()));
     }
     lf_drive::link_paths(&pairs, &scenario.names).map_err(|e| {

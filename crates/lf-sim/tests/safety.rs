@@ -201,12 +201,12 @@ fn cross(extra: &str, period: f64) -> lf_sim::Scenario {
 /// The crossing of `tests/data/cross.toml`: two followers swap sides behind their leader.
 /// Without the filter they pass 5 cm apart; with it the true poses never come closer than the
 /// separation less 2 mm (the filter sees measured poses, and keeps its default margin for
-/// them: √2 (q/2 + 3σ) a robot, twice), at the paper's 117 ms and at 10 ms, noise on, for
+/// them: √2 (q/2 + 3σ) a robot, twice), at the paper's 117 ms and at 20, 10 and 1 ms, noise on, for
 /// several seeds and both problems; and both edges still settle.
 #[test]
 fn in_the_sampled_loop_the_filter_keeps_the_crossing_robots_apart_and_the_edges_settle() {
     let separation = 0.3;
-    for period in [0.117, 0.01] {
+    for period in [0.117, 0.02, 0.01, 0.001] {
         let bare = lf_sim::Summary::of(&lf_sim::simulate(&cross("", period), 0));
         let closest = bare.closest.unwrap().distance;
         assert!(closest < 0.1, "the crossing is real: {closest}");
