@@ -329,6 +329,20 @@ impl<'a> Controller<'a> {
         result
     }
 
+    /// Swaps the last sample's commands and edge states with `commands` and `edges` (resized
+    /// to N and N − 1 first): the controller's are then stale until its next sample writes
+    /// them whole. For handing a frame to another thread without copying it.
+    pub fn swap_outputs(
+        &mut self,
+        commands: &mut Vec<Saturated<f64>>,
+        edges: &mut Vec<EdgeState<f64>>,
+    ) {
+        commands.resize(self.commands.len(), STILL);
+        edges.resize(self.edges.len(), EdgeState::default());
+        std::mem::swap(commands, &mut self.commands);
+        std::mem::swap(edges, &mut self.edges);
+    }
+
     /// The commands of the last sample, N.
     pub fn commands(&self) -> &[Saturated<f64>] {
         &self.commands

@@ -326,10 +326,46 @@ impl<'a> Simulator<'a> {
     }
 }
 
+impl Simulator<'_> {
+    /// [`Simulator::step`], its frame moved into `out` instead of lent: the measured poses,
+    /// commands and edge states are swapped with `out`'s buffers (which the next sample
+    /// overwrites whole), the true poses copied while they are advanced over the period (the
+    /// start of the next sample, done here, bit for bit as `step` does it). A frame handed to
+    /// another thread so costs 24 bytes a robot to copy instead of its 216.
+    pub fn step_into(&mut self, out: &mut OwnedFrame) -> Option<Result<(), Stop>> {
+        let (t, target) = match self.step()? {
+            Ok(frame) => {
+                out.safety.copy_from(&frame.safety);
+                (frame.t, frame.target)
+            }
+            Err(stop) => return Some(Err(stop)),
+        };
+        let (n, period) = (self.scenario.robots(), self.scenario.period_secs);
+        out.t = t;
+        out.target = target;
+        out.measured.resize(n, Pose::default());
+        std::mem::swap(&mut out.measured, &mut self.measured);
+        self.controller
+            .swap_outputs(&mut out.commands, &mut out.edges);
+        out.truth.clear();
+        for (pose, u) in self.truth.iter_mut().zip(&out.commands) {
+            out.truth.push(*pose);
+            *pose = pose.advance(&u.twist, period);
+        }
+        self.k += 1;
+        self.pending = false;
+        Some(Ok(()))
+    }
+}
+
 /// Runs a whole scenario: every sample, or up to the one where the controller refused.
+///
+/// From [`PIPELINE_ROBOTS`] robots the recording (216 bytes a robot-sample) runs on a second
+/// thread while the next sample is computed ([`simulate_pipelined`]): the same run, bit for
+/// bit, at about the step's speed instead of half of it.
 pub fn simulate(scenario: &Scenario, seed: u64) -> Run {
-    let mut sim = Simulator::new(scenario, seed);
-    let (samples, n) = (sim.sample_count(), scenario.robots());
+    let samples = scenario.sample_count();
+    let n = scenario.robots();
     let mut run = Run {
         scenario: scenario.clone(),
         seed,
@@ -342,6 +378,23 @@ pub fn simulate(scenario: &Scenario, seed: u64) -> Run {
         safety: Vec::new(),
         stop: None,
     };
+    if n >= PIPELINE_ROBOTS {
+        let ended = simulate_pipelined(
+            scenario,
+            seed,
+            |frame| {
+                run.record(frame);
+                Ok::<(), ()>(())
+            },
+            || true,
+        );
+        // Recording only pushes onto reserved vectors: it cannot panic short of the allocator
+        // failing, which aborts first.
+        assert!(!ended.panicked, "the recording thread panicked");
+        run.stop = ended.stop;
+        return run;
+    }
+    let mut sim = Simulator::new(scenario, seed);
     while let Some(r) = sim.step() {
         match r {
             Ok(frame) => run.record(&frame),
@@ -403,21 +456,17 @@ pub fn simulate_pipelined<E: Send>(
         });
         let mut sim = Simulator::new(scenario, seed);
         let mut stop = None;
-        while let Some(step) = sim.step() {
+        while let Ok(mut owned) = buffers.recv() {
+            let Some(step) = sim.step_into(&mut owned) else {
+                break;
+            };
             if !proceed() || failed.load(Ordering::Relaxed) {
                 break;
             }
-            let frame = match step {
-                Ok(frame) => frame,
-                Err(s) => {
-                    stop = Some(s);
-                    break;
-                }
-            };
-            let Ok(mut owned) = buffers.recv() else {
+            if let Err(s) = step {
+                stop = Some(s);
                 break;
-            };
-            owned.copy_from(&frame);
+            }
             if full.send(owned).is_err() {
                 break;
             }
@@ -446,4 +495,68 @@ pub fn simulate_many(scenario: &Scenario, seeds: &[u64]) -> Vec<Run> {
         .par_iter()
         .map(|&seed| simulate(scenario, seed))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every frame a pipelined run hands to its consumer is the frame of `simulate`, bit for
+    /// bit: a 100-robot lattice with noise, a delay of two samples and dropouts, and `swap4`
+    /// with the safety filter acting.
+    #[test]
+    fn the_pipeline_hands_over_the_frames_of_simulate_bit_for_bit() {
+        let mut lattice = crate::formations::lattice(10, 10, 0.4).unwrap();
+        lattice.duration_secs = 10.0;
+        lattice.noise.delay_samples = 2;
+        lattice.noise.dropout_probability = 0.05;
+        let swap4 = Scenario::builtin("swap4").unwrap().unwrap();
+        for s in [lattice.validate().unwrap(), swap4] {
+            let run = simulate(&s, 3);
+            let mut seen = Vec::new();
+            let ended = simulate_pipelined(
+                &s,
+                3,
+                |f| {
+                    let mut o = OwnedFrame::default();
+                    o.copy_from(f);
+                    seen.push(o);
+                    Ok::<(), ()>(())
+                },
+                || true,
+            );
+            assert!(ended.stop.is_none() && ended.failure.is_none() && !ended.panicked);
+            assert_eq!(seen.len(), run.len());
+            for (k, o) in seen.iter().enumerate() {
+                assert_eq!(o.frame(), run.frame(k).unwrap(), "{}: sample {k}", s.name());
+            }
+            assert!(run.safety.iter().any(|r| r.filtered > 0) || s.safety.is_none());
+        }
+    }
+
+    /// From `PIPELINE_ROBOTS` robots `simulate` records on a second thread: the same run as
+    /// stepping and recording on one, bit for bit (256 robots, noise with delay and dropouts).
+    #[test]
+    fn a_large_simulate_records_the_run_of_one_thread_bit_for_bit() {
+        let mut file = crate::formations::lattice(16, 16, 0.4).unwrap();
+        file.duration_secs = 5.0;
+        file.noise.delay_samples = 1;
+        file.noise.dropout_probability = 0.05;
+        let s = file.validate().unwrap();
+        assert!(s.robots() >= PIPELINE_ROBOTS);
+        let run = simulate(&s, 9);
+        let mut sim = Simulator::new(&s, 9);
+        let mut reference = run.clone();
+        reference.t.clear();
+        reference.targets.clear();
+        reference.truth.clear();
+        reference.measured.clear();
+        reference.commands.clear();
+        reference.edges.clear();
+        while let Some(Ok(frame)) = sim.step() {
+            reference.record(&frame);
+        }
+        assert_eq!(run.len(), s.sample_count());
+        assert_eq!(run, reference);
+    }
 }

@@ -555,6 +555,15 @@ impl Scenario {
     /// the new formation), then the duration, period and noise switch; revalidated. The one
     /// path of the CLI's `run` and `sweep` and of Python's keyword arguments.
     pub fn configured(&self, options: &RunOptions) -> Result<Scenario, SimError> {
+        // Nothing asked: the scenario as it is (validating a 10,000-robot file again costs
+        // 15 ms; the answer would be this one).
+        if options.overrides.is_empty()
+            && options.duration.is_none()
+            && options.period.is_none()
+            && (options.noise || !self.noise.enabled)
+        {
+            return Ok(self.clone());
+        }
         let mut edits: Vec<&(String, toml::Value)> = options.overrides.iter().collect();
         edits.sort_by_key(|(k, _)| k != "mode");
         self.with(|f| {
