@@ -179,6 +179,17 @@ def test_swap4_with_and_without_the_filter_and_its_log_of_active_constraints(tmp
                 assert c.distance_m < 1.0
     assert samples == len(safe.t)
     assert filtered == seen["active_samples"] > 0 and active == filtered
+    # The scene draws them: an entity `safety_constraints` each update, with a line pair per
+    # active constraint in some of them.
+    drawn, updates = 0, 0
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, _, _, m in reader.iter_decoded_messages(topics=["/scene"]):
+            for e in m.entities:
+                if e.id == "safety_constraints":
+                    updates += 1
+                    drawn += sum(len(line.points) // 2 for line in e.lines)
+    assert updates == len(safe.t) and drawn > 0
 
 
 def test_overtake_deadlocks_waiting_and_breaks_keeping_right():

@@ -531,7 +531,7 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
     }
 
     fn write_scene(&mut self, frame: &Frame<'_>, desired: &[lf_core::Pose<f64>]) {
-        let update = scene::update(
+        let mut update = scene::update(
             frame.t,
             &self.names,
             &self.parents,
@@ -539,6 +539,13 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
             frame.truth,
             desired,
         );
+        if self.safety.is_some() {
+            update.entities.push(scene::safety_lines(
+                frame.t,
+                frame.safety.constraints,
+                frame.truth,
+            ));
+        }
         self.scene.log(&mut self.buf, &update, nanos(frame.t));
         self.previous.clear();
         self.previous.extend_from_slice(frame.truth);

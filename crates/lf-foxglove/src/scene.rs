@@ -16,6 +16,7 @@ const fn rgba(r: f64, g: f64, b: f64, a: f64) -> Color {
 const LEADER_COLOR: Color = rgba(0.85, 0.12, 0.12, 1.0);
 const FOLLOWER_COLOR: Color = rgba(0.12, 0.32, 0.9, 1.0);
 const PATH_COLOR: Color = rgba(0.5, 0.5, 0.5, 0.8);
+const SAFETY_COLOR: Color = rgba(1.0, 0.55, 0.0, 0.95);
 const BODY_HEIGHT: f64 = 0.08;
 
 /// The leader red, every follower blue.
@@ -185,6 +186,32 @@ pub(crate) fn static_scene(scenario: &Scenario) -> SceneUpdate {
         deletions: Vec::new(),
         entities,
     }
+}
+
+/// The safety filter's active constraints at `t` as orange lines between the robots they bind
+/// (true poses), one entity replaced each update: empty when none is active.
+pub(crate) fn safety_lines(
+    t: f64,
+    constraints: &[lf_sim::Constraint],
+    truth: &[lf_core::Pose<f64>],
+) -> SceneEntity {
+    let mut points = Vec::with_capacity(2 * constraints.len());
+    for c in constraints {
+        if let (Some(a), Some(b)) = (truth.get(c.robot as usize), truth.get(c.neighbour as usize)) {
+            points.push(point(a));
+            points.push(point(b));
+        }
+    }
+    let mut e = entity(t, "world", "safety_constraints", false);
+    if !points.is_empty() {
+        e.lines.push(line(
+            line_primitive::Type::LineList,
+            points,
+            SAFETY_COLOR,
+            0.008,
+        ));
+    }
+    e
 }
 
 /// A scene update at `t`: each follower's desired pose as a sphere, a trail segment per robot
