@@ -206,7 +206,7 @@ fn f32_follower_agrees_with_f64() {
 /// decentralized filter (each robot's `v_i` the filtered velocity toward its goal), integrated
 /// with a step of 1 ms (γ T ≤ 0.02: the continuous-time loop to first order) for 4 s, γ from 2 to 20 1/s, for
 /// 2 to 6 robots started at least the separation apart on a ring, each with its goal across
-/// it: every pair's `h` at every step at least −1e-12 (rounding), and the robots did meet.
+/// it: every pair's `h` at every step at least −1e-12 (rounding); and, head on, the filter acts.
 mod barrier {
     use lf_core::safety::{Barrier, HalfPlane, filter};
     use proptest::prelude::*;
@@ -239,40 +239,64 @@ mod barrier {
         })
     }
 
+    /// The closed loop of `p` toward `goals` for 4 s at 1 ms: the smallest `h` of any pair at
+    /// any step, and the robot-steps in which the filter acted.
+    fn closed_loop(mut p: Vec<[f64; 2]>, goals: &[[f64; 2]], rate: f64) -> (f64, usize) {
+        let b = Barrier::new(0.3, rate, f64::INFINITY).unwrap();
+        let dt = 1e-3;
+        let n = p.len();
+        let mut planes = vec![HalfPlane::default(); n];
+        let (mut lowest, mut acted) = (f64::INFINITY, 0_usize);
+        for _ in 0..4000 {
+            let mut v = vec![[0.0; 2]; n];
+            for i in 0..n {
+                let nominal = [
+                    (goals[i][0] - p[i][0]).clamp(-0.5, 0.5),
+                    (goals[i][1] - p[i][1]).clamp(-0.5, 0.5),
+                ];
+                let others = p
+                    .iter()
+                    .enumerate()
+                    .filter(|(j, _)| *j != i)
+                    .map(|(_, q)| *q);
+                let k = b.constraints(p[i], others, &mut planes).unwrap();
+                let f = filter(nominal, &planes[..k]);
+                acted += usize::from(f.active > 0);
+                v[i] = f.velocity;
+            }
+            for (q, w) in p.iter_mut().zip(&v) {
+                q[0] += dt * w[0];
+                q[1] += dt * w[1];
+            }
+            for i in 0..n {
+                for j in i + 1..n {
+                    lowest = lowest.min(b.h(p[i], p[j]));
+                }
+            }
+        }
+        (lowest, acted)
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(48))]
         #[test]
-        fn h_stays_nonnegative_in_the_continuous_time_loop((mut p, goals) in robots(), rate in 2.0..20.0_f64) {
-            let b = Barrier::new(0.3, rate, f64::INFINITY).unwrap();
-            let dt = 1e-3;
-            let n = p.len();
-            let mut planes = vec![HalfPlane::default(); n];
-            let mut closest = f64::INFINITY;
-            for _ in 0..4000 {
-                let mut v = vec![[0.0; 2]; n];
-                for i in 0..n {
-                    let nominal = [
-                        (goals[i][0] - p[i][0]).clamp(-0.5, 0.5),
-                        (goals[i][1] - p[i][1]).clamp(-0.5, 0.5),
-                    ];
-                    let others = p.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, q)| *q);
-                    let k = b.constraints(p[i], others, &mut planes).unwrap();
-                    v[i] = filter(nominal, &planes[..k]).velocity;
-                }
-                for (q, w) in p.iter_mut().zip(&v) {
-                    q[0] += dt * w[0];
-                    q[1] += dt * w[1];
-                }
-                for i in 0..n {
-                    for j in i + 1..n {
-                        let h = b.h(p[i], p[j]);
-                        closest = closest.min(h);
-                        prop_assert!(h >= -1e-12, "h = {}", h);
-                    }
-                }
-            }
-            // Not vacuous: some pair came within 0.44 m (h < 0.1 m²) of each other.
-            prop_assert!(closest < 0.1, "they never met: h ≥ {}", closest);
+        fn h_stays_nonnegative_in_the_continuous_time_loop((p, goals) in robots(), rate in 2.0..20.0_f64) {
+            let (lowest, _) = closed_loop(p, &goals, rate);
+            prop_assert!(lowest >= -1e-12, "h = {}", lowest);
         }
+    }
+
+    /// Not vacuous: two robots head on at the smallest rate are held apart by the filter.
+    #[test]
+    fn the_loop_above_does_meet_the_barrier() {
+        let (lowest, acted) = closed_loop(
+            vec![[0.8, 0.0], [-0.8, 0.0]],
+            &[[-0.8, 0.0], [0.8, 0.0]],
+            2.0,
+        );
+        assert!(
+            acted > 100 && (0.0..0.05).contains(&lowest),
+            "{acted} steps, h ≥ {lowest}"
+        );
     }
 }
