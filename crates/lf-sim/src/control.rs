@@ -332,7 +332,7 @@ impl<'a> Controller<'a> {
     /// Swaps the last sample's commands and edge states with `commands` and `edges` (resized
     /// to N and N − 1 first): the controller's are then stale until its next sample writes
     /// them whole. For handing a frame to another thread without copying it.
-    pub fn swap_outputs(
+    pub(crate) fn swap_outputs(
         &mut self,
         commands: &mut Vec<Saturated<f64>>,
         edges: &mut Vec<EdgeState<f64>>,
