@@ -221,14 +221,20 @@ impl Neighbours {
     }
 }
 
+/// The neighbours of a sample, a non-finite position refused by robot index.
+fn neighbours(barrier: &Barrier<f64>, positions: &[[f64; 2]]) -> Result<Neighbours, SimError> {
+    let mut near = Neighbours::default();
+    near.update(barrier, positions)
+        .map_err(|(i, _)| SimError::Input(format!("position of robot {i} is not finite")))?;
+    Ok(near)
+}
+
 fn decentralized(
     barrier: &Barrier<f64>,
     positions: &[[f64; 2]],
     nominal: &[[f64; 2]],
 ) -> Result<Filtered, SimError> {
-    let mut near = Neighbours::default();
-    near.update(barrier, positions)
-        .map_err(|(i, _)| SimError::Input(format!("position of robot {i} is not finite")))?;
+    let near = neighbours(barrier, positions)?;
     let mut planes = vec![HalfPlane::default(); positions.len().saturating_sub(1)];
     let mut from = vec![0; planes.len()];
     let mut out = Vec::with_capacity(positions.len());
@@ -292,9 +298,7 @@ fn centralized(
     positions: &[[f64; 2]],
     nominal: &[[f64; 2]],
 ) -> Result<Filtered, SimError> {
-    let mut near = Neighbours::default();
-    near.update(barrier, positions)
-        .map_err(|(i, _)| SimError::Input(format!("position of robot {i} is not finite")))?;
+    let near = neighbours(barrier, positions)?;
     let mut rows = Vec::new();
     pairs(barrier, &near, positions, &mut rows);
     let holds = |v: &[[f64; 2]]| {
