@@ -26,6 +26,30 @@ pub struct Robot {
     pub chip: Option<ChipLink>,
 }
 
+impl Robot {
+    /// Torque off, best effort: `Halt` with torque off to its chip (its answer awaited up to
+    /// `ack_within`), or `zero` (a zero-speed packet, if any) then the servos' torque-off packet.
+    fn torque_off(&mut self, zero: Option<&[u8]>, ack_within: Option<Duration>) {
+        if let Some(chip) = &mut self.chip {
+            let halt = Message::Halt {
+                seq: 0,
+                torque_off: true,
+            };
+            let _ = chip.send(self.link.as_mut(), halt);
+            if let Some(within) = ack_within {
+                let _ = chip.read_for(self.link.as_mut(), within);
+            }
+            return;
+        }
+        let mut off = [0u8; 32];
+        let n = torque_off_packet(&self.servos, &mut off);
+        if let Some(zero) = zero {
+            let _ = self.link.send(zero);
+        }
+        let _ = self.link.send(off.get(..n).unwrap_or_default());
+    }
+}
+
 /// How the loop guards the robots.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DriveOptions {
@@ -147,25 +171,10 @@ impl Bus<'_> {
     /// link fails here is past reach.
     fn park(&mut self, except: Option<usize>) {
         self.zero_packets();
-        let mut off = [0u8; 32];
         for (i, (r, p)) in self.robots.iter_mut().zip(&self.packets).enumerate() {
-            if Some(i) == except {
-                continue;
+            if Some(i) != except {
+                r.torque_off(Some(p), Some(Duration::from_millis(50)));
             }
-            if let Some(chip) = &mut r.chip {
-                let _ = chip.send(
-                    r.link.as_mut(),
-                    Message::Halt {
-                        seq: 0,
-                        torque_off: true,
-                    },
-                );
-                let _ = chip.read_for(r.link.as_mut(), Duration::from_millis(50));
-                continue;
-            }
-            let n = torque_off_packet(&r.servos, &mut off);
-            let _ = r.link.send(p);
-            let _ = r.link.send(off.get(..n).unwrap_or_default());
         }
     }
 }
@@ -427,20 +436,8 @@ pub fn open_robots(scenario: &Scenario, paths: &[String], baud: u32) -> Result<V
                 format!("robot '{name}': cannot open its link {port}: {e}; no wheel was commanded")
             }
         };
-        let mut off = [0u8; 32];
         for r in &mut robots {
-            if let Some(chip) = &mut r.chip {
-                let _ = chip.send(
-                    r.link.as_mut(),
-                    Message::Halt {
-                        seq: 0,
-                        torque_off: true,
-                    },
-                );
-                continue;
-            }
-            let n = torque_off_packet(&r.servos, &mut off);
-            let _ = r.link.send(off.get(..n).unwrap_or_default());
+            r.torque_off(None, None);
         }
         return Err(failed);
     }

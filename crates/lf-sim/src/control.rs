@@ -224,20 +224,15 @@ impl<'a> Controller<'a> {
                             *v = turned;
                         }
                     }
-                    let out = crate::safety::filter_all(
-                        &f.safety.barrier,
-                        Mode::Centralized,
-                        &f.positions,
-                        &f.solved,
-                    )
-                    .map_err(|_| {
+                    // The pairs within sensing once, for the QP and for which of them bind.
+                    crate::safety::pairs(&f.safety.barrier, &f.near, &f.positions, &mut f.pairs);
+                    let out = crate::safety::centralized_qp(&f.pairs, &f.solved).map_err(|_| {
                         (
                             0,
                             lf_core::Error::Invalid("the centralized safety filter failed"),
                         )
                     })?;
                     f.seen.filtered = out.changed as u32;
-                    crate::safety::pairs(&f.safety.barrier, &f.near, &f.positions, &mut f.pairs);
                     if out.changed > 0 {
                         for pair in &f.pairs {
                             if crate::safety::is_active(pair, &out.velocities) {

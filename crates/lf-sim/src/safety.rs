@@ -172,7 +172,6 @@ impl Neighbours {
     /// barrier passes over those beyond).
     pub fn candidates<E>(
         &self,
-        _positions: &[[f64; 2]],
         i: usize,
         mut each: impl FnMut(usize) -> Result<(), E>,
     ) -> Result<(), E> {
@@ -204,7 +203,7 @@ impl Neighbours {
     ) -> Result<usize, lf_core::Error> {
         let own = positions.get(i).copied().unwrap_or_default();
         let mut k = 0;
-        self.candidates(positions, i, |j| {
+        self.candidates(i, |j| {
             let q = positions.get(j).copied().unwrap_or_default();
             if let Some(c) = barrier.plane(own, q)? {
                 let (Some(slot), Some(who)) = (planes.get_mut(k), from.get_mut(k)) else {
@@ -265,7 +264,7 @@ pub fn pairs(
 ) {
     out.clear();
     for (i, p) in positions.iter().enumerate() {
-        let _ = near.candidates(positions, i, |j| {
+        let _ = near.candidates(i, |j| {
             if j > i
                 && let Some(q) = positions.get(j)
             {
@@ -301,6 +300,12 @@ fn centralized(
     let near = neighbours(barrier, positions)?;
     let mut rows = Vec::new();
     pairs(barrier, &near, positions, &mut rows);
+    centralized_qp(&rows, nominal)
+}
+
+/// The centralized QP over the pairs `rows` ([`pairs`]) for the nominal velocities, one a
+/// robot: `nominal` itself when it meets every row, else Clarabel's answer.
+pub fn centralized_qp(rows: &[Pair], nominal: &[[f64; 2]]) -> Result<Filtered, SimError> {
     let holds = |v: &[[f64; 2]]| {
         rows.iter().all(|&(i, j, a, b)| match (v.get(i), v.get(j)) {
             (Some(vi), Some(vj)) => a[0] * (vi[0] - vj[0]) + a[1] * (vi[1] - vj[1]) >= b,
@@ -313,7 +318,7 @@ fn centralized(
             changed: 0,
         });
     }
-    let n = 2 * positions.len();
+    let n = 2 * nominal.len();
     let p = {
         let mut p = CscMatrix::<f64>::identity(n);
         p.nzval.iter_mut().for_each(|x| *x = 2.0);
@@ -358,7 +363,7 @@ fn centralized(
         }
     }
     let x = &solver.solution.x;
-    let velocities: Vec<[f64; 2]> = (0..positions.len())
+    let velocities: Vec<[f64; 2]> = (0..nominal.len())
         .map(|i| {
             [
                 x.get(2 * i).copied().unwrap_or(0.0),
