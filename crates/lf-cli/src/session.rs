@@ -6,7 +6,7 @@
 use indicatif::{ProgressBar, ProgressStyle};
 use lf_foxglove::live::Status;
 use lf_foxglove::{Live, LiveOptions, McapLog};
-use lf_sim::{CsvWriter, Frame, LongCsvWriter, ParentTwistFile, Scenario, SimError, Stop, Summary};
+use lf_sim::{CsvWriter, Frame, LongCsvWriter, ParentTwistFile, Scenario, ScenarioError, Stop, Summary};
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
@@ -20,8 +20,8 @@ pub enum Failure {
     Run(String),
 }
 
-impl From<SimError> for Failure {
-    fn from(e: SimError) -> Self {
+impl From<ScenarioError> for Failure {
+    fn from(e: ScenarioError) -> Self {
         if e.is_input() {
             Failure::Input(e.to_string())
         } else {
@@ -240,7 +240,7 @@ impl Outputs {
     }
 }
 
-fn mcap_failure(name: &str, e: SimError) -> Failure {
+fn mcap_failure(name: &str, e: ScenarioError) -> Failure {
     if e.is_input() {
         Failure::Input(e.to_string())
     } else {

@@ -7,7 +7,7 @@
 use crate::link::Link;
 use lf_core::{FormationKind, Pose, Twist};
 use lf_link::{Decoder, MAX_FRAME, Message};
-use lf_sim::Scenario;
+use lf_control::Scenario;
 use std::io;
 use std::time::{Duration, Instant};
 

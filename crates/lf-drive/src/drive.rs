@@ -1,5 +1,5 @@
 //! The loop: at each tick the newest complete motion-capture frame, one
-//! [`lf_sim::Controller::step`] (the simulator's), each robot's SYNC WRITE on its link; the
+//! [`lf_control::Controller::step`] (the simulator's), each robot's SYNC WRITE on its link; the
 //! stops that keep a lab safe (docs/real-robots.md, "Safe stops").
 
 use crate::chip::{ChipLink, Wire};
@@ -10,7 +10,7 @@ use crate::timing::{TickTiming, Timing};
 use lf_core::{Pose, Twist};
 use lf_dynamixel::{WHEEL_PACKET_LEN, WheelServos};
 use lf_link::Message;
-use lf_sim::{Controller, Frame, Scenario, Stop};
+use lf_control::{Controller, Frame, Scenario, Stop};
 use std::io;
 use std::time::{Duration, Instant};
 
@@ -290,12 +290,7 @@ fn ticks(
             stale_since = None;
             let t = k as f64 * scenario.period_secs;
             if let Err((robot, reason)) = controller.step(t, measured) {
-                return Ending::Refused(Stop {
-                    t,
-                    robot,
-                    name: scenario.names.get(robot).cloned().unwrap_or_default(),
-                    reason,
-                });
+                return Ending::Refused(Stop::at(scenario, t, robot, reason));
             }
             let twists = &mut twists[..];
             for (t, u) in twists.iter_mut().zip(controller.commands()) {
@@ -332,15 +327,7 @@ fn ticks(
         tick.missed = done > clock.planned(k + 1);
         timing.record(&tick);
         if law {
-            let frame = Frame {
-                t: k as f64 * scenario.period_secs,
-                truth: measured,
-                measured,
-                target: controller.target(),
-                commands: controller.commands(),
-                edges: controller.edges(),
-                safety: controller.safety(),
-            };
+            let frame = controller.frame(k as f64 * scenario.period_secs, measured, measured);
             observer.control(&frame, &tick, &bus.packets);
         }
         observer.tick(&tick, &bus.packets);

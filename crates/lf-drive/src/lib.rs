@@ -1,6 +1,6 @@
 //! `lf-drive`: the real-time loop of the leader-follower controller. Tick k at `t0 + k T`
 //! on absolute deadlines; at each tick the newest complete motion-capture frame, one control
-//! sample of the formation through the simulator's own [`lf_sim::Controller`] (so
+//! sample of the formation through the simulator's own [`lf_control::Controller`] (so
 //! `lf_core::FormationTree::step`), and each robot's SYNC WRITE on its servo link. Safe stops
 //! for stale motion capture, signals, failed links and the law's too-close refusal. What it
 //! does, and how to wire a lab, is in `docs/real-robots.md`.

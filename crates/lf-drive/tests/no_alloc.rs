@@ -3,7 +3,7 @@
 
 use lf_drive::{DriveOptions, Link, MocapSlot, Observer, Robot, TickTiming};
 use lf_dynamixel::{WHEEL_PACKET_LEN, WheelServos};
-use lf_sim::{Frame, Scenario};
+use lf_control::{Frame, Scenario};
 use std::io;
 use std::time::{Duration, Instant};
 

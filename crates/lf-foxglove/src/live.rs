@@ -9,7 +9,7 @@ use crate::messages::PLOT_CHANNEL_ROBOTS;
 pub use foxglove::websocket::Status;
 use foxglove::websocket::{Capability, ChannelView, Client, ServerListener};
 use foxglove::{Context, SinkId, WebSocketServer, WebSocketServerHandle};
-use lf_sim::{Scenario, SimError};
+use lf_sim::{Scenario, ScenarioError};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -34,9 +34,9 @@ pub struct LiveOptions {
 
 impl LiveOptions {
     /// Parses `HOST:PORT` (or `:PORT`, or `PORT`) and a speed (`max` or a positive number).
-    pub fn parse(addr: &str, speed: &str) -> Result<Self, SimError> {
+    pub fn parse(addr: &str, speed: &str) -> Result<Self, ScenarioError> {
         let bad = |why: &str| {
-            SimError::Input(format!(
+            ScenarioError::Input(format!(
                 "live address {addr}: {why} (expected HOST:PORT, e.g. {DEFAULT_ADDR})"
             ))
         };
@@ -60,13 +60,13 @@ impl LiveOptions {
 }
 
 /// `max` (unpaced) or a positive, finite factor of real time.
-pub fn parse_speed(speed: &str) -> Result<Option<f64>, SimError> {
+pub fn parse_speed(speed: &str) -> Result<Option<f64>, ScenarioError> {
     if speed.eq_ignore_ascii_case("max") {
         return Ok(None);
     }
     match speed.parse::<f64>() {
         Ok(x) if x.is_finite() && x > 0.0 => Ok(Some(x)),
-        _ => Err(SimError::Input(format!(
+        _ => Err(ScenarioError::Input(format!(
             "speed: a positive number of simulated seconds per second, or max (got {speed})"
         ))),
     }
@@ -107,7 +107,7 @@ impl Live {
         ctx: &Arc<Context>,
         options: &LiveOptions,
         scenario: &Scenario,
-    ) -> Result<Self, SimError> {
+    ) -> Result<Self, ScenarioError> {
         let seen = Arc::new(Seen::default());
         // Each client has a queue of messages; a full queue drops the oldest. Unpaced, a run
         // arrives at once, so the queue holds the whole run (up to 2^18 messages).
@@ -124,7 +124,7 @@ impl Live {
             .message_backlog_size(backlog)
             .listener(Arc::clone(&seen) as Arc<dyn ServerListener>);
         let handle = server.start_blocking().map_err(|e| {
-            SimError::Input(format!(
+            ScenarioError::Input(format!(
                 "live address {}:{}: cannot start the server: {e}",
                 options.host, options.port
             ))

@@ -22,14 +22,14 @@ use foxglove::{
     ChannelBuilder, Context, Encode, McapWriter, McapWriterHandle, PartialMetadata, RawChannel,
     SinkId,
 };
-use lf_sim::{Closest, Frame, Run, Scenario, SimError, Summary, desired_pose, true_errors};
+use lf_sim::{Closest, Frame, Run, Scenario, ScenarioError, Summary, desired_pose, true_errors};
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
 use std::marker::PhantomData;
 use std::sync::{Arc, OnceLock};
 
-fn out(e: impl std::fmt::Display) -> SimError {
-    SimError::Output(format!("MCAP: {e}"))
+fn out(e: impl std::fmt::Display) -> ScenarioError {
+    ScenarioError::Output(format!("MCAP: {e}"))
 }
 
 /// One robot's plot channels.
@@ -98,7 +98,7 @@ fn open_mcap<W: Write + Seek + Send + 'static>(
     failed: Arc<OnceLock<String>>,
     scenario: &Scenario,
     seed: u64,
-) -> Result<McapWriterHandle<Checked<W>>, SimError> {
+) -> Result<McapWriterHandle<Checked<W>>, ScenarioError> {
     let channels =
         4 + usize::from(scenario.safety.is_some()) + 6 * scenario.robots().min(PLOT_CHANNEL_ROBOTS);
     let options = mcap::WriteOptions::new()
@@ -281,7 +281,7 @@ fn channel<T: Encode>(ctx: &Arc<Context>, topic: &str) -> Typed<T> {
 impl<W: Write + Seek + Send + 'static> McapLog<W> {
     /// Starts an MCAP log of a run of `scenario` with noise `seed`: the scenario as metadata,
     /// and the static scene at `t = 0`.
-    pub fn create(sink: W, scenario: &Scenario, seed: u64) -> Result<Self, SimError> {
+    pub fn create(sink: W, scenario: &Scenario, seed: u64) -> Result<Self, ScenarioError> {
         Self::new(Some(sink), None, scenario, seed)
     }
 
@@ -292,7 +292,7 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
         live: Option<&LiveOptions>,
         scenario: &Scenario,
         seed: u64,
-    ) -> Result<Self, SimError> {
+    ) -> Result<Self, ScenarioError> {
         let ctx = Context::new();
         let failed = Arc::new(OnceLock::new());
         let mcap = match mcap {
@@ -358,7 +358,7 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
         self.live.as_ref()
     }
 
-    fn check(&self) -> Result<(), SimError> {
+    fn check(&self) -> Result<(), ScenarioError> {
         match self.failed.get() {
             Some(e) => Err(out(e)),
             None => Ok(()),
@@ -366,7 +366,7 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
     }
 
     /// Writes one frame on every channel (the caller paces a live view, [`Live::pace`]).
-    pub fn write(&mut self, frame: &Frame<'_>) -> Result<(), SimError> {
+    pub fn write(&mut self, frame: &Frame<'_>) -> Result<(), ScenarioError> {
         let t = frame.t;
         if let Some(live) = &self.live {
             for sink in live.new_scene_subscribers() {
@@ -555,7 +555,7 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
     /// file: summary section and footer, so that readers see a complete log. Returns the
     /// MCAP's sink, if the log had one. A live server stays up until the [`Live`] it returns
     /// is stopped or dropped.
-    pub fn finish(self, summary: &Summary) -> Result<(Option<W>, Option<Live>), SimError> {
+    pub fn finish(self, summary: &Summary) -> Result<(Option<W>, Option<Live>), ScenarioError> {
         let Self {
             mcap, failed, live, ..
         } = self;
@@ -576,7 +576,7 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
 }
 
 /// Writes a finished run as MCAP into `sink`, finishes the file and returns the sink.
-pub fn write_mcap<W: Write + Seek + Send + 'static>(sink: W, run: &Run) -> Result<W, SimError> {
+pub fn write_mcap<W: Write + Seek + Send + 'static>(sink: W, run: &Run) -> Result<W, ScenarioError> {
     let mut log = McapLog::create(sink, &run.scenario, run.seed)?;
     for frame in run.frames() {
         log.write(&frame)?;

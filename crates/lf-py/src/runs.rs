@@ -577,7 +577,7 @@ pub fn simulate_logged<'py>(
         )),
         None => None,
     };
-    let failed = |e: lf_sim::SimError| match &mcap {
+    let failed = |e: lf_sim::ScenarioError| match &mcap {
         Some(path) if !e.is_input() => {
             pyo3::exceptions::PyOSError::new_err(format!("cannot write {}: {e}", path.display()))
         }
@@ -600,7 +600,7 @@ pub fn simulate_logged<'py>(
         interrupt.is_some()
     };
     let mut summarizer = lf_sim::Summarizer::new(&s);
-    let written = py.detach(|| -> Result<(), lf_sim::SimError> {
+    let written = py.detach(|| -> Result<(), lf_sim::ScenarioError> {
         if let Some(server) = log.live()
             && wait
             && !server.wait_for_client(&mut stop)

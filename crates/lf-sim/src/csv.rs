@@ -2,7 +2,7 @@
 //! for a formation (one row per robot and sample), full precision.
 
 use crate::scenario::Scenario;
-use crate::sim::{Frame, Sample};
+use lf_control::{Frame, Sample};
 use std::io::{self, Write};
 
 /// The columns, in order (docs/scenarios.md).

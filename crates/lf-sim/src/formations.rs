@@ -3,7 +3,7 @@
 //! place in the formation (the sum of the edge offsets from the leader's starting pose) plus
 //! a fixed, deterministic error pattern, so the law has something to correct.
 
-use crate::error::SimError;
+use lf_control::ScenarioError;
 use crate::scenario::{
     FollowerEntry, FormationFile, GainsFile, LEADER_NAME, LeaderFile, NoiseFile, ParentTwistFile,
     RobotFile, ScenarioFile, TrajectoryFile,
@@ -63,7 +63,7 @@ pub fn from_edges(
     leader_pose: Option<[f64; 3]>,
     edges: &[EdgeSpec],
     start_error: [f64; 2],
-) -> Result<ScenarioFile, SimError> {
+) -> Result<ScenarioFile, ScenarioError> {
     let start = match leader_pose {
         Some(p) => p,
         None => trajectory.path()?.sample(0.0).pose.to_array(),
@@ -239,7 +239,7 @@ pub fn lattice_edges(rows: usize, cols: usize, spacing: f64, gains: GainsFile) -
 /// the leader driving a straight line at 0.1 m/s (along its own y axis, the paper's heading
 /// offset) from the origin, so that the lattice translates as one rigid body and no wheel
 /// comes near the AX-12W limit, however many robots.
-pub fn lattice(rows: usize, cols: usize, spacing: f64) -> Result<ScenarioFile, SimError> {
+pub fn lattice(rows: usize, cols: usize, spacing: f64) -> Result<ScenarioFile, ScenarioError> {
     let gains = GainsFile {
         k_d: 0.5,
         k_alpha: 0.15,

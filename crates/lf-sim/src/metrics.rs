@@ -3,7 +3,8 @@
 //! Theorem 2 and Corollary 4 residuals, the closest approach, wheel-speed peaks.
 
 use crate::scenario::Scenario;
-use crate::sim::{Frame, Run, Sample, Stop};
+use crate::sim::Run;
+use lf_control::{Frame, Sample, Stop};
 use lf_core::{Edge, FormationKind, Pose, Relative, rigid_body_offset};
 use std::collections::VecDeque;
 

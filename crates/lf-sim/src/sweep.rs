@@ -4,7 +4,8 @@
 
 use crate::metrics::{Summarizer, Summary};
 use crate::scenario::Scenario;
-use crate::sim::{Frame, Simulator};
+use crate::sim::Simulator;
+use lf_control::Frame;
 use rayon::prelude::*;
 
 /// An array a sweep may keep per run, named as in Python's runs.

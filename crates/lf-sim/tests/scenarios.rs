@@ -1,7 +1,7 @@
 //! Scenario files: the built-ins parse, bad values are refused before a run with the file,
 //! line and field, overrides are checked, and a run the controller stops keeps its samples.
 
-use lf_sim::{Scenario, ScenarioFile, SimError, Summary, simulate, write_csv};
+use lf_sim::{Scenario, ScenarioFile, ScenarioError, Summary, simulate, write_csv};
 
 const GOOD: &str = r#"name = "t"
 period_secs = 0.117
@@ -88,7 +88,7 @@ fn overrides_are_checked_against_the_format() {
         .set("follower.gains.k_z", toml::Value::Float(1.0))
         .unwrap_err();
     assert!(
-        matches!(&bad_key, SimError::Field { path, .. } if path == "follower.gains.k_z"),
+        matches!(&bad_key, ScenarioError::Field { path, .. } if path == "follower.gains.k_z"),
         "{bad_key}"
     );
     assert!(

@@ -6,6 +6,7 @@
 //! code path, two clocks.
 
 use crate::safety::{Mode, Neighbours, Pair};
+use crate::frame::Frame;
 use crate::scenario::{ParentTwistFile, Safety, Scenario};
 use lf_core::safety::{Deadlock, HalfPlane, Stuck, filter};
 use lf_core::{EdgeState, FormationTree, Leader, ParentTwist, Pose, Saturated, Trajectory, Twist};
@@ -327,7 +328,7 @@ impl<'a> Controller<'a> {
     /// Swaps the last sample's commands and edge states with `commands` and `edges` (resized
     /// to N and N − 1 first): the controller's are then stale until its next sample writes
     /// them whole. For handing a frame to another thread without copying it.
-    pub(crate) fn swap_outputs(
+    pub fn swap_outputs(
         &mut self,
         commands: &mut Vec<Saturated<f64>>,
         edges: &mut Vec<EdgeState<f64>>,
@@ -336,6 +337,25 @@ impl<'a> Controller<'a> {
         edges.resize(self.edges.len(), EdgeState::default());
         std::mem::swap(commands, &mut self.commands);
         std::mem::swap(edges, &mut self.edges);
+    }
+
+    /// The last sample as a frame at `t`, with `truth` and `measured` the N poses the caller
+    /// holds (a real-time loop, knowing no truth, passes its measured poses as both).
+    pub fn frame<'f>(
+        &'f self,
+        t: f64,
+        truth: &'f [Pose<f64>],
+        measured: &'f [Pose<f64>],
+    ) -> Frame<'f> {
+        Frame {
+            t,
+            truth,
+            measured,
+            target: self.target,
+            commands: &self.commands,
+            edges: &self.edges,
+            safety: self.safety(),
+        }
     }
 
     /// The commands of the last sample, N.

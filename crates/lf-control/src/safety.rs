@@ -9,7 +9,7 @@
 //! solver, to 1e-9 here) solves the QP: `x` the `2N` velocities, `P = 2I`, `q = −2 v̂`, a row
 //! `[−aᵀ at i, aᵀ at j] x ≤ −b` a pair in its nonnegative cone.
 
-use crate::error::SimError;
+use crate::error::ScenarioError;
 use crate::grid::Grid;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -47,8 +47,8 @@ pub struct Filtered {
     pub changed: usize,
 }
 
-fn input_error(e: impl std::fmt::Display) -> SimError {
-    SimError::Input(e.to_string())
+fn input_error(e: impl std::fmt::Display) -> ScenarioError {
+    ScenarioError::Input(e.to_string())
 }
 
 /// Filters `nominal` (planar world velocities, one a robot at `positions`) with `barrier`.
@@ -57,9 +57,9 @@ pub fn filter_all(
     mode: Mode,
     positions: &[[f64; 2]],
     nominal: &[[f64; 2]],
-) -> Result<Filtered, SimError> {
+) -> Result<Filtered, ScenarioError> {
     if positions.len() != nominal.len() {
-        return Err(SimError::Input(format!(
+        return Err(ScenarioError::Input(format!(
             "{} positions and {} velocities: one of each a robot",
             positions.len(),
             nominal.len()
@@ -69,7 +69,7 @@ pub fn filter_all(
         .iter()
         .position(|v| !(v[0].is_finite() && v[1].is_finite()))
     {
-        return Err(SimError::Input(format!(
+        return Err(ScenarioError::Input(format!(
             "velocity of robot {i} is not finite"
         )));
     }
@@ -221,10 +221,10 @@ impl Neighbours {
 }
 
 /// The neighbours of a sample, a non-finite position refused by robot index.
-fn neighbours(barrier: &Barrier<f64>, positions: &[[f64; 2]]) -> Result<Neighbours, SimError> {
+fn neighbours(barrier: &Barrier<f64>, positions: &[[f64; 2]]) -> Result<Neighbours, ScenarioError> {
     let mut near = Neighbours::default();
     near.update(barrier, positions)
-        .map_err(|(i, _)| SimError::Input(format!("position of robot {i} is not finite")))?;
+        .map_err(|(i, _)| ScenarioError::Input(format!("position of robot {i} is not finite")))?;
     Ok(near)
 }
 
@@ -232,7 +232,7 @@ fn decentralized(
     barrier: &Barrier<f64>,
     positions: &[[f64; 2]],
     nominal: &[[f64; 2]],
-) -> Result<Filtered, SimError> {
+) -> Result<Filtered, ScenarioError> {
     let near = neighbours(barrier, positions)?;
     let mut planes = vec![HalfPlane::default(); positions.len().saturating_sub(1)];
     let mut from = vec![0; planes.len()];
@@ -296,7 +296,7 @@ fn centralized(
     barrier: &Barrier<f64>,
     positions: &[[f64; 2]],
     nominal: &[[f64; 2]],
-) -> Result<Filtered, SimError> {
+) -> Result<Filtered, ScenarioError> {
     let near = neighbours(barrier, positions)?;
     let mut rows = Vec::new();
     pairs(barrier, &near, positions, &mut rows);
@@ -305,7 +305,7 @@ fn centralized(
 
 /// The centralized QP over the pairs `rows` ([`pairs`]) for the nominal velocities, one a
 /// robot: `nominal` itself when it meets every row, else Clarabel's answer.
-pub fn centralized_qp(rows: &[Pair], nominal: &[[f64; 2]]) -> Result<Filtered, SimError> {
+pub fn centralized_qp(rows: &[Pair], nominal: &[[f64; 2]]) -> Result<Filtered, ScenarioError> {
     let holds = |v: &[[f64; 2]]| {
         rows.iter().all(|&(i, j, a, b)| match (v.get(i), v.get(j)) {
             (Some(vi), Some(vj)) => a[0] * (vi[0] - vj[0]) + a[1] * (vi[1] - vj[1]) >= b,
@@ -349,15 +349,15 @@ pub fn centralized_qp(rows: &[Pair], nominal: &[[f64; 2]]) -> Result<Filtered, S
         .tol_gap_rel(1e-10)
         .tol_feas(1e-10)
         .build()
-        .map_err(|e| SimError::Input(format!("the centralized filter's settings: {e:?}")))?;
+        .map_err(|e| ScenarioError::Input(format!("the centralized filter's settings: {e:?}")))?;
     let cones = [NonnegativeConeT(rows.len())];
     let mut solver = DefaultSolver::new(&p, &q, &a, &rhs, &cones, settings)
-        .map_err(|e| SimError::Input(format!("the centralized filter's problem: {e:?}")))?;
+        .map_err(|e| ScenarioError::Input(format!("the centralized filter's problem: {e:?}")))?;
     solver.solve();
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {}
         other => {
-            return Err(SimError::Input(format!(
+            return Err(ScenarioError::Input(format!(
                 "the centralized filter's QP was not solved ({other:?})"
             )));
         }

@@ -6,7 +6,7 @@ use super::file::{
     ProfileFile, RobotFile, SafetyFile, ScenarioFile, ViconFile,
 };
 use super::topology::{FieldPaths, robot_order};
-use crate::error::{SimError, check, field};
+use crate::error::{ScenarioError, check, field};
 use lf_core::{Drive, Edge, Follower, Formation, Gains, LeaderGains, Mecanum, Path, Pose, Profile};
 
 /// What a run asks of a scenario beyond its file ([`Scenario::configured`]).
@@ -115,7 +115,7 @@ fn safety(
     noise: &Noise,
     period: f64,
     drive: &Drive<f64>,
-) -> Result<Option<Safety>, SimError> {
+) -> Result<Option<Safety>, ScenarioError> {
     let Some(f) = file else {
         return Ok(None);
     };
@@ -133,7 +133,7 @@ fn safety(
     let mode = match f.mode.as_deref() {
         None => crate::safety::Mode::Decentralized,
         Some(m) => crate::safety::Mode::parse(m).ok_or_else(|| {
-            SimError::Input(format!(
+            ScenarioError::Input(format!(
                 "safety.mode: 'decentralized' or 'centralized' (got '{m}')"
             ))
         })?,
@@ -142,7 +142,7 @@ fn safety(
         None | Some("keep_right") => lf_core::safety::Breaking::KeepRight,
         Some("wait") => lf_core::safety::Breaking::Wait,
         Some(m) => {
-            return Err(SimError::Input(format!(
+            return Err(ScenarioError::Input(format!(
                 "safety.deadlock: 'keep_right' or 'wait' (got '{m}')"
             )));
         }
@@ -168,7 +168,7 @@ fn safety(
         ),
     )?;
     let barrier = lf_core::safety::Barrier::new(f.separation + margin, f.rate, sensing)
-        .map_err(|e| SimError::Input(format!("safety: {e}")))?;
+        .map_err(|e| ScenarioError::Input(format!("safety: {e}")))?;
     Ok(Some(Safety {
         separation: f.separation,
         margin,
@@ -178,7 +178,7 @@ fn safety(
     }))
 }
 
-fn positive_field(path: &str, v: f64) -> Result<(), SimError> {
+fn positive_field(path: &str, v: f64) -> Result<(), ScenarioError> {
     check(
         path,
         v.is_finite() && v > 0.0,
@@ -186,11 +186,11 @@ fn positive_field(path: &str, v: f64) -> Result<(), SimError> {
     )
 }
 
-fn pose(p: [f64; 3], path: &str) -> Result<Pose<f64>, SimError> {
+fn pose(p: [f64; 3], path: &str) -> Result<Pose<f64>, ScenarioError> {
     field(path, Pose::new(p[0], p[1], p[2]).check_finite("pose"))
 }
 
-fn profile(p: &ProfileFile, path: &str) -> Result<Profile<f64>, SimError> {
+fn profile(p: &ProfileFile, path: &str) -> Result<Profile<f64>, ScenarioError> {
     field(
         path,
         Profile::new(p.mean, p.amplitude, p.period_secs, p.phase),
@@ -200,7 +200,7 @@ fn profile(p: &ProfileFile, path: &str) -> Result<Profile<f64>, SimError> {
 impl ScenarioFile {
     /// Validates every value and builds the core's types. Checked in file order (times, the
     /// leader, the tree, the noise, the robot), so that the first bad field is the one named.
-    pub fn validate(&self) -> Result<Scenario, SimError> {
+    pub fn validate(&self) -> Result<Scenario, ScenarioError> {
         self.check_times()?;
         let leader_start = pose(self.leader.initial_pose, "leader.initial_pose")?;
         let leader_gains = leader_gains(self.leader.gains)?;
@@ -232,7 +232,7 @@ impl ScenarioFile {
     }
 
     /// The period, the duration, and the number of samples they make.
-    fn check_times(&self) -> Result<(), SimError> {
+    fn check_times(&self) -> Result<(), ScenarioError> {
         check(
             "period_secs",
             self.period_secs.is_finite() && self.period_secs > 0.0,
@@ -266,7 +266,7 @@ impl ScenarioFile {
     }
 
     /// The robots in index order (parents first), their starts and the edges of the tree.
-    fn tree(&self, leader_start: Pose<f64>) -> Result<Tree, SimError> {
+    fn tree(&self, leader_start: Pose<f64>) -> Result<Tree, ScenarioError> {
         let entries = self.follower_entries()?;
         let order = robot_order(&entries)?;
         let mut tree = Tree {
@@ -308,7 +308,7 @@ struct Tree {
     edges: Vec<Edge<f64>>,
 }
 
-fn leader_gains([kx, ky, kt]: [f64; 3]) -> Result<LeaderGains<f64>, SimError> {
+fn leader_gains([kx, ky, kt]: [f64; 3]) -> Result<LeaderGains<f64>, ScenarioError> {
     for (key, v) in [("k_x", kx), ("k_y", ky), ("k_theta", kt)] {
         check(
             "leader.gains",
@@ -320,7 +320,7 @@ fn leader_gains([kx, ky, kt]: [f64; 3]) -> Result<LeaderGains<f64>, SimError> {
 }
 
 /// One follower's law: its gains (each named on its own) and minimum distance.
-fn follower(e: &FollowerEntry, paths: &FieldPaths) -> Result<Follower<f64>, SimError> {
+fn follower(e: &FollowerEntry, paths: &FieldPaths) -> Result<Follower<f64>, ScenarioError> {
     let g = e.gains;
     for (key, v) in [
         ("k_d", g.k_d),
@@ -340,7 +340,7 @@ fn check_start(
     parent_start: &Pose<f64>,
     start: &Pose<f64>,
     min_distance: f64,
-) -> Result<(), SimError> {
+) -> Result<(), ScenarioError> {
     let start_distance = (parent_start.x - start.x).hypot(parent_start.y - start.y);
     check(
         &paths.initial_pose,
@@ -358,7 +358,7 @@ fn check_start(
     )
 }
 
-fn noise(n: &NoiseFile) -> Result<Noise, SimError> {
+fn noise(n: &NoiseFile) -> Result<Noise, ScenarioError> {
     let non_negative = |path: &str, v: f64| {
         check(
             path,
@@ -394,7 +394,7 @@ pub const VICON_NAME_LEN: usize = 24;
 
 /// Each robot's Vicon object name: its own, or `[vicon] names`'; each names one robot, fits
 /// Tracker's 24 bytes and is used once.
-fn vicon_names(vicon: Option<&ViconFile>, robots: &[String]) -> Result<Vec<String>, SimError> {
+fn vicon_names(vicon: Option<&ViconFile>, robots: &[String]) -> Result<Vec<String>, ScenarioError> {
     let Some(map) = vicon.map(|v| &v.names).filter(|m| !m.is_empty()) else {
         // Each robot by its own name: already checked unique and plain (at most 24 bytes is
         // checked where a name is used as a Vicon object's, in lf drive).
@@ -430,7 +430,7 @@ fn vicon_names(vicon: Option<&ViconFile>, robots: &[String]) -> Result<Vec<Strin
 }
 
 /// The wheel geometry of eq. (14) and the wheel-speed limit.
-fn drive(r: &RobotFile) -> Result<Drive<f64>, SimError> {
+fn drive(r: &RobotFile) -> Result<Drive<f64>, ScenarioError> {
     positive_field("robot.half_length", r.half_length)?;
     positive_field("robot.half_width", r.half_width)?;
     positive_field("robot.wheel_radius", r.wheel_radius)?;
@@ -445,7 +445,7 @@ fn drive(r: &RobotFile) -> Result<Drive<f64>, SimError> {
     )
 }
 
-fn formation(f: &FormationFile, path: &str) -> Result<Formation<f64>, SimError> {
+fn formation(f: &FormationFile, path: &str) -> Result<Formation<f64>, ScenarioError> {
     let distance = format!("{path}.distance");
     match *f {
         FormationFile::RigidBody { distance: d, angle } => {
@@ -470,8 +470,8 @@ fn formation(f: &FormationFile, path: &str) -> Result<Formation<f64>, SimError> 
 impl Scenario {
     /// A built-in scenario by name: parsed and validated on first use, then cloned (a
     /// Python loop calling `simulate("experiment1")` would otherwise parse it every call).
-    pub fn builtin(name: &str) -> Option<Result<Scenario, SimError>> {
-        static PARSED: [std::sync::OnceLock<Result<Scenario, SimError>>; BUILTIN.len()] =
+    pub fn builtin(name: &str) -> Option<Result<Scenario, ScenarioError>> {
+        static PARSED: [std::sync::OnceLock<Result<Scenario, ScenarioError>>; BUILTIN.len()] =
             [const { std::sync::OnceLock::new() }; BUILTIN.len()];
         let ((n, src), parsed) = BUILTIN.iter().zip(&PARSED).find(|((n, _), _)| *n == name)?;
         Some(
@@ -483,27 +483,27 @@ impl Scenario {
 
     /// Parses and validates TOML from `origin` (a file name, for messages): errors name the
     /// origin, the line and the field.
-    pub fn from_toml(source: &str, origin: &str) -> Result<Scenario, SimError> {
+    pub fn from_toml(source: &str, origin: &str) -> Result<Scenario, ScenarioError> {
         ScenarioFile::from_toml(source)
             .and_then(|f| f.validate())
             .map_err(|e| e.located(origin, source))
     }
 
     /// A built-in name or a path to a `.toml` file.
-    pub fn load(name_or_path: &str) -> Result<Scenario, SimError> {
+    pub fn load(name_or_path: &str) -> Result<Scenario, ScenarioError> {
         if let Some(s) = Scenario::builtin(name_or_path) {
             return s;
         }
         let path = std::path::Path::new(name_or_path);
         if path.extension().is_none_or(|e| e != "toml") && !path.exists() {
             let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
-            return Err(SimError::Input(format!(
+            return Err(ScenarioError::Input(format!(
                 "unknown scenario '{name_or_path}': not a built-in ({}) nor a .toml file",
                 names.join(", ")
             )));
         }
         let source = std::fs::read_to_string(path).map_err(|e| {
-            SimError::Input(format!("cannot read scenario {}: {e}", path.display()))
+            ScenarioError::Input(format!("cannot read scenario {}: {e}", path.display()))
         })?;
         Scenario::from_toml(&source, &path.display().to_string())
     }
@@ -543,8 +543,8 @@ impl Scenario {
     /// Revalidated after changing its file with `edit` (overrides from the CLI or Python).
     pub fn with(
         &self,
-        edit: impl FnOnce(&mut ScenarioFile) -> Result<(), SimError>,
-    ) -> Result<Scenario, SimError> {
+        edit: impl FnOnce(&mut ScenarioFile) -> Result<(), ScenarioError>,
+    ) -> Result<Scenario, ScenarioError> {
         let mut file = self.file.clone();
         edit(&mut file)?;
         file.validate()
@@ -554,7 +554,7 @@ impl Scenario {
     /// [`ScenarioFile::apply_override`]; `mode` first, so that `d_bar` and `alpha_bar` apply to
     /// the new formation), then the duration, period and noise switch; revalidated. The one
     /// path of the CLI's `run` and `sweep` and of Python's keyword arguments.
-    pub fn configured(&self, options: &RunOptions) -> Result<Scenario, SimError> {
+    pub fn configured(&self, options: &RunOptions) -> Result<Scenario, ScenarioError> {
         // Nothing asked: the scenario as it is (validating a 10,000-robot file again costs
         // 15 ms; the answer would be this one).
         if options.overrides.is_empty()

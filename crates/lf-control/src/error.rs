@@ -1,11 +1,11 @@
-//! The simulator's errors: bad scenarios (with file, line and field), bad input, failed output.
+//! Errors of a scenario: bad files (with file, line and field), bad input, failed output.
 
 use std::fmt;
 
-/// Why the simulator could not start or could not write its outputs.
+/// Why a scenario could not be read, or a run could not start or write its outputs.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
-pub enum SimError {
+pub enum ScenarioError {
     /// TOML that does not parse or does not fit the format; `span` is a byte range.
     Parse {
         /// What toml said.
@@ -26,10 +26,10 @@ pub enum SimError {
     Output(String),
 }
 
-impl SimError {
+impl ScenarioError {
     /// A field error.
     pub fn field(path: &str, message: impl Into<String>) -> Self {
-        SimError::Field {
+        ScenarioError::Field {
             path: path.to_string(),
             message: message.into(),
         }
@@ -37,29 +37,29 @@ impl SimError {
 
     /// True for errors of the user's input (exit code 2), false for output failures.
     pub fn is_input(&self) -> bool {
-        !matches!(self, SimError::Output(_))
+        !matches!(self, ScenarioError::Output(_))
     }
 
     /// The error with its origin (a file name) and, where the source tells, its line:
     /// `file:line: field: message`.
-    pub fn located(self, origin: &str, source: &str) -> SimError {
+    pub fn located(self, origin: &str, source: &str) -> ScenarioError {
         match self {
-            SimError::Parse { message, span } => {
+            ScenarioError::Parse { message, span } => {
                 let message = message.trim().replace('\n', " ");
                 match span {
                     Some(s) => {
                         let (line, col) = line_col(source, s.start);
-                        SimError::Input(format!("{origin}:{line}:{col}: {message}"))
+                        ScenarioError::Input(format!("{origin}:{line}:{col}: {message}"))
                     }
-                    None => SimError::Input(format!("{origin}: {message}")),
+                    None => ScenarioError::Input(format!("{origin}: {message}")),
                 }
             }
-            SimError::Field { path, message } => match key_offset(source, &path) {
+            ScenarioError::Field { path, message } => match key_offset(source, &path) {
                 Some(offset) => {
                     let (line, _) = line_col(source, offset);
-                    SimError::Input(format!("{origin}:{line}: {path}: {message}"))
+                    ScenarioError::Input(format!("{origin}:{line}: {path}: {message}"))
                 }
-                None => SimError::Input(format!("{origin}: {path} (default value): {message}")),
+                None => ScenarioError::Input(format!("{origin}: {path} (default value): {message}")),
             },
             other => other,
         }
@@ -104,30 +104,30 @@ fn key_offset(source: &str, path: &str) -> Option<usize> {
     found
 }
 
-impl fmt::Display for SimError {
+impl fmt::Display for ScenarioError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            SimError::Parse { message, .. } => write!(f, "{}", message.trim().replace('\n', " ")),
-            SimError::Field { path, message } => write!(f, "{path}: {message}"),
-            SimError::Input(m) | SimError::Output(m) => write!(f, "{m}"),
+            ScenarioError::Parse { message, .. } => write!(f, "{}", message.trim().replace('\n', " ")),
+            ScenarioError::Field { path, message } => write!(f, "{path}: {message}"),
+            ScenarioError::Input(m) | ScenarioError::Output(m) => write!(f, "{m}"),
         }
     }
 }
 
-impl std::error::Error for SimError {}
+impl std::error::Error for ScenarioError {}
 
 /// `Ok` when `ok`, else the error of the field at `path` with `message`.
-pub(crate) fn check(path: &str, ok: bool, message: impl Into<String>) -> Result<(), SimError> {
+pub(crate) fn check(path: &str, ok: bool, message: impl Into<String>) -> Result<(), ScenarioError> {
     if ok {
         Ok(())
     } else {
-        Err(SimError::field(path, message))
+        Err(ScenarioError::field(path, message))
     }
 }
 
 /// A field error from the core: its dotted path in the file and what is wrong.
-pub(crate) fn field<T>(path: &str, r: Result<T, lf_core::Error>) -> Result<T, SimError> {
-    r.map_err(|e| SimError::field(path, e.to_string()))
+pub(crate) fn field<T>(path: &str, r: Result<T, lf_core::Error>) -> Result<T, ScenarioError> {
+    r.map_err(|e| ScenarioError::field(path, e.to_string()))
 }
 
 #[cfg(test)]
@@ -137,15 +137,15 @@ mod tests {
     #[test]
     fn field_errors_are_located_by_line() {
         let source = "name = \"x\"\n[follower]\ngains = { k_d = -1.0 }\n";
-        let e = SimError::field("follower.gains.k_d", "must be positive").located("s.toml", source);
+        let e = ScenarioError::field("follower.gains.k_d", "must be positive").located("s.toml", source);
         assert_eq!(
             e,
-            SimError::Input("s.toml:3: follower.gains.k_d: must be positive".into())
+            ScenarioError::Input("s.toml:3: follower.gains.k_d: must be positive".into())
         );
-        let e = SimError::field("noise.quantum", "must be >= 0").located("s.toml", source);
+        let e = ScenarioError::field("noise.quantum", "must be >= 0").located("s.toml", source);
         assert_eq!(
             e,
-            SimError::Input("s.toml: noise.quantum (default value): must be >= 0".into())
+            ScenarioError::Input("s.toml: noise.quantum (default value): must be >= 0".into())
         );
     }
 }

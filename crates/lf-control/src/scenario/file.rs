@@ -2,7 +2,7 @@
 //! scenarios by name, and keyed overrides of single fields. The format is described field by
 //! field in `docs/scenarios.md`.
 
-use crate::error::{SimError, field};
+use crate::error::{ScenarioError, field};
 use lf_core::{
     AX12W_NO_LOAD_SPEED, Circle, FigureEight, Follower, LeaderGains, Line, Mecanum, Path,
 };
@@ -109,14 +109,14 @@ fn set_in<T: Serialize + serde::de::DeserializeOwned>(
     item: &T,
     path: &str,
     value: toml::Value,
-) -> Result<T, SimError> {
-    let mut root = toml::Value::try_from(item).map_err(|e| SimError::field(path, e.to_string()))?;
+) -> Result<T, ScenarioError> {
+    let mut root = toml::Value::try_from(item).map_err(|e| ScenarioError::field(path, e.to_string()))?;
     let mut node = &mut root;
     let keys: Vec<&str> = path.split('.').collect();
     for (i, key) in keys.iter().enumerate() {
         let table = node
             .as_table_mut()
-            .ok_or_else(|| SimError::field(path, "is not a table".to_string()))?;
+            .ok_or_else(|| ScenarioError::field(path, "is not a table".to_string()))?;
         if i + 1 == keys.len() {
             table.insert((*key).to_string(), value.clone());
             break;
@@ -126,7 +126,7 @@ fn set_in<T: Serialize + serde::de::DeserializeOwned>(
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
     }
     root.try_into()
-        .map_err(|e: toml::de::Error| SimError::field(path, e.message().to_string()))
+        .map_err(|e: toml::de::Error| ScenarioError::field(path, e.message().to_string()))
 }
 
 /// [`set_in`], taking an integer where the format wants a float as that float.
@@ -134,7 +134,7 @@ fn set_with_integers<T: Serialize + serde::de::DeserializeOwned>(
     item: &T,
     path: &str,
     value: &toml::Value,
-) -> Result<T, SimError> {
+) -> Result<T, ScenarioError> {
     match set_in(item, path, value.clone()) {
         Err(e) if contains_integer(value) => {
             set_in(item, path, integers_to_floats(value.clone())).map_err(|_| e)
@@ -319,7 +319,7 @@ pub enum TrajectoryFile {
 
 impl TrajectoryFile {
     /// The validated path; errors name `leader.trajectory`.
-    pub fn path(&self) -> Result<Path<f64>, SimError> {
+    pub fn path(&self) -> Result<Path<f64>, ScenarioError> {
         Ok(match *self {
             TrajectoryFile::Circle {
                 center,
@@ -422,7 +422,7 @@ pub enum FormationFile {
 
 impl FormationFile {
     /// The same formation in another mode, keeping its distance (and angle, for a rigid body).
-    pub fn with_mode(&self, mode: &str) -> Result<FormationFile, SimError> {
+    pub fn with_mode(&self, mode: &str) -> Result<FormationFile, ScenarioError> {
         let distance = match self {
             FormationFile::RigidBody { distance, .. } | FormationFile::Marching { distance } => {
                 *distance
@@ -448,7 +448,7 @@ impl FormationFile {
                 heading_offset: ProfileFile::default(),
             },
             other => {
-                return Err(SimError::field(
+                return Err(ScenarioError::field(
                     "formation.mode",
                     format!("unknown mode '{other}' (rigid_body, marching, time_varying)"),
                 ));
@@ -601,8 +601,8 @@ fn default_wheel_limit() -> f64 {
 
 impl ScenarioFile {
     /// Parses TOML; the error names the line, column and field (toml's own message).
-    pub fn from_toml(source: &str) -> Result<Self, SimError> {
-        toml::from_str(source).map_err(|e: toml::de::Error| SimError::Parse {
+    pub fn from_toml(source: &str) -> Result<Self, ScenarioError> {
+        toml::from_str(source).map_err(|e: toml::de::Error| ScenarioError::Parse {
             message: e.message().to_string(),
             span: e.span(),
         })
@@ -617,7 +617,7 @@ impl ScenarioFile {
     /// Sets one field by its dotted path (e.g. `follower.gains.k_d`), checked against the
     /// format; unknown keys and wrong types are refused. An integer given where the format
     /// wants a float is taken as that float.
-    pub fn set(&mut self, path: &str, value: toml::Value) -> Result<(), SimError> {
+    pub fn set(&mut self, path: &str, value: toml::Value) -> Result<(), ScenarioError> {
         match self.try_set(path, value.clone()) {
             Err(e) if contains_integer(&value) => {
                 self.try_set(path, integers_to_floats(value)).map_err(|_| e)
@@ -626,14 +626,14 @@ impl ScenarioFile {
         }
     }
 
-    fn try_set(&mut self, path: &str, value: toml::Value) -> Result<(), SimError> {
+    fn try_set(&mut self, path: &str, value: toml::Value) -> Result<(), ScenarioError> {
         *self = set_in(&*self, path, value)?;
         Ok(())
     }
 
     /// Switches the formation's mode, keeping its distance (and angle, for a rigid body): the
     /// two-robot form's `[formation]`, or every follower's in the N-robot form.
-    pub fn set_mode(&mut self, mode: &str) -> Result<(), SimError> {
+    pub fn set_mode(&mut self, mode: &str) -> Result<(), ScenarioError> {
         if let Some(f) = &mut self.formation {
             *f = f.with_mode(mode)?;
         }
@@ -645,11 +645,11 @@ impl ScenarioFile {
 
     /// Applies one override by its short name (see [`OVERRIDES`]) or by a dotted path with
     /// `__` for the dots (`noise__sigma_xy`).
-    pub fn apply_override(&mut self, key: &str, value: toml::Value) -> Result<(), SimError> {
+    pub fn apply_override(&mut self, key: &str, value: toml::Value) -> Result<(), ScenarioError> {
         if key == "mode" {
             let mode = value
                 .as_str()
-                .ok_or_else(|| SimError::Input("override mode: expected a string".into()))?;
+                .ok_or_else(|| ScenarioError::Input("override mode: expected a string".into()))?;
             return self.set_mode(mode);
         }
         if key == "safety" {
@@ -661,11 +661,11 @@ impl ScenarioFile {
                     Ok(())
                 }
                 toml::Value::Boolean(true) if self.safety.is_some() => Ok(()),
-                toml::Value::Boolean(true) => Err(SimError::Input(
+                toml::Value::Boolean(true) => Err(ScenarioError::Input(
                     "override safety: true needs the scenario's own [safety] (separation, rate)"
                         .into(),
                 )),
-                _ => Err(SimError::Input(
+                _ => Err(ScenarioError::Input(
                     "override safety: false (drop the scenario's [safety]) or true (keep it)"
                         .into(),
                 )),
@@ -676,7 +676,7 @@ impl ScenarioFile {
             None if key.contains("__") => key.replace("__", "."),
             None => {
                 let names: Vec<&str> = OVERRIDES.iter().map(|(k, _)| *k).collect();
-                return Err(SimError::Input(format!(
+                return Err(ScenarioError::Input(format!(
                     "unknown override '{key}': use one of {}, mode, safety, or a dotted path with __ (e.g. noise__sigma_xy)",
                     names.join(", ")
                 )));
@@ -690,7 +690,7 @@ impl ScenarioFile {
             // on every follower alike.
             Some(sub) if !self.followers.is_empty() => {
                 if sub == "initial_pose" {
-                    return Err(SimError::Input(format!(
+                    return Err(ScenarioError::Input(format!(
                         "override {key}: each follower of a formation has its own pose (set followers in the file)"
                     )));
                 }
@@ -701,6 +701,6 @@ impl ScenarioFile {
             }
             _ => self.set(&path, value),
         };
-        result.map_err(|e| SimError::Input(format!("override {key}: {e}")))
+        result.map_err(|e| ScenarioError::Input(format!("override {key}: {e}")))
     }
 }

@@ -3,13 +3,13 @@
 //! unknown parents, self-loops, cycles, size). The order is described in `docs/formations.md`.
 
 use super::file::{FOLLOWER_NAME, FollowerEntry, LEADER_NAME, MAX_ROBOTS, ScenarioFile};
-use crate::error::{SimError, check};
+use crate::error::{ScenarioError, check};
 use std::collections::{HashMap, HashSet};
 
 impl ScenarioFile {
     /// The followers as `[[followers]]` entries with the field paths their errors name:
     /// the two-robot form is one follower named `follower` of the leader.
-    pub(crate) fn follower_entries(&self) -> Result<Vec<(FieldPaths, FollowerEntry)>, SimError> {
+    pub(crate) fn follower_entries(&self) -> Result<Vec<(FieldPaths, FollowerEntry)>, ScenarioError> {
         match (&self.follower, &self.formation, self.followers.is_empty()) {
             (Some(f), Some(formation), true) => Ok(vec![(
                 FieldPaths::two_robot(),
@@ -28,19 +28,19 @@ impl ScenarioFile {
                 .enumerate()
                 .map(|(i, e)| (FieldPaths::entry(i), e.clone()))
                 .collect()),
-            (None, None, true) => Err(SimError::field(
+            (None, None, true) => Err(ScenarioError::field(
                 "followers",
                 "no follower: give [follower] and [formation], or [[followers]]",
             )),
-            (Some(_), None, true) => Err(SimError::field(
+            (Some(_), None, true) => Err(ScenarioError::field(
                 "follower",
                 "the two-robot form needs [formation] too",
             )),
-            (None, Some(_), true) => Err(SimError::field(
+            (None, Some(_), true) => Err(ScenarioError::field(
                 "formation",
                 "the two-robot form needs [follower] too",
             )),
-            _ => Err(SimError::field(
+            _ => Err(ScenarioError::field(
                 "followers",
                 "give either [follower] + [formation] (two robots) or [[followers]], not both",
             )),
@@ -97,11 +97,11 @@ fn plain_name(name: &str) -> bool {
 /// The followers' file indices in robot index order (docs/formations.md): repeatedly the
 /// first follower in file order whose parent already has an index. Refuses bad, reserved and
 /// duplicate names, unknown parents, self-loops, cycles (named) and more than [`MAX_ROBOTS`].
-pub(crate) fn robot_order(entries: &[(FieldPaths, FollowerEntry)]) -> Result<Vec<usize>, SimError> {
+pub(crate) fn robot_order(entries: &[(FieldPaths, FollowerEntry)]) -> Result<Vec<usize>, ScenarioError> {
     use std::cmp::Reverse;
     use std::collections::BinaryHeap;
     if entries.len() + 1 > MAX_ROBOTS {
-        return Err(SimError::field(
+        return Err(ScenarioError::field(
             "followers",
             format!(
                 "{} robots, more than this program supports ({MAX_ROBOTS}, the leader included)",
@@ -130,7 +130,7 @@ pub(crate) fn robot_order(entries: &[(FieldPaths, FollowerEntry)]) -> Result<Vec
 }
 
 /// Each follower's file index by name; refuses bad, reserved and duplicate names.
-fn names(entries: &[(FieldPaths, FollowerEntry)]) -> Result<HashMap<&str, usize>, SimError> {
+fn names(entries: &[(FieldPaths, FollowerEntry)]) -> Result<HashMap<&str, usize>, ScenarioError> {
     let mut by_name: HashMap<&str, usize> = HashMap::with_capacity(entries.len());
     for (i, (paths, e)) in entries.iter().enumerate() {
         check(
@@ -147,7 +147,7 @@ fn names(entries: &[(FieldPaths, FollowerEntry)]) -> Result<HashMap<&str, usize>
             format!("'{LEADER_NAME}' is reserved for robot 0"),
         )?;
         if let Some(first) = by_name.insert(&e.name, i) {
-            return Err(SimError::field(
+            return Err(ScenarioError::field(
                 &paths.name,
                 format!("duplicate name '{}' (also followers[{first}])", e.name),
             ));
@@ -161,7 +161,7 @@ fn names(entries: &[(FieldPaths, FollowerEntry)]) -> Result<HashMap<&str, usize>
 fn children(
     entries: &[(FieldPaths, FollowerEntry)],
     by_name: &HashMap<&str, usize>,
-) -> Result<HashMap<Option<usize>, Vec<usize>>, SimError> {
+) -> Result<HashMap<Option<usize>, Vec<usize>>, ScenarioError> {
     let mut children: HashMap<Option<usize>, Vec<usize>> = HashMap::new();
     for (i, (paths, e)) in entries.iter().enumerate() {
         check(
@@ -175,7 +175,7 @@ fn children(
             match by_name.get(e.follows.as_str()) {
                 Some(&p) => Some(p),
                 None => {
-                    return Err(SimError::field(
+                    return Err(ScenarioError::field(
                         &paths.follows,
                         format!(
                             "unknown robot '{}' (neither '{LEADER_NAME}' nor a follower's name)",
@@ -197,7 +197,7 @@ fn cycle(
     entries: &[(FieldPaths, FollowerEntry)],
     by_name: &HashMap<&str, usize>,
     placed: &[usize],
-) -> SimError {
+) -> ScenarioError {
     let placed: HashSet<usize> = placed.iter().copied().collect();
     let start = (0..entries.len())
         .find(|i| !placed.contains(i))
@@ -221,7 +221,7 @@ fn cycle(
             let path = entries
                 .get(first)
                 .map_or_else(|| "followers".to_string(), |(p, _)| p.follows.clone());
-            return SimError::field(
+            return ScenarioError::field(
                 &path,
                 format!(
                     "a cycle: {} (each follows the next; none leads to '{LEADER_NAME}')",

@@ -1,0 +1,23 @@
+//! `lf-control`: one control sample of a scenario's formation from measured poses, the same
+//! under the simulator's clock (`lf-sim`) and the real-time loop's (`lf-drive`). The scenario
+//! (file, tree, validation), the [`Controller`] (the leader law, every follower through
+//! `lf_core::FormationTree::step`, the safety filter between robots), and what a sample
+//! produced ([`Frame`], [`Stop`]). The kinematics and the laws are `lf-core`'s; this crate
+//! knows no clock, no noise and no I/O.
+
+pub mod control;
+mod error;
+mod frame;
+pub mod grid;
+pub mod safety;
+pub mod scenario;
+
+pub use control::{Constraint, Controller, STILL, SafetyFrame, SafetyRecord};
+pub use error::ScenarioError;
+pub use frame::{Frame, Sample, Stop};
+pub use scenario::{
+    BUILTIN, FOLLOWER_NAME, FollowerEntry, FollowerFile, FormationFile, GainsFile, LEADER_NAME,
+    LeaderFile, MAX_ROBOTS, MAX_SAMPLES, Noise, NoiseFile, OVERRIDES, ParentTwistFile, ProfileFile,
+    RobotFile, RunOptions, Safety, SafetyFile, Scenario, ScenarioFile, TrajectoryFile,
+    VICON_NAME_LEN, ViconFile,
+};
