@@ -3,7 +3,7 @@
 //! and with it (separation 0.3 m, sensing 0.6 m: the four robots at 0.4 m and the four at
 //! 0.57 m, 6.84 neighbours a robot on average), decentralized and centralized, in one group:
 //! the ratio of the robot-sample costs is the filter's price where a formation holds its
-//! shape (every constraint checked, none active). `binding`: `lf_sim::safety::filter_all` on
+//! shape (every constraint checked, none active). `binding`: `lf_control::safety::filter_all` on
 //! random robots at least 0.3 m apart with ~6 neighbours within 0.6 m and random velocities
 //! of up to 1 m/s, so that most robots have active constraints, against N: the decentralized
 //! filter's per-robot cost and the centralized QP's growth.

@@ -8,8 +8,10 @@
 //!
 //!     cargo run --release --example drive_latency [-- --secs 60] [--realtime]
 
-use lf_drive::{DriveOptions, MocapSlot, Observer, Robot, SerialLink, TickTiming, bring_up};
-use lf_dynamixel::{WHEEL_PACKET_LEN, WheelServos};
+use lf_drive::{
+    CommandSink, DriveOptions, Observer, PoseSlot, SerialLink, ServoSink, TickTiming, bring_up,
+};
+use lf_dynamixel::WheelServos;
 use lf_plant::Bus;
 use lf_sim::{Frame, formations};
 use std::sync::Arc;
@@ -19,8 +21,8 @@ use std::time::{Duration, Instant};
 struct Quiet;
 
 impl Observer for Quiet {
-    fn control(&mut self, _: &Frame<'_>, _: &TickTiming, _: &[[u8; WHEEL_PACKET_LEN]]) {}
-    fn tick(&mut self, _: &TickTiming, _: &[[u8; WHEEL_PACKET_LEN]]) {}
+    fn control(&mut self, _: &Frame<'_>, _: &TickTiming, _: &[Vec<u8>]) {}
+    fn tick(&mut self, _: &TickTiming, _: &[Vec<u8>]) {}
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -60,18 +62,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let buses: Vec<Bus> = (0..n)
             .map(|_| Bus::open(&servos.ids(), None))
             .collect::<Result<_, _>>()?;
-        let mut robots = Vec::with_capacity(n);
-        for (i, bus) in buses.iter().enumerate() {
+        let mut robots: Vec<Box<dyn CommandSink>> = Vec::with_capacity(n);
+        for bus in &buses {
             let mut link = SerialLink::open(&bus.path().display().to_string(), 1_000_000)?;
             bring_up(&mut link, &servos).map_err(|e| e.to_string())?;
-            robots.push(Robot {
-                name: scenario.names[i].clone(),
-                link: Box::new(link),
-                servos,
-                chip: None,
-            });
+            robots.push(Box::new(ServoSink::new(Box::new(link), servos)));
         }
-        let slot = Arc::new(MocapSlot::new(n));
+        let slot = Arc::new(PoseSlot::new(n));
         let done = Arc::new(AtomicBool::new(false));
         let (s, d, starts) = (
             Arc::clone(&slot),
@@ -79,7 +76,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             scenario.starts.clone(),
         );
         let tracker = std::thread::spawn(move || {
-            let mut frame = 1;
+            let mut frame = 1_u64;
             while !d.load(Ordering::Relaxed) {
                 s.offer(frame, starts.iter().copied().enumerate(), Instant::now());
                 frame += 1;
@@ -88,7 +85,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         });
         let report = lf_drive::run(
             &scenario,
-            &slot,
+            &*slot,
             &mut robots,
             &DriveOptions::for_period(Duration::from_millis(1)),
             &mut Quiet,

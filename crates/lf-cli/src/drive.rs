@@ -4,7 +4,7 @@
 
 use crate::session::{Failure, Signals, create, exit_code_of, positive_flag};
 use lf_drive::{
-    DriveOptions, Ending, LinkPathError, MocapSlot, ViconOptions, ViconReceiver, ask_realtime,
+    DriveOptions, Ending, LinkPathError, PoseSlot, ViconOptions, ViconReceiver, ask_realtime,
 };
 use lf_foxglove::{DriveLog, LiveOptions, McapLog};
 use lf_sim::{RunOptions, Scenario};
@@ -156,13 +156,13 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
             eprintln!("lf: --realtime: {refused}");
         }
     }
-    let slot = Arc::new(MocapSlot::new(scenario.robots()));
+    let slot = Arc::new(PoseSlot::new(scenario.robots()));
     let vicon = ViconOptions {
         bind,
         from,
         names: scenario.vicon_names.clone(),
     };
-    let receiver = ViconReceiver::start(&vicon, Arc::clone(&slot))
+    let receiver = ViconReceiver::start(&vicon, slot)
         .map_err(|e| Failure::Input(format!("--vicon {}: cannot listen there: {e}", args.vicon)))?;
     println!("vicon             listening on {}", receiver.local_addr());
     // The log (and the live view) before any link: a busy live port is bad input, refused
@@ -193,18 +193,18 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         println!("open              {}", server.app_url());
     }
     let mut robots = lf_drive::open_robots(&scenario, &paths, args.baud).map_err(Failure::Run)?;
-    for (r, p) in robots.iter().zip(&paths) {
-        let what = match r.chip.as_ref().map(|c| c.wire) {
-            None => "4 servos answer, wheel mode, torque on",
-            Some(lf_drive::Wire::ChipEdge) => "its chip answers; it runs its edge's law",
-            Some(_) => "its chip answers; it saturates and drives the servos",
-        };
-        println!("bus               {} on {p}: {what}", r.name);
+    for ((name, sink), p) in scenario.names.iter().zip(&robots).zip(&paths) {
+        println!("bus               {name} on {p}: {}", sink.describe());
     }
     let mut out = DriveLog::new(&scenario, log);
-    let report = lf_drive::run(&scenario, &slot, &mut robots, &guards, &mut out, &|| {
-        signals.interrupted()
-    });
+    let report = lf_drive::run(
+        &scenario,
+        &receiver,
+        &mut robots,
+        &guards,
+        &mut out,
+        &|| signals.interrupted(),
+    );
     drop(receiver);
     let stop = match &report.ending {
         Ending::Refused(s) => Some(s.clone()),

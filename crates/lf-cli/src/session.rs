@@ -6,7 +6,9 @@
 use indicatif::{ProgressBar, ProgressStyle};
 use lf_foxglove::live::Status;
 use lf_foxglove::{Live, LiveOptions, McapLog};
-use lf_sim::{CsvWriter, Frame, LongCsvWriter, ParentTwistFile, Scenario, ScenarioError, Stop, Summary};
+use lf_sim::{
+    CsvWriter, Frame, LongCsvWriter, ParentTwistFile, Scenario, ScenarioError, Stop, Summary,
+};
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};

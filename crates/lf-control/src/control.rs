@@ -5,8 +5,8 @@
 //! it on its simulated measurements; a real-time loop calls it on the motion capture's. One
 //! code path, two clocks.
 
-use crate::safety::{Mode, Neighbours, Pair};
 use crate::frame::Frame;
+use crate::safety::{Mode, Neighbours, Pair};
 use crate::scenario::{ParentTwistFile, Safety, Scenario};
 use lf_core::safety::{Deadlock, HalfPlane, Stuck, filter};
 use lf_core::{EdgeState, FormationTree, Leader, ParentTwist, Pose, Saturated, Trajectory, Twist};

@@ -59,7 +59,9 @@ impl ScenarioError {
                     let (line, _) = line_col(source, offset);
                     ScenarioError::Input(format!("{origin}:{line}: {path}: {message}"))
                 }
-                None => ScenarioError::Input(format!("{origin}: {path} (default value): {message}")),
+                None => {
+                    ScenarioError::Input(format!("{origin}: {path} (default value): {message}"))
+                }
             },
             other => other,
         }
@@ -107,7 +109,9 @@ fn key_offset(source: &str, path: &str) -> Option<usize> {
 impl fmt::Display for ScenarioError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ScenarioError::Parse { message, .. } => write!(f, "{}", message.trim().replace('\n', " ")),
+            ScenarioError::Parse { message, .. } => {
+                write!(f, "{}", message.trim().replace('\n', " "))
+            }
             ScenarioError::Field { path, message } => write!(f, "{path}: {message}"),
             ScenarioError::Input(m) | ScenarioError::Output(m) => write!(f, "{m}"),
         }
@@ -137,7 +141,8 @@ mod tests {
     #[test]
     fn field_errors_are_located_by_line() {
         let source = "name = \"x\"\n[follower]\ngains = { k_d = -1.0 }\n";
-        let e = ScenarioError::field("follower.gains.k_d", "must be positive").located("s.toml", source);
+        let e = ScenarioError::field("follower.gains.k_d", "must be positive")
+            .located("s.toml", source);
         assert_eq!(
             e,
             ScenarioError::Input("s.toml:3: follower.gains.k_d: must be positive".into())

@@ -128,4 +128,3 @@ impl std::fmt::Display for Stop {
         )
     }
 }
-

@@ -9,12 +9,14 @@ pub mod control;
 mod error;
 mod frame;
 pub mod grid;
+mod observe;
 pub mod safety;
 pub mod scenario;
 
 pub use control::{Constraint, Controller, STILL, SafetyFrame, SafetyRecord};
 pub use error::ScenarioError;
 pub use frame::{Frame, Sample, Stop};
+pub use observe::{Observer, TickTiming};
 pub use scenario::{
     BUILTIN, FOLLOWER_NAME, FollowerEntry, FollowerFile, FormationFile, GainsFile, LEADER_NAME,
     LeaderFile, MAX_ROBOTS, MAX_SAMPLES, Noise, NoiseFile, OVERRIDES, ParentTwistFile, ProfileFile,

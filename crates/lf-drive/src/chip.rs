@@ -5,9 +5,11 @@
 //! and the chip runs the robot's edge law itself.
 
 use crate::link::Link;
-use lf_core::{FormationKind, Pose, Twist};
-use lf_link::{Decoder, MAX_FRAME, Message};
+use crate::sink::{Command, CommandSink, PARK_ACK_WAIT, wheel_packet, zero_packet};
 use lf_control::Scenario;
+use lf_core::FormationKind;
+use lf_dynamixel::{WHEEL_PACKET_LEN, WheelServos};
+use lf_link::{Decoder, MAX_FRAME, Message};
 use std::io;
 use std::time::{Duration, Instant};
 
@@ -150,35 +152,111 @@ impl ChipLink {
         ))
     }
 
-    /// The message of a tick for robot `robot`: its twist (`mcu`), or its pose, its parent's
-    /// and the parent's twist at `t` (`mcu-edge`); `None` for servos.
-    pub fn message(
-        &self,
-        scenario: &Scenario,
-        robot: usize,
-        t: f64,
-        measured: &[Pose<f64>],
-        twists: &[Twist<f64>],
-    ) -> Option<Message> {
+    /// The message of a tick: the robot's twist (`mcu`), or its pose, its parent's
+    /// (`parent`) and the parent's twist at `t` (`mcu-edge`); `None` for servos.
+    pub fn message(&self, command: &Command<'_>, parent: Option<usize>) -> Option<Message> {
         let f = |v: f64| v as f32;
         let three = |a: [f64; 3]| a.map(f);
+        let twist = |i: usize| command.commands.get(i).map(|u| three(u.twist.to_array()));
         match self.wire {
             Wire::Servos => None,
-            Wire::Chip => twists.get(robot).map(|u| Message::Twist {
-                seq: 0,
-                twist: three(u.to_array()),
-            }),
+            Wire::Chip => twist(command.robot).map(|twist| Message::Twist { seq: 0, twist }),
             Wire::ChipEdge => {
-                let p = scenario.parent(robot)?;
+                let p = parent?;
                 Some(Message::Poses {
                     seq: 0,
-                    t: f(t),
-                    own: three(measured.get(robot)?.to_array()),
-                    parent: three(measured.get(p)?.to_array()),
-                    parent_twist: three(twists.get(p)?.to_array()),
+                    t: f(command.t),
+                    own: three(command.measured.get(command.robot)?.to_array()),
+                    parent: three(command.measured.get(p)?.to_array()),
+                    parent_twist: twist(p)?,
                 })
             }
         }
+    }
+}
+
+/// A robot reached through its chip: a tick's frame on its link (`None`: zero speed, a
+/// `Halt`), and the SYNC WRITE the chip will make of it kept for the log.
+pub struct ChipSink {
+    link: Box<dyn Link>,
+    chip: ChipLink,
+    servos: WheelServos<f64>,
+    /// The robot's parent, for `mcu-edge`.
+    parent: Option<usize>,
+    message: Option<Message>,
+    packet: [u8; WHEEL_PACKET_LEN],
+}
+
+impl ChipSink {
+    /// Robot `robot` of `scenario` on `link`, its chip brought up already.
+    pub fn new(
+        link: Box<dyn Link>,
+        chip: ChipLink,
+        servos: WheelServos<f64>,
+        scenario: &Scenario,
+        robot: usize,
+    ) -> Self {
+        let mut packet = [0u8; WHEEL_PACKET_LEN];
+        zero_packet(&servos, &mut packet);
+        Self {
+            link,
+            chip,
+            servos,
+            parent: scenario.parent(robot),
+            message: None,
+            packet,
+        }
+    }
+
+    fn halt(&mut self, torque_off: bool) -> io::Result<()> {
+        let halt = Message::Halt { seq: 0, torque_off };
+        self.chip.send(self.link.as_mut(), halt)
+    }
+}
+
+impl CommandSink for ChipSink {
+    fn command(&mut self, command: &Command<'_>) {
+        wheel_packet(&self.servos, &command.own(), &mut self.packet);
+        self.message = self.chip.message(command, self.parent);
+    }
+
+    fn zero(&mut self) {
+        zero_packet(&self.servos, &mut self.packet);
+        self.message = None;
+    }
+
+    fn send(&mut self) -> io::Result<()> {
+        match self.message {
+            Some(m) => self.chip.send(self.link.as_mut(), m)?,
+            None => self.halt(false)?,
+        }
+        self.chip.drain(self.link.as_mut()).map(|_| ())
+    }
+
+    fn park(&mut self) {
+        self.zero();
+        let _ = self.halt(true);
+        let _ = self.chip.read_for(self.link.as_mut(), PARK_ACK_WAIT);
+    }
+
+    fn release(&mut self) {
+        let _ = self.halt(true);
+    }
+
+    fn record(&self, out: &mut Vec<u8>) {
+        out.clear();
+        out.extend_from_slice(&self.packet);
+    }
+
+    fn describe(&self) -> &'static str {
+        match self.chip.wire {
+            Wire::ChipEdge => "its chip answers; it runs its edge's law",
+            _ => "its chip answers; it saturates and drives the servos",
+        }
+    }
+
+    fn chip(&self) -> Option<&ChipLink> {
+        Some(&self.chip)
     }
 }
 

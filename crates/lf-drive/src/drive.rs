@@ -1,54 +1,17 @@
-//! The loop: at each tick the newest complete motion-capture frame, one
-//! [`lf_control::Controller::step`] (the simulator's), each robot's SYNC WRITE on its link; the
-//! stops that keep a lab safe (docs/real-robots.md, "Safe stops").
+//! The loop: at each tick the newest complete frame of the [`PoseSource`], one
+//! [`lf_control::Controller::step`] (the simulator's), each robot's command through its
+//! [`CommandSink`]; the stops that keep a lab safe (docs/real-robots.md, "Safe stops").
 
-use crate::chip::{ChipLink, Wire};
-use crate::clock::Ticks;
-use crate::link::{Link, torque_off_packet, zero_packet};
-use crate::mocap::{Counts, MocapSlot};
+use crate::chip::{ChipLink, ChipSink, Wire};
+use crate::poses::{Counts, PoseSource};
+use crate::sink::{Command, CommandSink, ServoSink};
 use crate::timing::{TickTiming, Timing};
-use lf_core::{Pose, Twist};
-use lf_dynamixel::{WHEEL_PACKET_LEN, WheelServos};
-use lf_link::Message;
-use lf_control::{Controller, Frame, Scenario, Stop};
+use lf_clock::Ticks;
+use lf_control::{Controller, Observer, Scenario, Stop};
+use lf_core::Pose;
+use lf_dynamixel::WheelServos;
 use std::io;
 use std::time::{Duration, Instant};
-
-/// One robot on the bus: its link and its four servos.
-pub struct Robot {
-    /// Its name (the scenario's).
-    pub name: String,
-    /// Its link.
-    pub link: Box<dyn Link>,
-    /// Its servos' IDs, mounts and calibration.
-    pub servos: WheelServos<f64>,
-    /// Its chip, when the link reaches the servos through one (`mcu:` / `mcu-edge:`).
-    pub chip: Option<ChipLink>,
-}
-
-impl Robot {
-    /// Torque off, best effort: `Halt` with torque off to its chip (its answer awaited up to
-    /// `ack_within`), or `zero` (a zero-speed packet, if any) then the servos' torque-off packet.
-    fn torque_off(&mut self, zero: Option<&[u8]>, ack_within: Option<Duration>) {
-        if let Some(chip) = &mut self.chip {
-            let halt = Message::Halt {
-                seq: 0,
-                torque_off: true,
-            };
-            let _ = chip.send(self.link.as_mut(), halt);
-            if let Some(within) = ack_within {
-                let _ = chip.read_for(self.link.as_mut(), within);
-            }
-            return;
-        }
-        let mut off = [0u8; 32];
-        let n = torque_off_packet(&self.servos, &mut off);
-        if let Some(zero) = zero {
-            let _ = self.link.send(zero);
-        }
-        let _ = self.link.send(off.get(..n).unwrap_or_default());
-    }
-}
 
 /// How the loop guards the robots.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -98,16 +61,7 @@ pub enum Ending {
     Refused(Stop),
 }
 
-/// What the loop tells whoever logs and summarizes.
-pub trait Observer {
-    /// After a tick whose commands are the law's: the frame (the measured poses are the only
-    /// poses), its timing, and the packet each robot was sent.
-    fn control(&mut self, frame: &Frame<'_>, timing: &TickTiming, sent: &[[u8; WHEEL_PACKET_LEN]]);
-    /// After every tick (the law's or a stop's), with what was sent.
-    fn tick(&mut self, timing: &TickTiming, sent: &[[u8; WHEEL_PACKET_LEN]]);
-}
-
-/// The run's end, its timing and what the motion capture counted.
+/// The run's end, its timing and what the pose source counted.
 #[derive(Debug)]
 pub struct Report {
     /// The chips' line for the summary, if any robot has one.
@@ -116,234 +70,195 @@ pub struct Report {
     pub ending: Ending,
     /// Every tick's timing.
     pub timing: Timing,
-    /// The motion capture's counters at the end.
+    /// The pose source's counters at the end.
     pub counts: Counts,
 }
 
-struct Bus<'a> {
-    robots: &'a mut [Robot],
-    /// Each robot's SYNC WRITE of this tick: what the PC sends a servo link, and what it
-    /// logs for a chip (whose own packet comes from the same registers, in f32).
-    packets: Vec<[u8; WHEEL_PACKET_LEN]>,
-    /// Each chip's frame of this tick (`None`: zero speed, a `Halt`).
-    messages: Vec<Option<Message>>,
-}
-
-impl Bus<'_> {
-    /// Sends every robot its packet (or its chip its frame); the first failure is returned
-    /// with the robot's index.
-    fn send(&mut self) -> Result<(), (usize, io::Error)> {
-        for (i, ((r, p), m)) in self
-            .robots
-            .iter_mut()
-            .zip(&self.packets)
-            .zip(&self.messages)
-            .enumerate()
-        {
-            match &mut r.chip {
-                None => r.link.send(p).map_err(|e| (i, e))?,
-                Some(chip) => {
-                    let m = m.unwrap_or(Message::Halt {
-                        seq: 0,
-                        torque_off: false,
-                    });
-                    chip.send(r.link.as_mut(), m).map_err(|e| (i, e))?;
-                    chip.drain(r.link.as_mut()).map_err(|e| (i, e))?;
-                }
-            }
-        }
-        Ok(())
-    }
-
-    fn zero_packets(&mut self) {
-        for ((r, p), m) in self
-            .robots
-            .iter()
-            .zip(self.packets.iter_mut())
-            .zip(self.messages.iter_mut())
-        {
-            zero_packet(&r.servos, p);
-            *m = None;
-        }
-    }
-
-    /// Zero speed then torque off on every robot but `except`, best effort: a robot whose
-    /// link fails here is past reach.
-    fn park(&mut self, except: Option<usize>) {
-        self.zero_packets();
-        for (i, (r, p)) in self.robots.iter_mut().zip(&self.packets).enumerate() {
-            if Some(i) != except {
-                r.torque_off(Some(p), Some(Duration::from_millis(50)));
-            }
-        }
-    }
+/// How the wait for the first frame ended.
+enum First {
+    /// A complete frame came.
+    Frame,
+    /// None came in time.
+    Late,
+    /// Asked to stop while waiting.
+    Stopped,
 }
 
 /// Waits for the first complete frame into `measured`, up to `within`.
 fn first_frame(
-    slot: &MocapSlot,
+    source: &dyn PoseSource,
     measured: &mut [Pose<f64>],
     within: Duration,
     stop: &dyn Fn() -> bool,
-) -> Option<Result<(), ()>> {
+) -> First {
     let deadline = Instant::now() + within;
     loop {
         if stop() {
-            return None;
+            return First::Stopped;
         }
-        if slot.copy_newest(measured).is_some() {
-            return Some(Ok(()));
+        if source.newest(measured).is_some() {
+            return First::Frame;
         }
         if Instant::now() > deadline {
-            return Some(Err(()));
+            return First::Late;
         }
         std::thread::sleep(Duration::from_millis(2));
     }
 }
 
-/// Runs `scenario` on `robots` (in robot index order, their servos brought up) from the frames
-/// in `slot`, tick k at `t0 + k T` with `T` the scenario's period, until its duration ends, a
-/// stop, or `stop()`. Every robot is sent zero speed and torque off at the end. After the start,
-/// a tick allocates nothing (the observer aside).
+/// Runs `scenario` on `sinks` (one a robot, in robot index order, their robots brought up)
+/// from the frames of `source`, tick k at `t0 + k T` with `T` the scenario's period, until
+/// its duration ends, a stop, or `stop()`. Every robot is parked (zero speed, torque off) at
+/// the end but one whose link failed. After the start, a tick allocates nothing (the
+/// observer aside).
 pub fn run(
     scenario: &Scenario,
-    slot: &MocapSlot,
-    robots: &mut [Robot],
+    source: &dyn PoseSource,
+    sinks: &mut [Box<dyn CommandSink>],
     options: &DriveOptions,
     observer: &mut dyn Observer,
     stop: &dyn Fn() -> bool,
 ) -> Report {
-    let n = scenario.robots();
-    let mut timing = Timing::default();
-    let mut measured = vec![Pose::default(); n];
-    let mut bus = Bus {
-        packets: vec![[0u8; WHEEL_PACKET_LEN]; robots.len()],
-        messages: vec![None; robots.len()],
-        robots,
+    let mut drive = Drive {
+        scenario,
+        source,
+        records: vec![Vec::with_capacity(64); sinks.len()],
+        sinks,
+        options,
+        observer,
+        stop,
+        measured: vec![Pose::default(); scenario.robots()],
+        timing: Timing::default(),
     };
-    let ending = match first_frame(slot, &mut measured, options.stale_exit, stop) {
-        None => Ending::Stopped,
-        Some(Err(())) => Ending::NoFrame,
-        Some(Ok(())) => ticks(
-            scenario,
-            slot,
-            &mut bus,
-            options,
-            observer,
-            stop,
-            &mut measured,
-            &mut timing,
-        ),
+    let ending = match first_frame(source, &mut drive.measured, options.stale_exit, stop) {
+        First::Stopped => Ending::Stopped,
+        First::Late => Ending::NoFrame,
+        First::Frame => drive.ticks(),
     };
     let failed = match &ending {
         Ending::LinkFailed { robot, .. } => Some(*robot),
         _ => None,
     };
-    bus.park(failed);
-    let chips: Vec<&ChipLink> = bus.robots.iter().filter_map(|r| r.chip.as_ref()).collect();
+    for (i, sink) in drive.sinks.iter_mut().enumerate() {
+        if Some(i) != failed {
+            sink.park();
+        }
+    }
+    let chips: Vec<&ChipLink> = drive.sinks.iter().filter_map(|s| s.chip()).collect();
     Report {
         chips: crate::chip::summary_line(&chips),
         ending,
-        timing,
-        counts: slot.counters.counts(),
+        timing: drive.timing,
+        counts: source.counts(),
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn ticks(
-    scenario: &Scenario,
-    slot: &MocapSlot,
-    bus: &mut Bus<'_>,
-    options: &DriveOptions,
-    observer: &mut dyn Observer,
-    stop: &dyn Fn() -> bool,
-    measured: &mut [Pose<f64>],
-    timing: &mut Timing,
-) -> Ending {
-    let period = Duration::from_secs_f64(scenario.period_secs);
-    let count = scenario.sample_count() as u64;
-    // Wake at the deadline, not up to the default 50 µs of timer slack after it (Linux
-    // coalesces the sleeps of normal threads); refused only outside Linux, where it is moot.
-    let _ = nix::sys::prctl::set_timerslack(1);
-    let mut controller = Controller::new(scenario);
-    let mut twists = vec![Twist::default(); scenario.robots()];
-    let clock = Ticks::start(period);
-    let mut stale_since: Option<Instant> = None;
-    let mut k = 0_u64;
-    while k < count {
-        let wake = clock.sleep_until(k, stop);
-        if stop() {
-            return Ending::Stopped;
-        }
-        let used = slot.copy_newest(measured);
-        let age = used.map(|u| wake.saturating_duration_since(u.arrival));
-        let fresh = age.is_some_and(|a| a <= options.stale);
-        let mut tick = TickTiming {
-            k,
-            lateness: wake.saturating_duration_since(clock.planned(k)),
-            pose_age: age.unwrap_or_default(),
-            frame: used.map_or(0, |u| u.frame),
-            ..TickTiming::default()
-        };
-        let law = fresh && (stale_since.is_none() || options.resume);
-        if law {
-            stale_since = None;
-            let t = k as f64 * scenario.period_secs;
-            if let Err((robot, reason)) = controller.step(t, measured) {
-                return Ending::Refused(Stop::at(scenario, t, robot, reason));
+/// A run in progress: what every tick reads and writes.
+struct Drive<'a> {
+    scenario: &'a Scenario,
+    source: &'a dyn PoseSource,
+    sinks: &'a mut [Box<dyn CommandSink>],
+    /// Each robot's record of the tick, for the observer (buffers reused).
+    records: Vec<Vec<u8>>,
+    options: &'a DriveOptions,
+    observer: &'a mut dyn Observer,
+    stop: &'a dyn Fn() -> bool,
+    measured: Vec<Pose<f64>>,
+    timing: Timing,
+}
+
+impl Drive<'_> {
+    /// Every tick until the duration ends or a stop.
+    fn ticks(&mut self) -> Ending {
+        let s = self.scenario;
+        let period = Duration::from_secs_f64(s.period_secs);
+        let count = s.sample_count() as u64;
+        // Wake at the deadline, not up to the default 50 µs of timer slack after it (Linux
+        // coalesces the sleeps of normal threads); refused only outside Linux, where it is moot.
+        let _ = nix::sys::prctl::set_timerslack(1);
+        let mut controller = Controller::new(s);
+        let clock = Ticks::start(period);
+        let mut stale_since: Option<Instant> = None;
+        let mut k = 0_u64;
+        while k < count {
+            let wake = clock.sleep_until(k, self.stop);
+            if (self.stop)() {
+                return Ending::Stopped;
             }
-            let twists = &mut twists[..];
-            for (t, u) in twists.iter_mut().zip(controller.commands()) {
-                *t = u.twist;
+            let used = self.source.newest(&mut self.measured);
+            let age = used.map(|u| wake.saturating_duration_since(u.arrival));
+            let fresh = age.is_some_and(|a| a <= self.options.stale);
+            let mut tick = TickTiming {
+                k,
+                lateness: wake.saturating_duration_since(clock.planned(k)),
+                pose_age: age.unwrap_or_default(),
+                stamp: used.map_or(0, |u| u.stamp),
+                ..TickTiming::default()
+            };
+            let law = fresh && (stale_since.is_none() || self.options.resume);
+            let t = k as f64 * s.period_secs;
+            if law {
+                stale_since = None;
+                if let Err((robot, reason)) = self.command(&mut controller, t) {
+                    return Ending::Refused(Stop::at(s, t, robot, reason));
+                }
+            } else {
+                if stale_since.is_none() {
+                    stale_since = Some(wake);
+                    self.timing.stale_stops += 1;
+                }
+                self.sinks.iter_mut().for_each(|sink| sink.zero());
+                tick.stale = true;
             }
-            for (i, ((r, p), u)) in bus
-                .robots
-                .iter()
-                .zip(bus.packets.iter_mut())
-                .zip(controller.commands())
-                .enumerate()
+            for (robot, sink) in self.sinks.iter_mut().enumerate() {
+                if let Err(error) = sink.send() {
+                    return Ending::LinkFailed { robot, error };
+                }
+            }
+            let done = Instant::now();
+            tick.latency = done.saturating_duration_since(wake);
+            tick.missed = done > clock.planned(k + 1);
+            self.timing.record(&tick);
+            for (record, sink) in self.records.iter_mut().zip(self.sinks.iter()) {
+                sink.record(record);
+            }
+            if law {
+                let frame = controller.frame(t, &self.measured, &self.measured);
+                self.observer.control(&frame, &tick, &self.records);
+            }
+            self.observer.tick(&tick, &self.records);
+            if let Some(since) = stale_since
+                && !self.options.resume
+                && wake.saturating_duration_since(since) > self.options.stale_exit
             {
-                // Saturated wheel speeds are finite and within the limit: this cannot refuse.
-                if r.servos.sync_write(&u.wheels, p).is_err() {
-                    zero_packet(&r.servos, p);
-                }
-                if let (Some(chip), Some(m)) = (&r.chip, bus.messages.get_mut(i)) {
-                    *m = chip.message(scenario, i, t, measured, twists);
-                }
+                return Ending::Stale { age };
             }
-        } else {
-            if stale_since.is_none() {
-                stale_since = Some(wake);
-                timing.stale_stops += 1;
-            }
-            bus.zero_packets();
-            tick.stale = true;
+            k = if tick.missed {
+                clock.next_after(Instant::now()).max(k + 1)
+            } else {
+                k + 1
+            };
         }
-        if let Err((robot, error)) = bus.send() {
-            return Ending::LinkFailed { robot, error };
-        }
-        let done = Instant::now();
-        tick.latency = done.saturating_duration_since(wake);
-        tick.missed = done > clock.planned(k + 1);
-        timing.record(&tick);
-        if law {
-            let frame = controller.frame(k as f64 * scenario.period_secs, measured, measured);
-            observer.control(&frame, &tick, &bus.packets);
-        }
-        observer.tick(&tick, &bus.packets);
-        if let Some(since) = stale_since
-            && !options.resume
-            && wake.saturating_duration_since(since) > options.stale_exit
-        {
-            return Ending::Stale { age };
-        }
-        k = if tick.missed {
-            clock.next_after(Instant::now()).max(k + 1)
-        } else {
-            k + 1
-        };
+        Ending::Done
     }
-    Ending::Done
+
+    /// The law's sample at `t` from the measured poses, staged in every robot's sink.
+    fn command(
+        &mut self,
+        controller: &mut Controller<'_>,
+        t: f64,
+    ) -> Result<(), (usize, lf_core::Error)> {
+        controller.step(t, &self.measured)?;
+        for (robot, sink) in self.sinks.iter_mut().enumerate() {
+            sink.command(&Command {
+                t,
+                robot,
+                commands: controller.commands(),
+                measured: &self.measured,
+            });
+        }
+        Ok(())
+    }
 }
 
 /// Why the links given do not make one link per robot.
@@ -391,29 +306,30 @@ pub fn link_paths(
 /// up: a servo link's servos (PING each, wheel mode, torque on), a chip its configuration. On a
 /// failure the robots already up are sent torque off, and the error names the robot, its port
 /// and what failed; no wheel has been commanded.
-pub fn open_robots(scenario: &Scenario, paths: &[String], baud: u32) -> Result<Vec<Robot>, String> {
+pub fn open_robots(
+    scenario: &Scenario,
+    paths: &[String],
+    baud: u32,
+) -> Result<Vec<Box<dyn CommandSink>>, String> {
     let servos = WheelServos::<f64>::paper();
-    let mut robots: Vec<Robot> = Vec::with_capacity(paths.len());
+    let mut sinks: Vec<Box<dyn CommandSink>> = Vec::with_capacity(paths.len());
     for (i, (name, path)) in scenario.names.iter().zip(paths).enumerate() {
         let (wire, port) = Wire::parse(path);
         let failed = match crate::link::SerialLink::open(port, baud) {
             Ok(mut link) => {
-                let up = if wire == Wire::Servos {
+                let up: Result<Box<dyn CommandSink>, String> = if wire == Wire::Servos {
                     crate::link::bring_up(&mut link, &servos)
-                        .map(|()| None)
+                        .map(|()| Box::new(ServoSink::new(Box::new(link), servos)) as _)
                         .map_err(|e| e.to_string())
                 } else {
                     let mut chip = ChipLink::new(wire, scenario.sample_count());
-                    chip.bring_up(&mut link, scenario, i).map(|()| Some(chip))
+                    chip.bring_up(&mut link, scenario, i).map(|()| {
+                        Box::new(ChipSink::new(Box::new(link), chip, servos, scenario, i)) as _
+                    })
                 };
                 match up {
-                    Ok(chip) => {
-                        robots.push(Robot {
-                            name: name.clone(),
-                            link: Box::new(link),
-                            servos,
-                            chip,
-                        });
+                    Ok(sink) => {
+                        sinks.push(sink);
                         continue;
                     }
                     Err(e) => format!("robot '{name}' on {port}: {e}; no wheel was commanded"),
@@ -423,12 +339,12 @@ pub fn open_robots(scenario: &Scenario, paths: &[String], baud: u32) -> Result<V
                 format!("robot '{name}': cannot open its link {port}: {e}; no wheel was commanded")
             }
         };
-        for r in &mut robots {
-            r.torque_off(None, None);
+        for sink in &mut sinks {
+            sink.release();
         }
         return Err(failed);
     }
-    Ok(robots)
+    Ok(sinks)
 }
 
 /// Asks for real-time scheduling of the calling thread (SCHED_FIFO) and memory locked in RAM

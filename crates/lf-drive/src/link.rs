@@ -1,8 +1,8 @@
 //! Each robot's servo link: a serial port (a U2D2, or the robot's Bluetooth serial port)
 //! through the `serialport` crate, and what is said on it: PING at start, wheel mode and torque
-//! on, one SYNC WRITE of Moving Speed a tick, zero and torque off at the end.
+//! on (the packets of each tick and of the end are `crate::sink`'s).
 
-use lf_dynamixel::{WHEEL_PACKET_LEN, WheelServos, ax12w, parse_status, ping, sync_write};
+use lf_dynamixel::{WheelServos, parse_status, ping};
 use std::io::{self, Read, Write};
 use std::time::{Duration, Instant};
 
@@ -135,18 +135,4 @@ fn answer_from(link: &mut dyn Link, id: u8) -> Result<bool, BringUpError> {
         }
     }
     Ok(false)
-}
-
-/// One robot's SYNC WRITE of zero speed into `out` ([`WHEEL_PACKET_LEN`] bytes).
-pub fn zero_packet(servos: &WheelServos<f64>, out: &mut [u8; WHEEL_PACKET_LEN]) -> usize {
-    servos.sync_write(&[0.0; 4], out).map_or(0, |(n, _)| n)
-}
-
-/// A SYNC WRITE of Torque Enable = 0 to the robot's four servos into `out` (16 bytes).
-pub fn torque_off_packet(servos: &WheelServos<f64>, out: &mut [u8]) -> usize {
-    let mut entries = [0u8; 8];
-    for (pair, id) in entries.chunks_exact_mut(2).zip(servos.ids()) {
-        pair.copy_from_slice(&[id, 0]);
-    }
-    sync_write(out, ax12w::TORQUE_ENABLE, 1, &entries).unwrap_or(0)
 }

@@ -4,26 +4,8 @@
 //! allocates nothing.
 
 use hdrhistogram::Histogram;
+pub use lf_control::TickTiming;
 use std::time::Duration;
-
-/// One tick's timing.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct TickTiming {
-    /// The tick's index k.
-    pub k: u64,
-    /// Wake − planned.
-    pub lateness: Duration,
-    /// Wake → the last byte written.
-    pub latency: Duration,
-    /// Wake − arrival of the frame used (zero when none was used).
-    pub pose_age: Duration,
-    /// Its work ended after the next tick's planned time.
-    pub missed: bool,
-    /// The robots were held at zero speed (stale motion capture).
-    pub stale: bool,
-    /// The Vicon frame number used.
-    pub frame: u32,
-}
 
 /// The run's timing.
 #[derive(Debug, Clone)]

@@ -1,192 +1,207 @@
-//! Vicon Tracker's UDP Object Stream, the paper's motion capture: one datagram a frame,
-//! little-endian and packed (`docs/real-robots.md`, "The Vicon stream"):
+//! Vicon Tracker's stream in: the datagram format is `lf-vicon`'s (re-exported here); the
+//! receiver's thread parses each datagram whole, drops those of other senders
+//! (`--vicon-from`), follows Tracker's restarts of its frame numbers and fills a
+//! [`PoseSlot`] with the frames (docs/real-robots.md, "The Vicon stream").
 //!
-//! ```text
-//! u32 FrameNumber, u8 ItemsInBlock, then per item:
-//!   u8 ItemID (0: an object), u16 ItemDataSize (bytes after this 3-byte header; 72 for an object),
-//!   char ItemName[24] (NUL-padded), f64 TransX, TransY, TransZ (mm), f64 RotX, RotY, RotZ (rad, Euler XYZ)
-//! ```
-//!
-//! A robot on the floor is at `(TransX, TransY) / 1000` m with heading `RotZ`. Items of other
-//! IDs are skipped by their size; zero bytes after the last item (Tracker pads to a fixed
-//! buffer) are not an error. Written by hand: a 30-line fixed layout, for which no crate is
-//! kept (the Vicon DataStream SDK is another protocol, and C++).
+//! A jump back of more than [`RESTART_JUMP`] frames is taken as Tracker restarting (its frame
+//! numbers start again): it is counted and the new numbering followed; a smaller jump back is
+//! an old frame, which the slot drops.
 
-use core::fmt;
+pub use lf_vicon::*;
 
-/// Tracker's default port for the UDP Object Stream.
-pub const DEFAULT_PORT: u16 = 51001;
+use crate::poses::{Counter, Counts, PoseSlot, PoseSource, Used};
+use lf_core::Pose;
+use std::collections::HashMap;
+use std::io;
+use std::net::{IpAddr, SocketAddr, UdpSocket};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
-/// The item ID of an object.
-pub const OBJECT_ITEM: u8 = 0;
+/// A jump back in frame numbers larger than this is a Tracker restart, not an old frame
+/// (10 s at Tracker's 100 Hz).
+pub const RESTART_JUMP: u32 = 1_000;
 
-/// Bytes of an object item after its 3-byte header.
-pub const OBJECT_DATA_SIZE: u16 = 72;
-
-/// Bytes of an object's name field.
-pub const NAME_LEN: usize = 24;
-
-/// Bytes before the first item.
-const HEADER_LEN: usize = 5;
-
-/// Why a datagram is dropped (whole: nothing of it is used).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ViconError {
-    /// Fewer bytes than the header or an item needs.
-    Short {
-        /// The datagram's length.
-        len: usize,
-    },
-    /// An object item whose size is not 72.
-    WrongSize {
-        /// The item's index in the datagram.
-        item: usize,
-        /// The size it gave.
-        size: u16,
-    },
-    /// An object whose position or rotation is NaN or infinite.
-    NotFinite {
-        /// The item's index.
-        item: usize,
-    },
-    /// An object whose name is not a robot's.
-    UnknownName {
-        /// The item's index.
-        item: usize,
-    },
+/// Where the Vicon stream is received, and from whom.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ViconOptions {
+    /// The address to bind: the lab network's interface and Tracker's port.
+    pub bind: SocketAddr,
+    /// Accept datagrams from this source address only.
+    pub from: Option<IpAddr>,
+    /// Vicon object names of the robots, in robot index order.
+    pub names: Vec<String>,
 }
 
-impl fmt::Display for ViconError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            ViconError::Short { len } => write!(f, "a datagram of {len} bytes ends inside an item"),
-            ViconError::WrongSize { item, size } => {
-                write!(
-                    f,
-                    "item {item}: an object of {size} bytes (not {OBJECT_DATA_SIZE})"
-                )
-            }
-            ViconError::NotFinite { item } => write!(f, "item {item}: a pose that is not finite"),
-            ViconError::UnknownName { item } => write!(f, "item {item}: not a robot's name"),
+impl ViconOptions {
+    /// Whether every name fits Tracker's 24-byte name field; the error names the first that
+    /// does not.
+    pub fn check_names(names: &[String]) -> Result<(), String> {
+        match names.iter().find(|n| n.is_empty() || n.len() > NAME_LEN) {
+            Some(n) => Err(format!(
+                "'{n}' cannot be a Vicon object's name (1 to {} bytes): map it in the scenario's [vicon] names",
+                NAME_LEN
+            )),
+            None => Ok(()),
         }
+    }
+
+    /// Parses `[HOST:]PORT` (HOST default 0.0.0.0; a bare PORT or `HOST:PORT`).
+    pub fn parse_bind(text: &str) -> Result<SocketAddr, String> {
+        let with_host = if text.contains(':') {
+            text.to_string()
+        } else {
+            format!("0.0.0.0:{text}")
+        };
+        with_host.parse().map_err(|_| {
+            format!(
+                "--vicon {text}: expected [HOST:]PORT with HOST an IP address (Tracker's port is {DEFAULT_PORT})"
+            )
+        })
     }
 }
 
-impl std::error::Error for ViconError {}
-
-/// One object of a datagram: its name (NUL padding removed) and its planar pose.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Object<'a> {
-    /// The name as sent.
-    pub name: &'a [u8],
-    /// x, m.
-    pub x: f64,
-    /// y, m.
-    pub y: f64,
-    /// Heading θ = RotZ, rad.
-    pub theta: f64,
+/// The receiving thread of the Vicon stream: it fills a [`PoseSlot`] until dropped, and is
+/// the loop's [`PoseSource`] (the slot's frames, the counts of both).
+#[derive(Debug)]
+pub struct ViconReceiver {
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+    local: SocketAddr,
+    slot: Arc<PoseSlot>,
+    counters: Arc<Counters>,
 }
 
-/// A datagram checked whole: every item's size and every object's numbers are good.
-#[derive(Debug, Clone, Copy)]
-pub struct Datagram<'a> {
-    /// Tracker's frame number.
-    pub frame: u32,
-    items: u8,
-    bytes: &'a [u8],
+/// What the receiver counted of its wire.
+#[derive(Debug, Default)]
+struct Counters {
+    received: Counter,
+    malformed: Counter,
+    foreign: Counter,
+    restarts: Counter,
 }
 
-fn f64_at(bytes: &[u8], at: usize) -> f64 {
-    let mut b = [0u8; 8];
-    if let Some(s) = bytes.get(at..at + 8) {
-        b.copy_from_slice(s);
-    }
-    f64::from_le_bytes(b)
+/// Tracker's frame numbers as the slot's stamps: the number in the low 32 bits, the restarts
+/// seen so far above it, so that the stamps of a new numbering are newer than every old one.
+#[derive(Debug, Default)]
+struct Numbering {
+    restarts: u64,
 }
 
-fn name_of(field: &[u8]) -> &[u8] {
-    let end = field.iter().position(|&c| c == 0).unwrap_or(field.len());
-    field.get(..end).unwrap_or_default()
-}
-
-impl<'a> Datagram<'a> {
-    /// Checks a whole datagram; `known` says whether an object's name is a robot's.
-    pub fn parse(bytes: &'a [u8], known: impl Fn(&[u8]) -> bool) -> Result<Self, ViconError> {
-        let short = ViconError::Short { len: bytes.len() };
-        let head = bytes.get(..HEADER_LEN).ok_or(short)?;
-        let frame = u32::from_le_bytes([head[0], head[1], head[2], head[3]]);
-        let items = head[4];
-        let mut at = HEADER_LEN;
-        for item in 0..usize::from(items) {
-            let h = bytes.get(at..at + 3).ok_or(short)?;
-            let (id, size) = (h[0], u16::from_le_bytes([h[1], h[2]]));
-            let body = bytes.get(at + 3..at + 3 + usize::from(size)).ok_or(short)?;
-            if id == OBJECT_ITEM {
-                if size != OBJECT_DATA_SIZE {
-                    return Err(ViconError::WrongSize { item, size });
-                }
-                let numbers = (0..6).map(|k| f64_at(body, NAME_LEN + 8 * k));
-                if numbers.clone().any(|v| !v.is_finite()) {
-                    return Err(ViconError::NotFinite { item });
-                }
-                if !known(name_of(body.get(..NAME_LEN).unwrap_or_default())) {
-                    return Err(ViconError::UnknownName { item });
-                }
-            }
-            at += 3 + usize::from(size);
+impl Numbering {
+    /// The stamp of frame number `frame`, given the slot's newest stamp; `true` with it when
+    /// this frame restarts the numbering (a jump back of more than [`RESTART_JUMP`] frames
+    /// from the newest frame used of the current numbering).
+    fn stamp(&mut self, frame: u32, newest: Option<u64>) -> (u64, bool) {
+        let current = newest
+            .filter(|n| n >> 32 == self.restarts)
+            .map(|n| n as u32);
+        let restart = current.is_some_and(|n| frame <= n && n - frame > RESTART_JUMP);
+        if restart {
+            self.restarts += 1;
         }
+        ((self.restarts << 32) | u64::from(frame), restart)
+    }
+}
+
+impl ViconReceiver {
+    /// Binds the socket (an error names the address) and starts receiving into `slot`.
+    pub fn start(options: &ViconOptions, slot: Arc<PoseSlot>) -> io::Result<Self> {
+        let socket = UdpSocket::bind(options.bind)?;
+        socket.set_read_timeout(Some(Duration::from_millis(50)))?;
+        let local = socket.local_addr()?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let index: HashMap<Vec<u8>, usize> = options
+            .names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.as_bytes().to_vec(), i))
+            .collect();
+        let from = options.from;
+        let flag = Arc::clone(&stop);
+        let counters = Arc::new(Counters::default());
+        let (into, counts) = (Arc::clone(&slot), Arc::clone(&counters));
+        let thread = std::thread::Builder::new()
+            .name("lf-vicon".into())
+            .spawn(move || receive(&socket, &into, &counts, &index, from, &flag))?;
         Ok(Self {
-            frame,
-            items,
-            bytes,
+            stop,
+            thread: Some(thread),
+            local,
+            slot,
+            counters,
         })
     }
 
-    /// The objects, in the datagram's order (other items skipped).
-    pub fn objects(&self) -> impl Iterator<Item = Object<'a>> + 'a {
-        let bytes = self.bytes;
-        let mut at = HEADER_LEN;
-        (0..self.items).filter_map(move |_| {
-            let h = bytes.get(at..at + 3)?;
-            let (id, size) = (h[0], usize::from(u16::from_le_bytes([h[1], h[2]])));
-            let body = bytes.get(at + 3..at + 3 + size)?;
-            at += 3 + size;
-            (id == OBJECT_ITEM).then(|| Object {
-                name: name_of(body.get(..NAME_LEN).unwrap_or_default()),
-                x: f64_at(body, NAME_LEN) / 1000.0,
-                y: f64_at(body, NAME_LEN + 8) / 1000.0,
-                theta: f64_at(body, NAME_LEN + 40),
-            })
-        })
+    /// The bound address (the port, if 0 was asked).
+    pub fn local_addr(&self) -> SocketAddr {
+        self.local
     }
 }
 
-/// Appends one object item: `name` (at most 24 bytes), position in metres, heading in
-/// radians (RotX = RotY = 0, TransZ = 0).
-pub fn push_object(out: &mut Vec<u8>, name: &str, x: f64, y: f64, theta: f64) {
-    out.push(OBJECT_ITEM);
-    out.extend_from_slice(&OBJECT_DATA_SIZE.to_le_bytes());
-    let mut field = [0u8; NAME_LEN];
-    for (slot, c) in field.iter_mut().zip(name.bytes()) {
-        *slot = c;
+impl PoseSource for ViconReceiver {
+    fn newest(&self, out: &mut [Pose<f64>]) -> Option<Used> {
+        self.slot.newest(out)
     }
-    out.extend_from_slice(&field);
-    for v in [x * 1000.0, y * 1000.0, 0.0, 0.0, 0.0, theta] {
-        out.extend_from_slice(&v.to_le_bytes());
+
+    fn counts(&self) -> Counts {
+        let c = &self.counters;
+        Counts {
+            received: c.received.get(),
+            malformed: c.malformed.get(),
+            foreign: c.foreign.get(),
+            restarts: c.restarts.get(),
+            ..self.slot.counts()
+        }
     }
 }
 
-/// A whole datagram of `objects` `(name, x, y, θ)` for frame `frame` into `out` (cleared).
-pub fn encode<'n>(
-    out: &mut Vec<u8>,
-    frame: u32,
-    objects: impl ExactSizeIterator<Item = (&'n str, f64, f64, f64)>,
+impl Drop for ViconReceiver {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+fn receive(
+    socket: &UdpSocket,
+    slot: &PoseSlot,
+    counters: &Counters,
+    index: &HashMap<Vec<u8>, usize>,
+    from: Option<IpAddr>,
+    stop: &AtomicBool,
 ) {
-    out.clear();
-    out.extend_from_slice(&frame.to_le_bytes());
-    out.push(u8::try_from(objects.len()).unwrap_or(u8::MAX));
-    for (name, x, y, theta) in objects.take(usize::from(u8::MAX)) {
-        push_object(out, name, x, y, theta);
+    let mut buf = vec![0u8; 65_536];
+    let mut numbering = Numbering::default();
+    while !stop.load(Ordering::Relaxed) {
+        let Ok((len, source)) = socket.recv_from(&mut buf) else {
+            continue;
+        };
+        let arrival = Instant::now();
+        counters.received.bump();
+        if from.is_some_and(|ip| ip != source.ip()) {
+            counters.foreign.bump();
+            continue;
+        }
+        let bytes = buf.get(..len).unwrap_or_default();
+        match Datagram::parse(bytes, |name| index.contains_key(name)) {
+            Ok(d) => {
+                let poses = d.objects().filter_map(|o| {
+                    index
+                        .get(o.name)
+                        .map(|&i| (i, Pose::new(o.x, o.y, o.theta)))
+                });
+                let (stamp, restart) = numbering.stamp(d.frame, slot.newest_stamp());
+                if restart {
+                    counters.restarts.bump();
+                }
+                slot.offer(stamp, poses, arrival);
+            }
+            Err(_) => counters.malformed.bump(),
+        }
     }
 }
 
@@ -194,88 +209,29 @@ pub fn encode<'n>(
 mod tests {
     use super::*;
 
-    fn known(name: &[u8]) -> bool {
-        name == b"leader" || name == b"follower"
-    }
-
     #[test]
-    fn a_datagram_round_trips_to_the_millimetre_and_radian() {
-        let mut d = Vec::new();
-        encode(
-            &mut d,
-            7,
-            [
-                ("leader", 0.46, -0.027, -0.39),
-                ("follower", 0.35, -0.3, 1.0),
-            ]
-            .into_iter(),
-        );
-        // Header 5 bytes, then 3 + 72 per object (the layout, by hand).
-        assert_eq!(d.len(), 5 + 2 * 75);
-        assert_eq!(&d[..5], &[7, 0, 0, 0, 2]);
-        assert_eq!(&d[5..8], &[0, 72, 0]);
-        let g = Datagram::parse(&d, known).unwrap();
-        assert_eq!(g.frame, 7);
-        let o: Vec<Object> = g.objects().collect();
-        assert_eq!(o.len(), 2);
-        assert_eq!(o[0].name, b"leader");
-        assert!((o[0].x - 0.46).abs() < 1e-15 && (o[0].y + 0.027).abs() < 1e-15);
-        assert_eq!(o[1].theta, 1.0);
-    }
-
-    #[test]
-    fn padding_and_other_items_are_not_errors() {
-        let mut d = Vec::new();
-        encode(&mut d, 1, [("leader", 1.0, 2.0, 0.5)].into_iter());
-        // An item of another ID (4 bytes of data) before the object, and zero padding after.
-        d[4] = 2;
-        let other = [9u8, 4, 0, 1, 2, 3, 4];
-        d.splice(5..5, other);
-        d.extend_from_slice(&[0; 64]);
-        let g = Datagram::parse(&d, known).unwrap();
-        let o: Vec<Object> = g.objects().collect();
-        assert_eq!(o.len(), 1);
-        assert_eq!((o[0].x, o[0].y, o[0].theta), (1.0, 2.0, 0.5));
-    }
-
-    #[test]
-    fn a_bad_datagram_is_refused_whole() {
-        let mut d = Vec::new();
-        encode(
-            &mut d,
-            1,
-            [("leader", 1.0, 2.0, 0.5), ("follower", 0.0, 0.0, 0.0)].into_iter(),
-        );
-        assert_eq!(
-            Datagram::parse(&d[..4], known).unwrap_err(),
-            ViconError::Short { len: 4 }
-        );
-        assert_eq!(
-            Datagram::parse(&d[..100], known).unwrap_err(),
-            ViconError::Short { len: 100 }
-        );
-        let mut wrong = d.clone();
-        wrong[6] = 71;
-        assert!(matches!(
-            Datagram::parse(&wrong, known),
-            Err(ViconError::WrongSize { item: 0, size: 71 })
-        ));
-        let mut nan = d.clone();
-        let second_x = 5 + 75 + 3 + NAME_LEN;
-        nan[second_x..second_x + 8].copy_from_slice(&f64::NAN.to_le_bytes());
-        assert_eq!(
-            Datagram::parse(&nan, known).unwrap_err(),
-            ViconError::NotFinite { item: 1 }
-        );
-        let mut stranger = Vec::new();
-        encode(
-            &mut stranger,
-            1,
-            [("leader", 1.0, 2.0, 0.5), ("wand", 0.0, 0.0, 0.0)].into_iter(),
-        );
-        assert_eq!(
-            Datagram::parse(&stranger, known).unwrap_err(),
-            ViconError::UnknownName { item: 1 }
-        );
+    fn a_restart_is_followed_and_old_frames_are_not() {
+        let slot = PoseSlot::new(1);
+        let mut numbering = Numbering::default();
+        let now = Instant::now();
+        let mut offer = |frame: u32, x: f64| {
+            let (stamp, restart) = numbering.stamp(frame, slot.newest_stamp());
+            (
+                slot.offer(stamp, [(0, Pose::new(x, 0.0, 0.0))].into_iter(), now),
+                restart,
+            )
+        };
+        assert_eq!(offer(5_000, 1.0), (true, false));
+        // Within RESTART_JUMP back: old frames, dropped by the slot.
+        assert_eq!(offer(4_999, 9.0), (false, false));
+        assert_eq!(offer(5_000, 9.0), (false, false));
+        // Tracker restarted: frame numbers begin again near 0, and are followed.
+        assert_eq!(offer(3, 2.0), (true, true));
+        assert_eq!(offer(4, 3.0), (true, false));
+        let mut out = [Pose::default(); 1];
+        let used = slot.newest(&mut out).map(|u| u.stamp);
+        assert_eq!(used, Some((1 << 32) | 4));
+        assert_eq!(out[0], Pose::new(3.0, 0.0, 0.0));
+        assert_eq!(slot.counts().old, 2);
     }
 }

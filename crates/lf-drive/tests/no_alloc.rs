@@ -1,9 +1,12 @@
 //! After its start, a tick of the real-time loop allocates nothing: a run of 120 ticks makes
 //! exactly as many allocations as a run of 20 (all of them before the first tick).
 
-use lf_drive::{DriveOptions, Link, MocapSlot, Observer, Robot, TickTiming};
-use lf_dynamixel::{WHEEL_PACKET_LEN, WheelServos};
 use lf_control::{Frame, Scenario};
+use lf_drive::{
+    ChipLink, ChipSink, CommandSink, DriveOptions, Link, Observer, PoseSlot, ServoSink, TickTiming,
+    Wire,
+};
+use lf_dynamixel::WheelServos;
 use std::io;
 use std::time::{Duration, Instant};
 
@@ -29,10 +32,10 @@ impl Link for Sink {
 struct Count(u64, u64);
 
 impl Observer for Count {
-    fn control(&mut self, _: &Frame<'_>, _: &TickTiming, _: &[[u8; WHEEL_PACKET_LEN]]) {
+    fn control(&mut self, _: &Frame<'_>, _: &TickTiming, _: &[Vec<u8>]) {
         self.0 += 1;
     }
-    fn tick(&mut self, _: &TickTiming, _: &[[u8; WHEEL_PACKET_LEN]]) {
+    fn tick(&mut self, _: &TickTiming, _: &[Vec<u8>]) {
         self.1 += 1;
     }
 }
@@ -49,25 +52,20 @@ fn allocations_of(ticks: usize) -> (usize, u64) {
         })
         .unwrap();
     assert_eq!(scenario.sample_count(), ticks);
-    let slot = MocapSlot::new(2);
+    let slot = PoseSlot::new(2);
     slot.offer(
         1,
         scenario.starts.iter().copied().enumerate(),
         Instant::now(),
     );
-    let mut robots: Vec<Robot> = scenario
-        .names
-        .iter()
-        .enumerate()
-        .map(|(i, n)| Robot {
-            name: n.clone(),
-            link: Box::new(Sink),
-            servos: WheelServos::paper(),
-            // The follower through a chip: its frames are encoded and its answers read in
-            // fixed buffers too.
-            chip: (i == 1).then(|| lf_drive::ChipLink::new(lf_drive::Wire::Chip, 1_000)),
-        })
-        .collect();
+    let servos = WheelServos::paper();
+    // The leader's servos straight, the follower through a chip: its frames are encoded and
+    // its answers read in fixed buffers too.
+    let chip = ChipLink::new(Wire::Chip, 1_000);
+    let mut robots: Vec<Box<dyn CommandSink>> = vec![
+        Box::new(ServoSink::new(Box::new(Sink), servos)),
+        Box::new(ChipSink::new(Box::new(Sink), chip, servos, &scenario, 1)),
+    ];
     let mut guards = DriveOptions::for_period(Duration::from_millis(5));
     guards.stale = Duration::from_secs(60);
     let mut seen = Count(0, 0);

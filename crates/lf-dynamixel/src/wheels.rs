@@ -222,11 +222,36 @@ impl<T: Real> WheelServos<T> {
         let second = sync_write(rest, TORQUE_ENABLE, 1, &torque)?;
         Ok((first, second))
     }
+
+    /// Torque off into `out`: one SYNC WRITE of Torque Enable = 0 to the four servos (16
+    /// bytes), the end of every run on the PC's link and on the robot's chip.
+    pub fn torque_off(&self, out: &mut [u8]) -> Result<usize, Error> {
+        let mut entries = [0u8; 8];
+        for (pair, id) in entries.chunks_exact_mut(2).zip(self.ids) {
+            pair.copy_from_slice(&[id, 0]);
+        }
+        sync_write(out, TORQUE_ENABLE, 1, &entries)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn torque_off_by_hand() {
+        let s = WheelServos::<f64>::paper();
+        let mut out = [0u8; 16];
+        assert_eq!(s.torque_off(&mut out), Ok(16));
+        // FF FF, broadcast, length 4 + 2 L = 12, SYNC WRITE, address 24, 1 byte a servo, then
+        // (ID, 0) for each servo, and the checksum: !(sum of the bytes after FF FF).
+        let [a, b, c, d] = s.ids();
+        let body = [0xFE, 12, 0x83, TORQUE_ENABLE, 1, a, 0, b, 0, c, 0, d, 0];
+        let sum: u32 = body.iter().map(|&x| u32::from(x)).sum();
+        assert_eq!(out[..2], [0xFF, 0xFF]);
+        assert_eq!(out[2..15], body);
+        assert_eq!(out[15], !(sum as u8));
+    }
 
     #[test]
     fn registers_by_hand() {

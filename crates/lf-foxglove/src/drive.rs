@@ -1,13 +1,13 @@
 //! The log of a real-time run (`lf drive`, `lf.drive`): every tick the law ran goes to the
 //! summary and to the channels of `lf run` (the measured poses as the only poses), and every
 //! tick to the drive's own channels: `/drive/timing`, `/drive/control` (what `lf replay`
-//! recomputes) and `/drive/links` (the bytes each link was sent).
+//! recomputes) and `/drive/links` (what each robot's command sink recorded: the bytes its
+//! link was sent).
 
 use crate::log::{Extra, McapLog};
 use crate::messages::{DriveControl, DriveLinks, DriveTiming, LinkBytes};
-use lf_drive::{Observer, TickTiming};
-use lf_dynamixel::WHEEL_PACKET_LEN;
-use lf_sim::{Frame, Scenario, Stop, Summarizer, Summary};
+use lf_control::{Frame, Observer, Scenario, Stop, TickTiming};
+use lf_sim::{Summarizer, Summary};
 use std::io::{Seek, Write};
 use std::time::Duration;
 
@@ -68,7 +68,7 @@ impl<W: Write + Seek + Send + 'static> DriveLog<W> {
 }
 
 impl<W: Write + Seek + Send + 'static> Observer for DriveLog<W> {
-    fn control(&mut self, frame: &Frame<'_>, timing: &TickTiming, _: &[[u8; WHEEL_PACKET_LEN]]) {
+    fn control(&mut self, frame: &Frame<'_>, timing: &TickTiming, _: &[Vec<u8>]) {
         self.summarizer.push(frame);
         let (Some(log), Some((_, control, _))) = (self.log.as_mut(), self.channels.as_ref()) else {
             return;
@@ -93,7 +93,7 @@ impl<W: Write + Seek + Send + 'static> Observer for DriveLog<W> {
         log.log(control, &message, frame.t);
     }
 
-    fn tick(&mut self, timing: &TickTiming, sent: &[[u8; WHEEL_PACKET_LEN]]) {
+    fn tick(&mut self, timing: &TickTiming, records: &[Vec<u8>]) {
         let (Some(log), Some((time, _, links))) = (self.log.as_mut(), self.channels.as_ref())
         else {
             return;
@@ -104,7 +104,8 @@ impl<W: Write + Seek + Send + 'static> Observer for DriveLog<W> {
             time,
             &DriveTiming {
                 k: timing.k,
-                frame: timing.frame,
+                // The stamp's low 32 bits: Vicon's frame number.
+                frame: timing.stamp as u32,
                 lateness_us: us(timing.lateness),
                 latency_us: us(timing.latency),
                 pose_age_ms: us(timing.pose_age) / 1e3,
@@ -118,7 +119,7 @@ impl<W: Write + Seek + Send + 'static> Observer for DriveLog<W> {
             links: self
                 .names
                 .iter()
-                .zip(sent)
+                .zip(records)
                 .map(|(robot, bytes)| LinkBytes {
                     robot: robot.clone(),
                     bytes: bytes::Bytes::copy_from_slice(bytes),

@@ -576,7 +576,10 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
 }
 
 /// Writes a finished run as MCAP into `sink`, finishes the file and returns the sink.
-pub fn write_mcap<W: Write + Seek + Send + 'static>(sink: W, run: &Run) -> Result<W, ScenarioError> {
+pub fn write_mcap<W: Write + Seek + Send + 'static>(
+    sink: W,
+    run: &Run,
+) -> Result<W, ScenarioError> {
     let mut log = McapLog::create(sink, &run.scenario, run.seed)?;
     for frame in run.frames() {
         log.write(&frame)?;

@@ -5,11 +5,11 @@
 //! simulator's motion-capture model) go out as Vicon datagrams at a rate.
 
 use crate::bus::Bus;
+use lf_clock::Ticks;
 use lf_core::{EdgeState, Pose, Saturated, Trajectory, Twist};
-use lf_drive::clock::Ticks;
-use lf_drive::vicon;
 use lf_dynamixel::WheelServos;
 use lf_sim::{Frame, LongCsvWriter, MotionCapture, Scenario, true_error};
+use lf_vicon as vicon;
 use std::collections::VecDeque;
 use std::fs::File;
 use std::io::{self, BufWriter};

@@ -3,7 +3,7 @@
 
 use crate::runs::{base_scenario, value_error};
 use lf_core::Pose;
-use lf_drive::{DriveOptions, Ending, LinkPathError, MocapSlot, Robot};
+use lf_drive::{CommandSink, DriveOptions, Ending, LinkPathError, PoseSlot};
 use lf_foxglove::{DriveLog, McapLog};
 use lf_sim::Scenario;
 use pyo3::exceptions::PyRuntimeError;
@@ -22,8 +22,8 @@ use std::time::{Duration, Instant};
 #[pyclass(name = "DriveSession", module = "leader_follower._native")]
 pub struct DriveSession {
     scenario: Scenario,
-    slot: Arc<MocapSlot>,
-    robots: std::sync::Mutex<Option<Vec<Robot>>>,
+    slot: Arc<PoseSlot>,
+    robots: std::sync::Mutex<Option<Vec<Box<dyn CommandSink>>>>,
     guards: DriveOptions,
     mcap: Option<String>,
 }
@@ -86,7 +86,7 @@ impl DriveSession {
         let robots =
             lf_drive::open_robots(&scenario, &paths, baud).map_err(PyRuntimeError::new_err)?;
         Ok(Self {
-            slot: Arc::new(MocapSlot::new(scenario.robots())),
+            slot: Arc::new(PoseSlot::new(scenario.robots())),
             scenario,
             robots: std::sync::Mutex::new(Some(robots)),
             guards,
@@ -107,7 +107,7 @@ impl DriveSession {
             .into_iter()
             .filter(|(_, x, y, t)| x.is_finite() && y.is_finite() && t.is_finite())
             .map(|(i, x, y, t)| (i, Pose::new(x, y, t)));
-        self.slot.offer(frame, poses, Instant::now())
+        self.slot.offer(u64::from(frame), poses, Instant::now())
     }
 
     /// Runs the loop (the GIL released) until the duration ends, a stop, or SIGINT; every
@@ -148,7 +148,7 @@ impl DriveSession {
         }
         let (scenario, slot, guards) = (&self.scenario, &self.slot, &self.guards);
         let report = py.detach(|| {
-            lf_drive::run(scenario, slot, &mut robots, guards, &mut out, &|| {
+            lf_drive::run(scenario, &**slot, &mut robots, guards, &mut out, &|| {
                 caught.load(Ordering::Relaxed) != 0
             })
         });

@@ -3,11 +3,11 @@
 //! place in the formation (the sum of the edge offsets from the leader's starting pose) plus
 //! a fixed, deterministic error pattern, so the law has something to correct.
 
-use lf_control::ScenarioError;
 use crate::scenario::{
     FollowerEntry, FormationFile, GainsFile, LEADER_NAME, LeaderFile, NoiseFile, ParentTwistFile,
     RobotFile, ScenarioFile, TrajectoryFile,
 };
+use lf_control::ScenarioError;
 use lf_core::{Pose, Trajectory, rigid_body_offset};
 use std::collections::HashMap;
 use std::f64::consts::FRAC_PI_2;

@@ -17,19 +17,19 @@ pub use lf_control::{control, grid, safety, scenario};
 pub use crate::csv::{COLUMNS, CsvWriter, LONG_COLUMNS, LongCsvWriter, row, write_csv};
 pub use closest::Closest;
 pub use lf_control::{
-    Constraint, Controller, Frame, STILL, Sample, SafetyFrame, SafetyRecord, ScenarioError, Stop,
+    BUILTIN, FOLLOWER_NAME, FollowerEntry, FollowerFile, FormationFile, GainsFile, LEADER_NAME,
+    LeaderFile, MAX_ROBOTS, MAX_SAMPLES, Noise, NoiseFile, OVERRIDES, ParentTwistFile, ProfileFile,
+    RobotFile, RunOptions, Safety, SafetyFile, Scenario, ScenarioFile, TrajectoryFile,
+    VICON_NAME_LEN, ViconFile,
+};
+pub use lf_control::{
+    Constraint, Controller, Frame, STILL, SafetyFrame, SafetyRecord, Sample, ScenarioError, Stop,
 };
 pub use metrics::{
     Approach, EdgeSummary, NOISE_RESERVOIR, NoiseSeen, SETTLING_TOLERANCE, Summarizer, Summary,
     desired_follower, desired_pose, follower_in_leader_frame, true_error, true_errors,
 };
 pub use noise::MotionCapture;
-pub use lf_control::{
-    BUILTIN, FOLLOWER_NAME, FollowerEntry, FollowerFile, FormationFile, GainsFile, LEADER_NAME,
-    LeaderFile, MAX_ROBOTS, MAX_SAMPLES, Noise, NoiseFile, OVERRIDES, ParentTwistFile, ProfileFile,
-    RobotFile, RunOptions, Safety, SafetyFile, Scenario, ScenarioFile, TrajectoryFile,
-    VICON_NAME_LEN, ViconFile,
-};
 pub use sim::{
     OwnedFrame, PIPELINE_ROBOTS, Pipelined, Run, Simulator, simulate, simulate_many,
     simulate_pipelined,

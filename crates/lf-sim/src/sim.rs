@@ -3,7 +3,7 @@
 //! hold every twist over `[t_k, t_{k+1})` and integrate eq. (1) exactly.
 
 use crate::noise::MotionCapture;
-use lf_control::{Controller, Frame, Sample, SafetyFrame, SafetyRecord, Scenario, Stop};
+use lf_control::{Controller, Frame, SafetyFrame, SafetyRecord, Sample, Scenario, Stop};
 use lf_core::{EdgeState, Pose, Saturated};
 
 /// A finished run: every sample recorded robot by robot (flat, sample-major) and, if it ended

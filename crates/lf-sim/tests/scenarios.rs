@@ -1,7 +1,7 @@
 //! Scenario files: the built-ins parse, bad values are refused before a run with the file,
 //! line and field, overrides are checked, and a run the controller stops keeps its samples.
 
-use lf_sim::{Scenario, ScenarioFile, ScenarioError, Summary, simulate, write_csv};
+use lf_sim::{Scenario, ScenarioError, ScenarioFile, Summary, simulate, write_csv};
 
 const GOOD: &str = r#"name = "t"
 period_secs = 0.117

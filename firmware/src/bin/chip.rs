@@ -29,7 +29,7 @@ use board::{UART0, UART1, fail, known_loop, now, uart_read, uart_write};
 use core::sync::atomic::{AtomicU32, Ordering};
 use cortex_m_rt::{entry, exception};
 use lf_core::{AX12W_NO_LOAD_SPEED, Drive, Follower, Formation, Gains, Mecanum, Pose, Twist};
-use lf_dynamixel::{WHEEL_PACKET_LEN, WheelServos, ax12w, sync_write};
+use lf_dynamixel::{WHEEL_PACKET_LEN, WheelServos};
 use lf_link::{Decoder, MAX_FRAME, Message};
 
 /// SysTick ticks in 250 µs (the system clock ticks every 5 ns on QEMU's model).
@@ -121,7 +121,7 @@ impl Chip {
             Message::Halt { torque_off, .. } => {
                 self.zero();
                 if torque_off {
-                    let n = torque_off_packet(&self.servos.ids(), &mut self.packet);
+                    let n = self.servos.torque_off(&mut self.packet).unwrap_or(0);
                     let packet = self.packet;
                     uart_write(UART0, packet.get(..n).unwrap_or_default());
                 }
@@ -235,15 +235,6 @@ fn span(tick: u32) -> u32 {
     } else {
         tick + TICKS_PER_WAKE - t
     }
-}
-
-/// A SYNC WRITE of Torque Enable = 0 to `ids` into `out`.
-fn torque_off_packet(ids: &[u8; 4], out: &mut [u8]) -> usize {
-    let mut entries = [0u8; 8];
-    for (pair, id) in entries.chunks_exact_mut(2).zip(ids) {
-        pair.copy_from_slice(&[*id, 0]);
-    }
-    sync_write(out, ax12w::TORQUE_ENABLE, 1, &entries).unwrap_or(0)
 }
 
 #[panic_handler]

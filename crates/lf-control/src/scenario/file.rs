@@ -110,7 +110,8 @@ fn set_in<T: Serialize + serde::de::DeserializeOwned>(
     path: &str,
     value: toml::Value,
 ) -> Result<T, ScenarioError> {
-    let mut root = toml::Value::try_from(item).map_err(|e| ScenarioError::field(path, e.to_string()))?;
+    let mut root =
+        toml::Value::try_from(item).map_err(|e| ScenarioError::field(path, e.to_string()))?;
     let mut node = &mut root;
     let keys: Vec<&str> = path.split('.').collect();
     for (i, key) in keys.iter().enumerate() {

@@ -9,7 +9,9 @@ use std::collections::{HashMap, HashSet};
 impl ScenarioFile {
     /// The followers as `[[followers]]` entries with the field paths their errors name:
     /// the two-robot form is one follower named `follower` of the leader.
-    pub(crate) fn follower_entries(&self) -> Result<Vec<(FieldPaths, FollowerEntry)>, ScenarioError> {
+    pub(crate) fn follower_entries(
+        &self,
+    ) -> Result<Vec<(FieldPaths, FollowerEntry)>, ScenarioError> {
         match (&self.follower, &self.formation, self.followers.is_empty()) {
             (Some(f), Some(formation), true) => Ok(vec![(
                 FieldPaths::two_robot(),
@@ -97,7 +99,9 @@ fn plain_name(name: &str) -> bool {
 /// The followers' file indices in robot index order (docs/formations.md): repeatedly the
 /// first follower in file order whose parent already has an index. Refuses bad, reserved and
 /// duplicate names, unknown parents, self-loops, cycles (named) and more than [`MAX_ROBOTS`].
-pub(crate) fn robot_order(entries: &[(FieldPaths, FollowerEntry)]) -> Result<Vec<usize>, ScenarioError> {
+pub(crate) fn robot_order(
+    entries: &[(FieldPaths, FollowerEntry)],
+) -> Result<Vec<usize>, ScenarioError> {
     use std::cmp::Reverse;
     use std::collections::BinaryHeap;
     if entries.len() + 1 > MAX_ROBOTS {

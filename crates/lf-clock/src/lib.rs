@@ -1,6 +1,7 @@
-//! The tick clock: tick k is planned at `t0 + k T` on the monotonic clock, and the loop sleeps
-//! to it with `clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME)`, so that no error builds up
-//! over a run (a relative sleep would add each tick's lateness to every tick after it).
+//! `lf-clock`: the tick clock of a periodic loop, the real-time loop's and the emulated lab's.
+//! Tick k is planned at `t0 + k T` on the monotonic clock, and the loop sleeps to it with
+//! `clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME)`, so that no error builds up over a run (a
+//! relative sleep would add each tick's lateness to every tick after it).
 
 use nix::sys::time::TimeSpec;
 use nix::time::{ClockId, ClockNanosleepFlags, clock_gettime, clock_nanosleep};
