@@ -70,7 +70,7 @@ fn follower_law(c: &mut Criterion) {
             )
         })
     });
-    let law32 = Follower::new(Gains::new(0.4_f32, 0.07, 0.07).unwrap(), 0.05).unwrap();
+    let law32 = Follower::new(Gains::<f32>::paper(), 0.05).unwrap();
     let (l32, f32p) = (
         Pose::new(0.460_f32, -0.027, -0.3909),
         Pose::new(0.349_f32, -0.297, -0.7115),
@@ -93,7 +93,7 @@ fn follower_law(c: &mut Criterion) {
 fn other_laws(c: &mut Criterion) {
     let (leader, follower, u_l, _) = inputs(0.0);
     let leader_law = Leader::new(LeaderGains::paper());
-    let follower_law = Follower::new(Gains::new(0.4, 0.07, 0.07).unwrap(), 0.05).unwrap();
+    let follower_law = Follower::new(Gains::paper(), 0.05).unwrap();
     let formation = Formation::rigid_body(0.35, 0.0).unwrap();
     let path = Circle::paper();
     let base = Mecanum::paper();

@@ -19,7 +19,7 @@ fn per_robot(c: &mut Criterion) {
         group.throughput(Throughput::Elements((n * s.sample_count()) as u64));
         group.bench_function(format!("lattice_n{n}"), |b| {
             b.iter(|| {
-                let mut sim = Simulator::new(black_box(&s), 7);
+                let mut sim = Simulator::new(black_box(&s), 7).unwrap();
                 while let Some(step) = sim.step() {
                     black_box(step.is_ok());
                 }

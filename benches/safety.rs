@@ -36,7 +36,7 @@ fn in_the_loop(c: &mut Criterion) {
         group.throughput(Throughput::Elements((s.robots() * s.sample_count()) as u64));
         group.bench_function(format!("lattice_n100_{}", mode.unwrap_or("none")), |b| {
             b.iter(|| {
-                let mut sim = Simulator::new(black_box(&s), 7);
+                let mut sim = Simulator::new(black_box(&s), 7).unwrap();
                 while let Some(step) = sim.step() {
                     black_box(step.is_ok());
                 }

@@ -58,7 +58,7 @@ fn main() {
                         let ended = simulate_pipelined(&s, seed as u64, consume, || true);
                         assert!(ended.stop.is_none() && !ended.panicked, "n = {n}");
                     } else {
-                        let mut sim = Simulator::new(&s, seed as u64);
+                        let mut sim = Simulator::new(&s, seed as u64).expect("a valid tree");
                         while let Some(step) = sim.step() {
                             let frame = step.unwrap_or_else(|e| panic!("n = {n}: {e:?}"));
                             if mode != Mode::Step {

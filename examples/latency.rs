@@ -23,7 +23,7 @@ fn main() -> ExitCode {
         .and_then(|a| a.parse().ok())
         .unwrap_or(1_000_000);
     let leader_law = Leader::new(LeaderGains::paper());
-    let Ok(follower_law) = Gains::new(0.4, 0.07, 0.07).and_then(|g| Follower::new(g, 0.05)) else {
+    let Ok(follower_law) = Follower::new(Gains::paper(), 0.05) else {
         return ExitCode::FAILURE;
     };
     let Ok(formation) = Formation::rigid_body(0.35, 0.0) else {

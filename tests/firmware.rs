@@ -10,7 +10,8 @@ mod firmware_poses;
 
 use leader_follower::core::{
     AX12W_NO_LOAD_SPEED, Circle, Drive, Edge, EdgeState, Follower, Formation, FormationTree, Gains,
-    Leader, LeaderGains, Mecanum, ParentTwist, Pose, Saturated, Trajectory, Twist,
+    Leader, LeaderGains, Mecanum, ParentTwist, Pose, SampleInput, SampleOutput, Saturated,
+    Trajectory, Twist,
 };
 use lf_dynamixel::{Mount, WheelServos, parse_packet};
 use std::path::{Path, PathBuf};
@@ -82,7 +83,7 @@ impl Host {
             Mount::Mirrored,
             Mount::Direct,
         ];
-        let follower = Follower::new(Gains::new(0.4, 0.07, 0.07).unwrap(), 0.05).unwrap();
+        let follower = Follower::new(Gains::paper(), 0.05).unwrap();
         Host {
             leader: Leader::new(LeaderGains::paper()),
             edges: [Edge::new(
@@ -115,14 +116,18 @@ impl Host {
         FormationTree::new(&self.edges)
             .unwrap()
             .step(
-                &self.leader,
-                &self.drive,
-                t,
-                &self.path.sample(t),
-                &measured,
-                ParentTwist::Commanded,
-                &mut commands,
-                &mut states,
+                &SampleInput {
+                    leader: &self.leader,
+                    drive: &self.drive,
+                    t,
+                    target: &self.path.sample(t),
+                    measured: &measured,
+                    parent_twist: ParentTwist::Commanded,
+                },
+                SampleOutput {
+                    commands: &mut commands,
+                    states: &mut states,
+                },
             )
             .unwrap();
         let registers = [0, 1].map(|r| self.servos[r].registers(&commands[r].wheels).unwrap());

@@ -19,7 +19,8 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::debug;
 use lf_core::{
     AX12W_NO_LOAD_SPEED, Circle, Drive, Edge, EdgeState, Follower, Formation, FormationTree, Gains,
-    Leader, LeaderGains, Mecanum, ParentTwist, Pose, Saturated, Trajectory, Twist,
+    Leader, LeaderGains, Mecanum, ParentTwist, Pose, SampleInput, SampleOutput, Saturated,
+    Trajectory, Twist,
 };
 use lf_dynamixel::{Mount, WHEEL_PACKET_LEN, WheelServos};
 
@@ -84,7 +85,7 @@ fn main() -> ! {
     let calibration_instructions = 2 * CALIBRATION_LOOPS;
 
     let leader = Leader::new(LeaderGains::<f32>::paper());
-    let gains = Gains::new(0.4_f32, 0.07, 0.07).unwrap_or_else(|_| fail("gains"));
+    let gains = Gains::<f32>::paper();
     let follower = Follower::new(gains, 0.05).unwrap_or_else(|_| fail("follower"));
     let formation = Formation::rigid_body(0.35_f32, 0.0).unwrap_or_else(|_| fail("formation"));
     let edges = [Edge::new(0, follower, formation)];
@@ -133,14 +134,18 @@ fn main() -> ! {
         let target = path.sample(t);
         if tree
             .step(
-                &leader,
-                &drive,
-                t,
-                &target,
-                &measured,
-                ParentTwist::Commanded,
-                &mut commands,
-                &mut states,
+                &SampleInput {
+                    leader: &leader,
+                    drive: &drive,
+                    t,
+                    target: &target,
+                    measured: &measured,
+                    parent_twist: ParentTwist::Commanded,
+                },
+                SampleOutput {
+                    commands: &mut commands,
+                    states: &mut states,
+                },
             )
             .is_err()
         {

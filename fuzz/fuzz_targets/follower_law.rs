@@ -9,10 +9,7 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     let v: Vec<f64> = (0..17).map(|i| f(data, i)).collect();
-    let Ok(gains) = Gains::new(0.4, 0.07, 0.07) else {
-        return;
-    };
-    let Ok(law) = Follower::new(gains, v[15].abs().min(1.0).max(1e-9)) else {
+    let Ok(law) = Follower::new(Gains::paper(), v[15].abs().min(1.0).max(1e-9)) else {
         return;
     };
     let inputs = &v[..15];

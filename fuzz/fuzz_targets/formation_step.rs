@@ -7,20 +7,18 @@ mod common;
 use common::{check_saturated, f, finite};
 use lf_core::{
     AX12W_NO_LOAD_SPEED, Drive, Edge, EdgeState, Follower, Formation, FormationTree, Gains, Leader,
-    LeaderGains, Mecanum, ParentTwist, Pose, Saturated, TrajectorySample, Twist, WorldVelocity,
+    LeaderGains, Mecanum, ParentTwist, Pose, SampleInput, SampleOutput, Saturated,
+    TrajectorySample, Twist, WorldVelocity,
 };
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     let v: Vec<f64> = (0..25).map(|i| f(data, i)).collect();
-    let (Ok(gains), Ok(rigid), Ok(marching)) = (
-        Gains::new(0.4, 0.07, 0.07),
-        Formation::rigid_body(0.35, 0.0),
-        Formation::marching(0.3),
-    ) else {
+    let (Ok(rigid), Ok(marching)) = (Formation::rigid_body(0.35, 0.0), Formation::marching(0.3))
+    else {
         return;
     };
-    let Ok(law) = Follower::new(gains, 0.05) else {
+    let Ok(law) = Follower::new(Gains::paper(), 0.05) else {
         return;
     };
     let edges = [Edge::new(0, law, rigid), Edge::new(1, law, marching)];
@@ -53,19 +51,20 @@ fuzz_target!(|data: &[u8]| {
         acted: false,
     };
     let (mut commands, mut states) = ([still; 3], [EdgeState::default(); 2]);
-    if tree
-        .step(
-            &Leader::new(LeaderGains::paper()),
-            &drive,
-            t,
-            &target,
-            &measured,
-            twist,
-            &mut commands,
-            &mut states,
-        )
-        .is_ok()
-    {
+    let leader = Leader::new(LeaderGains::paper());
+    let input = SampleInput {
+        leader: &leader,
+        drive: &drive,
+        t,
+        target: &target,
+        measured: &measured,
+        parent_twist: twist,
+    };
+    let output = SampleOutput {
+        commands: &mut commands,
+        states: &mut states,
+    };
+    if tree.step(&input, output).is_ok() {
         // The inputs read: the poses, the target, t, and with estimated twists the previous
         // poses of the two parents (robots 0 and 1).
         let mut used = [&v[..9], &v[18..25]].concat();

@@ -25,7 +25,10 @@ fuzz_target!(|data: &[u8]| {
     }
     // Repeated past one largest frame, so that a false header at the end of the input can
     // swallow only the copies within its claimed length.
-    let probe = Message::Halt { seq: 4242, torque_off: false };
+    let probe = Message::Halt {
+        seq: 4242,
+        torque_off: false,
+    };
     let (bytes, n) = encoded(&probe);
     let copies = MAX_FRAME / n + 2;
     let found: Vec<Message> = (0..copies)

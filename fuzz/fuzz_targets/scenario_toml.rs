@@ -11,7 +11,8 @@ fuzz_target!(|data: &[u8]| {
     if let Ok(s) = lf_sim::Scenario::from_toml(text, "fuzz.toml") {
         assert!(s.period_secs > 0.0 && s.duration_secs >= 0.0 && s.robots() >= 2);
         if s.robots() <= 64 {
-            let mut sim = lf_sim::Simulator::new(&s, 0);
+            // A validated scenario's tree always runs.
+            let mut sim = lf_sim::Simulator::new(&s, 0).expect("a validated scenario runs");
             for _ in 0..20 {
                 if sim.step().is_none() {
                     break;

@@ -2,8 +2,8 @@
 //! robot's and every pose finite; and the frame slot, fed what was accepted, only ever holds
 //! finite poses.
 #![no_main]
-use lf_drive::{PoseSlot, PoseSource};
 use lf_drive::vicon::Datagram;
+use lf_drive::{PoseSlot, PoseSource};
 use libfuzzer_sys::fuzz_target;
 use std::time::Instant;
 
@@ -22,7 +22,10 @@ fuzz_target!(|data: &[u8]| {
         slot.offer(u64::from(d.frame), poses, Instant::now());
         let mut out = [lf_core::Pose::default(); 2];
         if slot.newest(&mut out).is_some() {
-            assert!(out.iter().all(|p| p.x.is_finite() && p.y.is_finite() && p.theta.is_finite()));
+            assert!(
+                out.iter()
+                    .all(|p| p.x.is_finite() && p.y.is_finite() && p.theta.is_finite())
+            );
         }
     }
 });

@@ -2,9 +2,10 @@
 //! each robot's servo link (docs/real-robots.md). Everything that can be checked is checked
 //! before a byte is sent: the scenario, the flags, one link per robot, every servo's PING.
 
-use crate::session::{Failure, Signals, create, exit_code_of, positive_flag};
+use crate::session::{Failure, Signals, create, positive_flag};
 use lf_drive::{
-    DriveOptions, Ending, LinkPathError, PoseSlot, ViconOptions, ViconReceiver, ask_realtime,
+    DriveOptions, Ending, EndingContext, LinkPathError, PoseSlot, ViconOptions, ViconReceiver,
+    ask_realtime,
 };
 use lf_foxglove::{DriveLog, LiveOptions, McapLog};
 use lf_sim::{RunOptions, Scenario};
@@ -242,43 +243,20 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
     if let Some(e) = failure {
         eprintln!("lf: cannot write {mcap_name}: {e}");
     }
-    Ok(match report.ending {
-        Ending::Done => 0,
-        Ending::Stopped => {
-            let signal = summary.interrupted.unwrap_or("SIGINT");
-            eprintln!("lf: interrupted by {signal}: every robot sent zero speed and torque off");
-            exit_code_of(signal)
-        }
-        Ending::NoFrame => {
-            eprintln!(
-                "lf: no complete motion-capture frame of every robot within {:?} (is Tracker streaming to {}, with objects named {}?); nothing was commanded",
-                guards.stale_exit,
-                args.vicon,
-                scenario.vicon_names.join(", ")
-            );
-            1
-        }
-        Ending::Stale { age } => {
-            eprintln!(
-                "lf: stale motion capture: {} for longer than {:?}; every robot was stopped at the first stale tick, and is now at zero speed, torque off",
-                age.map_or("no frame".to_string(), |a| format!(
-                    "the newest frame is {a:?} old"
-                )),
-                guards.stale_exit
-            );
-            1
-        }
-        Ending::LinkFailed { robot, error } => {
-            let name = scenario.names.get(robot).cloned().unwrap_or_default();
-            let port = paths.get(robot).cloned().unwrap_or_default();
-            eprintln!(
-                "lf: robot '{name}': its link {port} failed ({error}); every other robot sent zero speed and torque off"
-            );
-            1
-        }
-        Ending::Refused(stop) => {
-            eprintln!("lf: {stop}; every robot sent zero speed and torque off");
-            1
-        }
-    })
+    let awaited = format!(
+        "is Tracker streaming to {}, with objects named {}?",
+        args.vicon,
+        scenario.vicon_names.join(", ")
+    );
+    let context = EndingContext {
+        scenario: &scenario,
+        links: &paths,
+        awaited: &awaited,
+        stale_exit: guards.stale_exit,
+        signal: summary.interrupted,
+    };
+    if let Some(message) = report.ending.message(&context) {
+        eprintln!("lf: {message}");
+    }
+    Ok(report.ending.exit_code(summary.interrupted))
 }

@@ -102,7 +102,8 @@ pub fn replay(args: &ReplayArgs) -> Result<u8, Failure> {
     }
     let n = scenario.robots();
     let servos = WheelServos::<f64>::paper();
-    let mut controller = Controller::new(&scenario);
+    let mut controller = Controller::new(&scenario)
+        .map_err(|e| bad(&path, format!("its scenario's tree cannot run: {e}")))?;
     let mut measured = vec![Pose::default(); n];
     let (mut twist_diff, mut register_diff, mut compared) = (0.0_f64, 0_u32, 0_usize);
     let mut packet = [0u8; WHEEL_PACKET_LEN];

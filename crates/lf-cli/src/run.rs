@@ -144,8 +144,11 @@ fn simulate(
     if scenario.robots() >= lf_sim::PIPELINE_ROBOTS && outputs.live().is_none() {
         return simulate_pipelined(scenario, seed, outputs, signals);
     }
-    let mut sim = Simulator::new(scenario, seed);
     let mut summarizer = Summarizer::new(scenario);
+    let mut sim = match Simulator::new(scenario, seed) {
+        Ok(sim) => sim,
+        Err(stop) => return (summarizer.finish(Some(stop.clone())), Some(stop), None),
+    };
     let bar = progress_bar(sim.sample_count(), 100_000, "samples");
     let (mut stop, mut failure) = (None, None);
     while let Some(step) = sim.step() {

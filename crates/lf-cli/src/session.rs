@@ -32,9 +32,9 @@ impl From<ScenarioError> for Failure {
     }
 }
 
-/// Exit codes beyond 0 and 1: a run ended by SIGINT or SIGTERM (128 + the signal).
-pub const EXIT_SIGINT: u8 = 130;
-pub const EXIT_SIGTERM: u8 = 143;
+/// The exit code of a run ended by SIGINT or SIGTERM (128 + the signal), `lf run`'s as
+/// `lf drive`'s.
+pub use lf_drive::exit_code_of;
 
 /// A flag that must be positive (or, with `allow_zero`, non-negative) and finite.
 pub fn positive_flag(name: &str, v: Option<f64>, allow_zero: bool) -> Result<Option<f64>, Failure> {
@@ -107,15 +107,6 @@ impl Signals {
     /// Forgets the signal that came (it was handled).
     pub fn clear(&self) {
         self.0.store(0, Ordering::Relaxed);
-    }
-}
-
-/// The exit code of a run interrupted by `signal`.
-pub fn exit_code_of(signal: &str) -> u8 {
-    if signal == "SIGINT" {
-        EXIT_SIGINT
-    } else {
-        EXIT_SIGTERM
     }
 }
 

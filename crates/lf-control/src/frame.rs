@@ -2,7 +2,7 @@
 //! simulator's true and measured poses, or a real-time loop's measured ones as both), the
 //! paper's pair by name ([`Sample`]), and why a run stopped early ([`Stop`]).
 
-use crate::control::SafetyFrame;
+use crate::filter::SafetyFrame;
 use crate::scenario::Scenario;
 use lf_core::{EdgeState, Pose, Relative, Saturated, Twist, WheelSpeeds};
 
@@ -108,13 +108,17 @@ pub struct Stop {
 }
 
 impl Stop {
-    /// Robot `robot`'s law of `scenario` refused at `t` for `reason`.
-    pub fn at(scenario: &Scenario, t: f64, robot: usize, reason: lf_core::Error) -> Self {
+    /// A robot of `scenario` refused at `t`, as the law said.
+    pub fn at(scenario: &Scenario, t: f64, refusal: lf_core::RobotError) -> Self {
         Self {
             t,
-            robot,
-            name: scenario.names.get(robot).cloned().unwrap_or_default(),
-            reason,
+            robot: refusal.robot,
+            name: scenario
+                .names
+                .get(refusal.robot)
+                .cloned()
+                .unwrap_or_default(),
+            reason: refusal.error,
         }
     }
 }

@@ -7,14 +7,16 @@
 
 pub mod control;
 mod error;
+mod filter;
 mod frame;
 pub mod grid;
 mod observe;
 pub mod safety;
 pub mod scenario;
 
-pub use control::{Constraint, Controller, STILL, SafetyFrame, SafetyRecord};
+pub use control::{Controller, STILL};
 pub use error::ScenarioError;
+pub use filter::{Constraint, SafetyFrame, SafetyRecord};
 pub use frame::{Frame, Sample, Stop};
 pub use observe::{Observer, TickTiming};
 pub use scenario::{

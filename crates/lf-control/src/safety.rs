@@ -15,6 +15,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
 };
+use lf_core::RobotError;
 use lf_core::safety::{Barrier, HalfPlane, filter};
 
 /// Which of the two problems the filter solves.
@@ -104,12 +105,15 @@ impl Neighbours {
         &mut self,
         barrier: &Barrier<f64>,
         positions: &[[f64; 2]],
-    ) -> Result<(), (usize, lf_core::Error)> {
-        if let Some(i) = positions
+    ) -> Result<(), RobotError> {
+        if let Some(robot) = positions
             .iter()
             .position(|p| !(p[0].is_finite() && p[1].is_finite()))
         {
-            return Err((i, lf_core::Error::NonFinite("robot position")));
+            return Err(RobotError {
+                robot,
+                error: lf_core::Error::NonFinite("robot position"),
+            });
         }
         self.robots = positions.len();
         self.gridded = barrier.sensing().is_finite() && positions.len() > GRID_MIN_ROBOTS;
@@ -223,8 +227,9 @@ impl Neighbours {
 /// The neighbours of a sample, a non-finite position refused by robot index.
 fn neighbours(barrier: &Barrier<f64>, positions: &[[f64; 2]]) -> Result<Neighbours, ScenarioError> {
     let mut near = Neighbours::default();
-    near.update(barrier, positions)
-        .map_err(|(i, _)| ScenarioError::Input(format!("position of robot {i} is not finite")))?;
+    near.update(barrier, positions).map_err(|e| {
+        ScenarioError::Input(format!("position of robot {} is not finite", e.robot))
+    })?;
     Ok(near)
 }
 

@@ -8,10 +8,7 @@ use lf_core::{
 
 fn main() -> Result<(), Error> {
     let leader_law = Leader::new(LeaderGains::paper());
-    let follower_law = Follower::new(
-        Gains::new(0.4, 0.07, 0.07)?,
-        Follower::default_min_distance(),
-    )?;
+    let follower_law = Follower::new(Gains::paper(), Follower::default_min_distance())?;
     let formation = Formation::rigid_body(0.35, 0.0)?;
     let (path, base, period) = (Circle::paper(), Mecanum::paper(), 0.117);
     let mut leader = Pose::new(0.460, -0.027, -0.3909);

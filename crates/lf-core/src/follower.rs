@@ -25,6 +25,15 @@ impl<T: Real> Gains<T> {
         })
     }
 
+    /// The gains of the paper's experiment 1 (Fig. 5): `k = diag(0.4, 0.07, 0.07)`, 1/s.
+    pub fn paper() -> Self {
+        Self {
+            k_distance: lit(0.4),
+            k_alpha: lit(0.07),
+            k_theta: lit(0.07),
+        }
+    }
+
     /// `k_d`, 1/s.
     pub fn k_distance(&self) -> T {
         self.k_distance
@@ -178,8 +187,14 @@ mod tests {
 
     const TOL: f64 = 1e-12;
 
+    #[test]
+    fn the_papers_gains_are_experiment_1s_validated() {
+        assert_eq!(Gains::<f64>::paper(), Gains::new(0.4, 0.07, 0.07).unwrap());
+        assert_eq!(Gains::<f32>::paper(), Gains::new(0.4, 0.07, 0.07).unwrap());
+    }
+
     fn paper_follower() -> Follower<f64> {
-        Follower::new(Gains::new(0.4, 0.07, 0.07).unwrap(), 0.05).unwrap()
+        Follower::new(Gains::paper(), 0.05).unwrap()
     }
 
     #[test]

@@ -171,138 +171,184 @@ impl<'a, T: Real> FormationTree<'a, T> {
             .map(|e| e.parent)
     }
 
-    /// One control sample of the whole formation, steps 2-3 of the loop in docs/formations.md: `u_0` from the leader
-    /// law on the measured pose of robot 0, then for `i = 1 … N−1` in index order the edge
-    /// reference from the measured heading of `p(i)` and the `ω` of its twist, and `u_i` by
-    /// eq. (6)-(7) from the measured poses of `p(i)` and `i`; every command driven through
-    /// `drive` (saturated). Writes the N commands and the N − 1 edge states into the caller's
-    /// slices; the first refusal stops the sample and names the robot.
-    #[allow(clippy::too_many_arguments)]
+    /// One control sample of the whole formation, steps 2-3 of the loop in docs/formations.md:
+    /// `u_0` from the leader law on the measured pose of robot 0, then for `i = 1 … N−1` in
+    /// index order the edge reference from the measured heading of `p(i)` and the `ω` of its
+    /// twist, and `u_i` by eq. (6)-(7) from the measured poses of `p(i)` and `i`; every command
+    /// driven through `input.drive` (saturated). Writes the N commands and the N − 1 edge
+    /// states into the caller's slices; the first refusal stops the sample and names the robot.
     #[inline]
     pub fn step(
         &self,
-        leader: &Leader<T>,
-        drive: &Drive<T>,
-        t: T,
-        target: &TrajectorySample<T>,
-        measured: &[Pose<T>],
-        parent_twist: ParentTwist<'_, T>,
-        commands: &mut [Saturated<T>],
-        states: &mut [EdgeState<T>],
+        input: &SampleInput<'_, T>,
+        output: SampleOutput<'_, T>,
     ) -> Result<(), RobotError> {
-        self.step_shaped(
-            leader,
-            drive,
-            t,
-            target,
-            measured,
-            parent_twist,
-            commands,
-            states,
-            |_, _, _, u| Ok(u),
-        )
+        self.step_shaped(input, output, |_, _, _, u| Ok(u))
     }
 
     /// [`FormationTree::step`] with `shape(robot, measured pose, (sin θ, cos θ), twist)` applied
     /// to each robot's law's twist before it is saturated (the safety filter between robots,
     /// docs/safety.md); its children then feed forward the shaped, saturated command. `step`
     /// is this with the identity.
-    #[allow(clippy::too_many_arguments)]
     #[inline]
     pub fn step_shaped(
         &self,
-        leader: &Leader<T>,
-        drive: &Drive<T>,
-        t: T,
-        target: &TrajectorySample<T>,
-        measured: &[Pose<T>],
-        parent_twist: ParentTwist<'_, T>,
-        commands: &mut [Saturated<T>],
-        states: &mut [EdgeState<T>],
+        input: &SampleInput<'_, T>,
+        output: SampleOutput<'_, T>,
         mut shape: impl FnMut(usize, &Pose<T>, (T, T), Twist<T>) -> Result<Twist<T>, Error>,
     ) -> Result<(), RobotError> {
+        let SampleOutput { commands, states } = output;
         let n = self.robots();
         let on = |robot: usize| move |error: Error| RobotError { robot, error };
-        crate::error::finite(t, "time").map_err(on(0))?;
-        length(measured, "measured poses", n).map_err(on(0))?;
-        length(commands, "commands", n).map_err(on(0))?;
-        length(states, "edge states", n - 1).map_err(on(0))?;
-        if let ParentTwist::Estimated {
-            previous,
-            period_secs,
-        } = parent_twist
-        {
-            positive(period_secs, "period").map_err(on(0))?;
-            if let Some(p) = previous {
-                length(p, "previous measured poses", n).map_err(on(0))?;
-            }
-        }
-        let leader_pose = at(measured, 0, "measured poses", n).map_err(on(0))?;
+        check(input, n, commands, states).map_err(on(0))?;
+        let leader_pose = at(input.measured, 0, "measured poses", n).map_err(on(0))?;
         // Each robot's heading trig is needed by its own edge and by its children's: kept for
         // the leader and for the robot just done (a chain's or a row's next parent), so the
         // pair computes two sincos a sample instead of three. The same calls, the same bits.
         let leader_trig = leader_pose.theta.sincos();
-        let u0 = leader
-            .control_trig(leader_pose, leader_trig, target)
+        let u0 = input
+            .leader
+            .control_trig(leader_pose, leader_trig, input.target)
             .and_then(|u| shape(0, leader_pose, leader_trig, u))
-            .and_then(|u| drive.apply(&u))
+            .and_then(|u| input.drive.apply(&u))
             .map_err(on(0))?;
-        let mut last = (0, leader_trig);
         if let Some(slot) = commands.first_mut() {
             *slot = u0;
         }
+        let mut walk = Walk {
+            input,
+            n,
+            leader_trig,
+            last: (0, leader_trig),
+        };
         for (i, (edge, state)) in self.edges.iter().zip(states.iter_mut()).enumerate() {
             let robot = i + 1;
-            let result = (|| {
-                let p = edge.parent;
-                let parent_pose = at(measured, p, "measured poses", n)?;
-                let own = at(measured, robot, "measured poses", n)?;
-                let u_parent = match parent_twist {
-                    ParentTwist::Commanded => at(commands, p, "commands", n)?.twist,
-                    ParentTwist::Estimated {
-                        previous: Some(prev),
-                        period_secs,
-                    } => twist_estimate(
-                        at(prev, p, "previous measured poses", n)?,
-                        parent_pose,
-                        period_secs,
-                    ),
-                    ParentTwist::Estimated { previous: None, .. } => {
-                        Twist::new(T::zero(), T::zero(), T::zero())
-                    }
-                };
-                let reference = edge
-                    .formation
-                    .reference(t, parent_pose.theta, u_parent.omega);
-                let parent_trig = match p {
-                    0 => leader_trig,
-                    _ if p == last.0 => last.1,
-                    _ => parent_pose.theta.sincos(),
-                };
-                let own_trig = own.theta.sincos();
-                last = (robot, own_trig);
-                let step = edge.follower.step_trig(
-                    parent_pose,
-                    parent_trig,
-                    own,
-                    own_trig,
-                    &u_parent,
-                    &reference,
-                )?;
-                let u = drive.apply(&shape(robot, own, own_trig, step.twist)?)?;
-                *state = EdgeState {
-                    relative: step.relative,
-                    reference,
-                    error: step.error,
-                };
-                if let Some(slot) = commands.get_mut(robot) {
-                    *slot = u;
-                }
-                Ok(())
-            })();
-            result.map_err(on(robot))?;
+            let (u, edge_state) = walk
+                .edge(robot, edge, commands, &mut shape)
+                .map_err(on(robot))?;
+            *state = edge_state;
+            if let Some(slot) = commands.get_mut(robot) {
+                *slot = u;
+            }
         }
         Ok(())
+    }
+}
+
+/// What one sample of a formation tree reads.
+#[derive(Debug, Clone, Copy)]
+pub struct SampleInput<'a, T> {
+    /// The leader's law.
+    pub leader: &'a Leader<T>,
+    /// Every robot's base and wheel limit (the saturation).
+    pub drive: &'a Drive<T>,
+    /// Trajectory time `t`, s.
+    pub t: T,
+    /// The leader's reference `ξ_0*(t)`.
+    pub target: &'a TrajectorySample<T>,
+    /// The N measured poses, robot index order.
+    pub measured: &'a [Pose<T>],
+    /// Where each follower's parent twist comes from.
+    pub parent_twist: ParentTwist<'a, T>,
+}
+
+/// What one sample of a formation tree writes.
+#[derive(Debug)]
+pub struct SampleOutput<'a, T> {
+    /// The N saturated commands, robot index order.
+    pub commands: &'a mut [Saturated<T>],
+    /// The N − 1 edge states (`states[i − 1]` for robot `i`).
+    pub states: &'a mut [EdgeState<T>],
+}
+
+/// The lengths and values a sample of `n` robots needs before anything is computed.
+fn check<T: Real>(
+    input: &SampleInput<'_, T>,
+    n: usize,
+    commands: &[Saturated<T>],
+    states: &[EdgeState<T>],
+) -> Result<(), Error> {
+    crate::error::finite(input.t, "time")?;
+    length(input.measured, "measured poses", n)?;
+    length(commands, "commands", n)?;
+    length(states, "edge states", n - 1)?;
+    if let ParentTwist::Estimated {
+        previous,
+        period_secs,
+    } = input.parent_twist
+    {
+        positive(period_secs, "period")?;
+        if let Some(p) = previous {
+            length(p, "previous measured poses", n)?;
+        }
+    }
+    Ok(())
+}
+
+/// One sample's walk down the tree: its inputs, and the heading trig kept for the leader and
+/// for the robot just done.
+struct Walk<'s, 'a, T> {
+    input: &'s SampleInput<'a, T>,
+    n: usize,
+    leader_trig: (T, T),
+    last: (usize, (T, T)),
+}
+
+impl<T: Real> Walk<'_, '_, T> {
+    /// Robot `robot`'s edge: the reference, the law's twist shaped and driven, the edge state.
+    #[inline]
+    fn edge(
+        &mut self,
+        robot: usize,
+        edge: &Edge<T>,
+        commands: &[Saturated<T>],
+        shape: &mut impl FnMut(usize, &Pose<T>, (T, T), Twist<T>) -> Result<Twist<T>, Error>,
+    ) -> Result<(Saturated<T>, EdgeState<T>), Error> {
+        let (input, n) = (self.input, self.n);
+        let p = edge.parent;
+        let parent_pose = at(input.measured, p, "measured poses", n)?;
+        let own = at(input.measured, robot, "measured poses", n)?;
+        let u_parent = match input.parent_twist {
+            ParentTwist::Commanded => at(commands, p, "commands", n)?.twist,
+            ParentTwist::Estimated {
+                previous: Some(prev),
+                period_secs,
+            } => twist_estimate(
+                at(prev, p, "previous measured poses", n)?,
+                parent_pose,
+                period_secs,
+            ),
+            ParentTwist::Estimated { previous: None, .. } => {
+                Twist::new(T::zero(), T::zero(), T::zero())
+            }
+        };
+        let reference = edge
+            .formation
+            .reference(input.t, parent_pose.theta, u_parent.omega);
+        let parent_trig = match p {
+            0 => self.leader_trig,
+            _ if p == self.last.0 => self.last.1,
+            _ => parent_pose.theta.sincos(),
+        };
+        let own_trig = own.theta.sincos();
+        self.last = (robot, own_trig);
+        let step = edge.follower.step_trig(
+            parent_pose,
+            parent_trig,
+            own,
+            own_trig,
+            &u_parent,
+            &reference,
+        )?;
+        let u = input
+            .drive
+            .apply(&shape(robot, own, own_trig, step.twist)?)?;
+        let state = EdgeState {
+            relative: step.relative,
+            reference,
+            error: step.error,
+        };
+        Ok((u, state))
     }
 }
 
@@ -320,7 +366,7 @@ mod tests {
     fn edge(parent: usize) -> Edge<f64> {
         Edge::new(
             parent,
-            Follower::new(Gains::new(0.4, 0.07, 0.07).unwrap(), 0.05).unwrap(),
+            Follower::new(Gains::paper(), 0.05).unwrap(),
             Formation::rigid_body(0.35, 0.0).unwrap(),
         )
     }
@@ -374,14 +420,18 @@ mod tests {
         }; 2];
         let mut states = [EdgeState::default()];
         tree.step(
-            &leader,
-            &drive(),
-            1.3,
-            &target,
-            &measured,
-            ParentTwist::Commanded,
-            &mut commands,
-            &mut states,
+            &SampleInput {
+                leader: &leader,
+                drive: &drive(),
+                t: 1.3,
+                target: &target,
+                measured: &measured,
+                parent_twist: ParentTwist::Commanded,
+            },
+            SampleOutput {
+                commands: &mut commands,
+                states: &mut states,
+            },
         )
         .unwrap();
         let u_l = drive()
@@ -423,27 +473,35 @@ mod tests {
         let mut states = [EdgeState::default(); 2];
         let err = tree
             .step(
-                &leader,
-                &drive(),
-                0.0,
-                &target,
-                &measured,
-                ParentTwist::Commanded,
-                &mut commands,
-                &mut states,
+                &SampleInput {
+                    leader: &leader,
+                    drive: &drive(),
+                    t: 0.0,
+                    target: &target,
+                    measured: &measured,
+                    parent_twist: ParentTwist::Commanded,
+                },
+                SampleOutput {
+                    commands: &mut commands,
+                    states: &mut states,
+                },
             )
             .unwrap_err();
         assert_eq!(err.robot, 2);
         assert!(matches!(err.error, Error::TooClose { .. }));
         let short = tree.step(
-            &leader,
-            &drive(),
-            0.0,
-            &target,
-            &measured[..2],
-            ParentTwist::Commanded,
-            &mut commands,
-            &mut states,
+            &SampleInput {
+                leader: &leader,
+                drive: &drive(),
+                t: 0.0,
+                target: &target,
+                measured: &measured[..2],
+                parent_twist: ParentTwist::Commanded,
+            },
+            SampleOutput {
+                commands: &mut commands,
+                states: &mut states,
+            },
         );
         assert_eq!(
             short.unwrap_err().error,

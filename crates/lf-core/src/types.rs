@@ -163,7 +163,12 @@ impl<T: Real> Twist<T> {
     /// World-frame velocity of this body twist at heading `theta`: `ξ̇ = R(θ) u`, eq. (1).
     #[inline]
     pub fn to_world(&self, theta: T) -> WorldVelocity<T> {
-        let (s, c) = theta.sincos();
+        self.to_world_trig(theta.sincos())
+    }
+
+    /// [`Twist::to_world`] with `(sin θ, cos θ)` already computed.
+    #[inline]
+    pub fn to_world_trig(&self, (s, c): (T, T)) -> WorldVelocity<T> {
         WorldVelocity::new(
             c * self.vx - s * self.vy,
             s * self.vx + c * self.vy,

@@ -11,7 +11,7 @@ static GLOBAL: lf_testkit::Counting = lf_testkit::Counting;
 #[test]
 fn ten_thousand_closed_loop_steps_allocate_nothing() {
     let leader_law = Leader::new(LeaderGains::paper());
-    let follower_law = Follower::new(Gains::new(0.4, 0.07, 0.07).unwrap(), 0.05).unwrap();
+    let follower_law = Follower::new(Gains::paper(), 0.05).unwrap();
     let formation = Formation::rigid_body(0.35, 0.0).unwrap();
     let path = Circle::paper();
     let base = Mecanum::paper();

@@ -111,7 +111,7 @@ proptest! {
         let (s, c) = th.sin_cos();
         let r = [c * ox - s * oy, s * ox + c * oy];
         let follower = Pose::new(x + r[0], y + r[1], th);
-        let law = Follower::new(Gains::new(0.4, 0.07, 0.07).unwrap(), 0.005).unwrap();
+        let law = Follower::new(Gains::paper(), 0.005).unwrap();
         let reference = Reference::rigid_body(d_bar, a_bar, th, u_l.omega);
         let step = law.step(&leader, &follower, &u_l, &reference).unwrap();
         assert_abs_diff_eq!(step.error.to_vector(), nalgebra::Vector3::zeros(), epsilon = 1e-9);
@@ -175,7 +175,7 @@ fn f32_follower_agrees_with_f64() {
     let l64 = Pose::new(0.460, -0.027, -0.3909);
     let f64p = Pose::new(0.349, -0.297, -0.7115);
     let u64 = Twist::new(0.2, 0.05, -0.3);
-    let law64 = Follower::new(Gains::new(0.4, 0.07, 0.07).unwrap(), 0.05).unwrap();
+    let law64 = Follower::new(Gains::paper(), 0.05).unwrap();
     let out64 = law64
         .control(
             &l64,
@@ -188,7 +188,7 @@ fn f32_follower_agrees_with_f64() {
     let l32 = Pose::new(0.460_f32, -0.027, -0.3909);
     let f32p = Pose::new(0.349_f32, -0.297, -0.7115);
     let u32 = Twist::new(0.2_f32, 0.05, -0.3);
-    let law32 = Follower::new(Gains::new(0.4_f32, 0.07, 0.07).unwrap(), 0.05).unwrap();
+    let law32 = Follower::new(Gains::<f32>::paper(), 0.05).unwrap();
     let out32 = law32
         .control(
             &l32,

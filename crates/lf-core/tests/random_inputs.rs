@@ -4,8 +4,8 @@
 //! finite outputs, twists within the wheel limit, in the direction asked.
 use lf_core::{
     AX12W_NO_LOAD_SPEED, Drive, Edge, EdgeState, Follower, Formation, FormationTree, Gains, Leader,
-    LeaderGains, Mecanum, ParentTwist, Pose, Reference, Relative, Saturated, TrajectorySample,
-    Twist, WorldVelocity,
+    LeaderGains, Mecanum, ParentTwist, Pose, Reference, Relative, SampleInput, SampleOutput,
+    Saturated, TrajectorySample, Twist, WorldVelocity,
 };
 
 /// SplitMix64: a fixed, reproducible stream (the case count is what matters, not the RNG).
@@ -43,7 +43,7 @@ use lf_testkit::invariants::{check_saturated, finite};
 
 #[test]
 fn ten_million_follower_law_inputs() {
-    let gains = Gains::new(0.4, 0.07, 0.07).unwrap();
+    let gains = Gains::paper();
     let follower = Follower::new(gains, 0.05).unwrap();
     let mut rng = Stream(1);
     let (mut accepted, mut refused_finite) = (0_u64, 0_u64);
@@ -90,7 +90,7 @@ fn ten_million_follower_law_inputs() {
 
 #[test]
 fn a_million_closed_loop_samples() {
-    let follower = Follower::new(Gains::new(0.4, 0.07, 0.07).unwrap(), 0.05).unwrap();
+    let follower = Follower::new(Gains::paper(), 0.05).unwrap();
     let edges = [
         Edge::new(0, follower, Formation::rigid_body(0.35, 0.0).unwrap()),
         Edge::new(1, follower, Formation::marching(0.3).unwrap()),
@@ -151,14 +151,18 @@ fn a_million_closed_loop_samples() {
         ]
         .concat();
         match tree.step(
-            &leader,
-            &drive,
-            t,
-            &target,
-            &measured,
-            twist,
-            &mut commands,
-            &mut states,
+            &SampleInput {
+                leader: &leader,
+                drive: &drive,
+                t,
+                target: &target,
+                measured: &measured,
+                parent_twist: twist,
+            },
+            SampleOutput {
+                commands: &mut commands,
+                states: &mut states,
+            },
         ) {
             Ok(()) => {
                 assert!(finite(&all), "accepted a non-finite input {all:?}");

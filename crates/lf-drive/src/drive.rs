@@ -61,6 +61,91 @@ pub enum Ending {
     Refused(Stop),
 }
 
+/// Exit status of a process interrupted by SIGINT (the shell's 128 + 2).
+pub const EXIT_SIGINT: u8 = 130;
+/// Exit status of a process interrupted by SIGTERM (128 + 15).
+pub const EXIT_SIGTERM: u8 = 143;
+
+/// The exit status of a run interrupted by `signal` (`"SIGINT"` or `"SIGTERM"`).
+pub fn exit_code_of(signal: &str) -> u8 {
+    if signal == "SIGINT" {
+        EXIT_SIGINT
+    } else {
+        EXIT_SIGTERM
+    }
+}
+
+/// What a drive's ending says, beyond the ending itself.
+#[derive(Debug, Clone, Copy)]
+pub struct EndingContext<'a> {
+    /// The scenario run.
+    pub scenario: &'a Scenario,
+    /// Each robot's link, robot index order.
+    pub links: &'a [String],
+    /// The question to ask when no frame came, e.g. `is Tracker streaming to 0.0.0.0:51001,
+    /// with objects named leader, follower?`.
+    pub awaited: &'a str,
+    /// How long the loop waited for a frame, and stayed stopped on stale poses.
+    pub stale_exit: Duration,
+    /// The signal that stopped the run, if one did.
+    pub signal: Option<&'static str>,
+}
+
+impl Ending {
+    /// Its name, as `lf.drive` reports it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Ending::Done => "done",
+            Ending::Stopped => "stopped",
+            Ending::NoFrame => "no_frame",
+            Ending::Stale { .. } => "stale",
+            Ending::LinkFailed { .. } => "link_failed",
+            Ending::Refused(_) => "refused",
+        }
+    }
+
+    /// `lf drive`'s exit status: 0 when the duration ran, 130 / 143 for SIGINT / SIGTERM, 1
+    /// for every other stop.
+    pub fn exit_code(&self, signal: Option<&str>) -> u8 {
+        match self {
+            Ending::Done => 0,
+            Ending::Stopped => exit_code_of(signal.unwrap_or("SIGINT")),
+            _ => 1,
+        }
+    }
+
+    /// What happened and what the robots were sent, one line (`None` when the duration ran).
+    pub fn message(&self, context: &EndingContext<'_>) -> Option<String> {
+        let c = context;
+        Some(match self {
+            Ending::Done => return None,
+            Ending::Stopped => format!(
+                "interrupted by {}: every robot sent zero speed and torque off",
+                c.signal.unwrap_or("SIGINT")
+            ),
+            Ending::NoFrame => format!(
+                "no complete motion-capture frame of every robot within {:?} ({}); nothing was commanded",
+                c.stale_exit, c.awaited
+            ),
+            Ending::Stale { age } => format!(
+                "stale motion capture: {} for longer than {:?}; every robot was stopped at the first stale tick, and is now at zero speed, torque off",
+                age.map_or("no frame".to_string(), |a| format!(
+                    "the newest frame is {a:?} old"
+                )),
+                c.stale_exit
+            ),
+            Ending::LinkFailed { robot, error } => format!(
+                "robot '{}': its link {} failed ({error}); every other robot sent zero speed and torque off",
+                c.scenario.names.get(*robot).map_or("", String::as_str),
+                c.links.get(*robot).map_or("", String::as_str),
+            ),
+            Ending::Refused(stop) => {
+                format!("{stop}; every robot sent zero speed and torque off")
+            }
+        })
+    }
+}
+
 /// The run's end, its timing and what the pose source counted.
 #[derive(Debug)]
 pub struct Report {
@@ -176,7 +261,10 @@ impl Drive<'_> {
         // Wake at the deadline, not up to the default 50 µs of timer slack after it (Linux
         // coalesces the sleeps of normal threads); refused only outside Linux, where it is moot.
         let _ = nix::sys::prctl::set_timerslack(1);
-        let mut controller = Controller::new(s);
+        let mut controller = match Controller::new(s) {
+            Ok(c) => c,
+            Err(refusal) => return Ending::Refused(Stop::at(s, 0.0, refusal)),
+        };
         let clock = Ticks::start(period);
         let mut stale_since: Option<Instant> = None;
         let mut k = 0_u64;
@@ -199,8 +287,8 @@ impl Drive<'_> {
             let t = k as f64 * s.period_secs;
             if law {
                 stale_since = None;
-                if let Err((robot, reason)) = self.command(&mut controller, t) {
-                    return Ending::Refused(Stop::at(s, t, robot, reason));
+                if let Err(refusal) = self.command(&mut controller, t) {
+                    return Ending::Refused(Stop::at(s, t, refusal));
                 }
             } else {
                 if stale_since.is_none() {
@@ -247,7 +335,7 @@ impl Drive<'_> {
         &mut self,
         controller: &mut Controller<'_>,
         t: f64,
-    ) -> Result<(), (usize, lf_core::Error)> {
+    ) -> Result<(), lf_core::RobotError> {
         controller.step(t, &self.measured)?;
         for (robot, sink) in self.sinks.iter_mut().enumerate() {
             sink.command(&Command {

@@ -25,7 +25,8 @@ pub mod vicon;
 
 pub use chip::{ChipLink, ChipSink, Wire};
 pub use drive::{
-    DriveOptions, Ending, LinkPathError, Report, ask_realtime, link_paths, open_robots, run,
+    DriveOptions, EXIT_SIGINT, EXIT_SIGTERM, Ending, EndingContext, LinkPathError, Report,
+    ask_realtime, exit_code_of, link_paths, open_robots, run,
 };
 pub use lf_clock as clock;
 pub use lf_control::Observer;

@@ -52,6 +52,21 @@ pub struct Counts {
     pub restarts: u64,
 }
 
+impl Counts {
+    /// Every count by its name, in the order of the fields.
+    pub fn named(&self) -> [(&'static str, u64); 7] {
+        [
+            ("received", self.received),
+            ("complete", self.complete),
+            ("malformed", self.malformed),
+            ("foreign", self.foreign),
+            ("old", self.old),
+            ("incomplete", self.incomplete),
+            ("restarts", self.restarts),
+        ]
+    }
+}
+
 /// A relaxed counter.
 #[derive(Debug, Default)]
 pub struct Counter(AtomicU64);

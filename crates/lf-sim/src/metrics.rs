@@ -979,7 +979,7 @@ mod tests {
             .and_then(|f| f.validate())
             .expect("a lattice");
         let mut summary = Summarizer::new(&s);
-        let mut sim = crate::Simulator::new(&s, 3);
+        let mut sim = crate::Simulator::new(&s, 3).unwrap();
         while let Some(Ok(f)) = sim.step() {
             summary.push(&f);
         }

@@ -151,12 +151,15 @@ pub struct Simulator<'a> {
 }
 
 impl<'a> Simulator<'a> {
-    /// Ready to run `scenario` with noise from `seed`.
-    pub fn new(scenario: &'a Scenario, seed: u64) -> Self {
+    /// Ready to run `scenario` with noise from `seed`; refuses, as a stop at `t = 0`, a tree
+    /// the controller cannot run (a scenario validated by `ScenarioFile::validate` never has
+    /// one).
+    pub fn new(scenario: &'a Scenario, seed: u64) -> Result<Self, Stop> {
         let n = scenario.robots();
-        Self {
+        let controller = Controller::new(scenario).map_err(|e| Stop::at(scenario, 0.0, e))?;
+        Ok(Self {
             scenario,
-            controller: Controller::new(scenario),
+            controller,
             capture: MotionCapture::new(scenario.noise, n, seed),
             k: 0,
             count: scenario.sample_count(),
@@ -164,7 +167,7 @@ impl<'a> Simulator<'a> {
             stopped: false,
             truth: scenario.starts.clone(),
             measured: vec![Pose::default(); n],
-        }
+        })
     }
 
     /// Samples this run will have if nothing stops it.
@@ -192,9 +195,9 @@ impl<'a> Simulator<'a> {
         }
         let t = self.k as f64 * s.period_secs;
         self.capture.measure(&self.truth, &mut self.measured);
-        if let Err((robot, reason)) = self.controller.step(t, &self.measured) {
+        if let Err(refusal) = self.controller.step(t, &self.measured) {
             self.stopped = true;
-            return Some(Err(Stop::at(s, t, robot, reason)));
+            return Some(Err(Stop::at(s, t, refusal)));
         }
         self.pending = true;
         Some(Ok(self.controller.frame(t, &self.truth, &self.measured)))
@@ -269,7 +272,13 @@ pub fn simulate(scenario: &Scenario, seed: u64) -> Run {
         run.stop = ended.stop;
         return run;
     }
-    let mut sim = Simulator::new(scenario, seed);
+    let mut sim = match Simulator::new(scenario, seed) {
+        Ok(sim) => sim,
+        Err(stop) => {
+            run.stop = Some(stop);
+            return run;
+        }
+    };
     while let Some(r) = sim.step() {
         match r {
             Ok(frame) => run.record(&frame),
@@ -277,6 +286,31 @@ pub fn simulate(scenario: &Scenario, seed: u64) -> Run {
         }
     }
     run
+}
+
+/// The producing stage of [`simulate_pipelined`]: each sample stepped into a recycled buffer
+/// and sent on, until the run ends, `proceed()` says no or the consumer failed; returns the
+/// controller's stop, if it stopped the run.
+fn produce(
+    sim: &mut Simulator<'_>,
+    buffers: &std::sync::mpsc::Receiver<OwnedFrame>,
+    full: &std::sync::mpsc::SyncSender<OwnedFrame>,
+    failed: &std::sync::atomic::AtomicBool,
+    proceed: &mut impl FnMut() -> bool,
+) -> Option<Stop> {
+    while let Ok(mut owned) = buffers.recv() {
+        let step = sim.step_into(&mut owned)?;
+        if !proceed() || failed.load(std::sync::atomic::Ordering::Relaxed) {
+            return None;
+        }
+        if let Err(s) = step {
+            return Some(s);
+        }
+        if full.send(owned).is_err() {
+            return None;
+        }
+    }
+    None
 }
 
 /// From this many robots [`simulate_pipelined`] pays: on two cores a run then goes at about
@@ -329,23 +363,10 @@ pub fn simulate_pipelined<E: Send>(
             }
             failure
         });
-        let mut sim = Simulator::new(scenario, seed);
-        let mut stop = None;
-        while let Ok(mut owned) = buffers.recv() {
-            let Some(step) = sim.step_into(&mut owned) else {
-                break;
-            };
-            if !proceed() || failed.load(Ordering::Relaxed) {
-                break;
-            }
-            if let Err(s) = step {
-                stop = Some(s);
-                break;
-            }
-            if full.send(owned).is_err() {
-                break;
-            }
-        }
+        let stop = match Simulator::new(scenario, seed) {
+            Ok(mut sim) => produce(&mut sim, &buffers, &full, &failed, &mut proceed),
+            Err(stop) => Some(stop),
+        };
         drop(full);
         match consumer.join() {
             Ok(failure) => Pipelined {
@@ -420,7 +441,7 @@ mod tests {
         let s = file.validate().unwrap();
         assert!(s.robots() >= PIPELINE_ROBOTS);
         let run = simulate(&s, 9);
-        let mut sim = Simulator::new(&s, 9);
+        let mut sim = Simulator::new(&s, 9).unwrap();
         let mut reference = run.clone();
         reference.t.clear();
         reference.targets.clear();

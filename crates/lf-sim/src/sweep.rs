@@ -108,16 +108,24 @@ pub struct Kept {
 /// Runs `scenario` with `seed`, streaming every frame into the summary and the kept arrays
 /// only: no other sample is stored.
 pub fn run_kept(scenario: &Scenario, seed: u64, keep: &[Array]) -> Kept {
-    let mut sim = Simulator::new(scenario, seed);
     let mut summarizer = Summarizer::new(scenario);
     let n = scenario.robots();
     let mut arrays: Vec<Vec<f64>> = keep
         .iter()
         .map(|a| {
             let (per, c) = a.shape(n);
-            Vec::with_capacity(sim.sample_count() * per * c)
+            Vec::with_capacity(scenario.sample_count() * per * c)
         })
         .collect();
+    let mut sim = match Simulator::new(scenario, seed) {
+        Ok(sim) => sim,
+        Err(stop) => {
+            return Kept {
+                summary: summarizer.finish(Some(stop)),
+                arrays,
+            };
+        }
+    };
     let mut stop = None;
     while let Some(step) = sim.step() {
         match step {

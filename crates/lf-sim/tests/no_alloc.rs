@@ -16,7 +16,7 @@ fn stepping_allocates_nothing() {
             Ok(())
         })
         .unwrap();
-    let mut sim = Simulator::new(&scenario, 11);
+    let mut sim = Simulator::new(&scenario, 11).unwrap();
     let mut samples = 0;
     let before = lf_testkit::allocations();
     while let Some(step) = sim.step() {
@@ -53,7 +53,7 @@ fn a_hundred_robot_formation_steps_without_allocating() {
         })
         .unwrap();
     assert_eq!(scenario.robots(), 100);
-    let mut sim = Simulator::new(&scenario, 3);
+    let mut sim = Simulator::new(&scenario, 3).unwrap();
     let (mut samples, before) = (0, lf_testkit::allocations());
     while let Some(step) = sim.step() {
         assert!(step.is_ok(), "{:?}", step.err());
