@@ -25,6 +25,8 @@ pub struct DriveSession {
     slot: Arc<PoseSlot>,
     robots: std::sync::Mutex<Option<Vec<Box<dyn CommandSink>>>>,
     guards: DriveOptions,
+    /// Each robot's link, robot index order.
+    links: Vec<String>,
     mcap: Option<String>,
 }
 
@@ -90,6 +92,7 @@ impl DriveSession {
             scenario,
             robots: std::sync::Mutex::new(Some(robots)),
             guards,
+            links: paths,
             mcap,
         })
     }
@@ -165,36 +168,22 @@ impl DriveSession {
             _ => None,
         };
         let (summary, failure) = out.finish(stop, signal);
-        let (ending, message, code) = match &report.ending {
-            Ending::Done => ("done", String::new(), 0),
-            Ending::Stopped => (
-                "stopped",
-                format!("interrupted by {}", signal.unwrap_or("SIGINT")),
-                if signal == Some("SIGTERM") { 143 } else { 130 },
-            ),
-            Ending::NoFrame => (
-                "no_frame",
-                "no complete motion-capture frame of every robot in time".to_string(),
-                1,
-            ),
-            Ending::Stale { age } => (
-                "stale",
-                format!("stale motion capture (newest frame {age:?} old)"),
-                1,
-            ),
-            Ending::LinkFailed { robot, error } => (
-                "link_failed",
-                format!(
-                    "robot '{}': its link failed ({error})",
-                    scenario.names.get(*robot).cloned().unwrap_or_default()
-                ),
-                1,
-            ),
-            Ending::Refused(s) => ("refused", s.to_string(), 1),
+        let awaited = format!(
+            "is the motion capture streaming, with bodies named {}?",
+            scenario.vicon_names.join(", ")
+        );
+        let context = lf_drive::EndingContext {
+            scenario,
+            links: &self.links,
+            awaited: &awaited,
+            stale_exit: guards.stale_exit,
+            signal,
         };
+        let ending = &report.ending;
+        let (message, code) = (ending.message(&context), ending.exit_code(signal));
         let d = PyDict::new(py);
-        d.set_item("ending", ending)?;
-        d.set_item("message", message)?;
+        d.set_item("ending", ending.name())?;
+        d.set_item("message", message.unwrap_or_default())?;
         d.set_item("exit_code", code)?;
         let mut text = String::new();
         summary
@@ -202,16 +191,8 @@ impl DriveSession {
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         d.set_item("summary", text)?;
         d.set_item("timing", report.timing.line())?;
-        let c = report.counts;
         let counts = PyDict::new(py);
-        for (k, v) in [
-            ("received", c.received),
-            ("complete", c.complete),
-            ("malformed", c.malformed),
-            ("old", c.old),
-            ("incomplete", c.incomplete),
-            ("restarts", c.restarts),
-        ] {
+        for (k, v) in report.counts.named() {
             counts.set_item(k, v)?;
         }
         d.set_item("counts", counts)?;
