@@ -4,10 +4,10 @@
 #     bash benches/callgrind.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release -q --example control_cost
+cargo build --profile profiling -q --example control_cost
 out=$(mktemp)
 trap 'rm -f "$out"' EXIT
-valgrind --tool=callgrind --callgrind-out-file="$out" target/release/examples/control_cost >/dev/null 2>&1
+valgrind --tool=callgrind --callgrind-out-file="$out" target/profiling/examples/control_cost >/dev/null 2>&1
 # Inclusive counts of each run_* loop per call (100,000 calls × 5 repeats, see
 # examples/control_cost.rs), less the loop and input cost (run_inputs_only).
 callgrind_annotate --inclusive=yes "$out" 2>/dev/null |

@@ -12,6 +12,7 @@ from . import dynamixel, plot
 from ._native import (
     AX12W_NO_LOAD_SPEED,
     CSV_COLUMNS,
+    LONG_CSV_COLUMNS,
     Formation,
     Scenario,
     __version__,
@@ -36,6 +37,7 @@ __all__ = [
     "Batch",
     "Formation",
     "FormationRun",
+    "LONG_CSV_COLUMNS",
     "Run",
     "Scenario",
     "__version__",

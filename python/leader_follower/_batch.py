@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import os
 import sys
 from dataclasses import dataclass
@@ -16,9 +15,9 @@ from ._native import Scenario
 from ._checks import seeds_of
 from ._progress import _Progress
 from ._run import ARRAYS3, _overrides
-from ._sweep import _keep, sweep
+from ._sweep import _frame, _keep, sweep
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False, eq=False)
 class Batch:
     """Runs of one scenario over many seeds: arrays stacked to (S, N, 3) / (S, N, 4), padded
     with NaN after a run that stopped early; ``summaries`` one dict per run."""
@@ -29,63 +28,122 @@ class Batch:
     t: NDArray[np.float64]
     arrays: dict[str, NDArray[np.float64]]
     summaries: list[dict[str, Any]]
-    #: Set by ``simulate_many(keep=...)``: the sweep's metric table, no summaries kept.
+    #: The metric table (``metrics``); with ``keep`` other than ``"all"`` no summaries are kept.
     table: Any = None
 
     def __getattr__(self, name: str) -> NDArray[np.float64]:
+        # The arrays kept by name (``keep=("errors", …)``); the usual ones are properties below.
         arrays = object.__getattribute__(self, "arrays")
         if name in arrays:
             return arrays[name]
-        raise AttributeError(name)
+        if name.startswith("_"):
+            raise AttributeError(name)
+        raise AttributeError(f"{name}: not an array of this batch (kept: {', '.join(arrays) or 'none'})")
+
+    def _array(self, name: str) -> NDArray[np.float64]:
+        return self.__getattr__(name)
+
+    def __repr__(self) -> str:
+        kept = ", ".join(self.arrays) or "none"
+        return f"Batch(name={self.name!r}, runs={len(self.seeds)}, samples={len(self.t)}, arrays=[{kept}])"
+
+    @property
+    def poses(self) -> NDArray[np.float64]:
+        """True poses ``[x, y, theta]``, (S, samples, N, 3)."""
+        return self._array("poses")
+
+    @property
+    def twists(self) -> NDArray[np.float64]:
+        """Commands ``[vx, vy, omega]`` held over each sample, (S, samples, N, 3)."""
+        return self._array("twists")
+
+    @property
+    def edge_errors(self) -> NDArray[np.float64]:
+        """Each follower's measured error ``e``, (S, samples, N - 1, 3)."""
+        return self._array("edge_errors")
+
+    @property
+    def leader(self) -> NDArray[np.float64]:
+        """The pair's true leader pose, (S, samples, 3)."""
+        return self._array("leader")
+
+    @property
+    def follower(self) -> NDArray[np.float64]:
+        """The pair's true follower pose, (S, samples, 3)."""
+        return self._array("follower")
+
+    @property
+    def measured_leader(self) -> NDArray[np.float64]:
+        """The pair's measured leader pose, (S, samples, 3)."""
+        return self._array("measured_leader")
+
+    @property
+    def measured_follower(self) -> NDArray[np.float64]:
+        """The pair's measured follower pose, (S, samples, 3)."""
+        return self._array("measured_follower")
+
+    @property
+    def leader_target(self) -> NDArray[np.float64]:
+        """The leader's reference, (S, samples, 3)."""
+        return self._array("leader_target")
+
+    @property
+    def follower_desired(self) -> NDArray[np.float64]:
+        """Where the pair's formation wants the follower, (S, samples, 3)."""
+        return self._array("follower_desired")
+
+    @property
+    def eta(self) -> NDArray[np.float64]:
+        """The pair's ``eta = [d, alpha, theta_F]``, (S, samples, 3)."""
+        return self._array("eta")
+
+    @property
+    def eta_ref(self) -> NDArray[np.float64]:
+        """The pair's ``eta*``, (S, samples, 3)."""
+        return self._array("eta_ref")
+
+    @property
+    def errors(self) -> NDArray[np.float64]:
+        """The pair's measured error ``e = eta - eta*``, (S, samples, 3)."""
+        return self._array("errors")
+
+    @property
+    def errors_true(self) -> NDArray[np.float64]:
+        """The pair's true error (from the true poses), (S, samples, 3)."""
+        return self._array("errors_true")
+
+    @property
+    def u_leader(self) -> NDArray[np.float64]:
+        """The pair's leader twist, (S, samples, 3)."""
+        return self._array("u_leader")
+
+    @property
+    def u_follower(self) -> NDArray[np.float64]:
+        """The pair's follower twist, (S, samples, 3)."""
+        return self._array("u_follower")
+
+    @property
+    def wheels_leader(self) -> NDArray[np.float64]:
+        """The pair's leader wheel speeds, rad/s, (S, samples, 4)."""
+        return self._array("wheels_leader")
+
+    @property
+    def wheels_follower(self) -> NDArray[np.float64]:
+        """The pair's follower wheel speeds, rad/s, (S, samples, 4)."""
+        return self._array("wheels_follower")
 
     def __len__(self) -> int:
         return len(self.seeds)
 
     @property
     def metrics(self) -> Any:
-        """One row per run: a pandas DataFrame when pandas is installed, else a dict of arrays.
-        A pair's columns are its edge's errors, settling times and residuals; a formation's
-        the worst over its edges (``worst_final_e_d``, ``worst_settling_e_d``, …,
-        ``formation_spread_mm``); both have ``closest_approach_m``."""
-        if self.table is not None:
-            return self.table
-        columns: dict[str, list[Any]] = {"seed": [int(s) for s in self.seeds]}
-
-        def put(key: str, value: Any) -> None:
-            columns.setdefault(key, []).append(math.nan if value is None else value)
-
-        for s in self.summaries:
-            put("samples", s["samples"])
-            put("stopped", s["stop"] is not None)
-            closest = s.get("closest_approach")
-            put("closest_approach_m", closest["distance_m"] if closest else None)
-            if len(s["robots"]) == 2:
-                for i, c in enumerate(("e_d", "e_alpha", "e_theta")):
-                    put(f"final_{c}", s["final_error"][i])
-                    put(f"settling_{c}", s["settling_secs"][i])
-                keys: tuple[str, ...] = (
-                    "rigid_body_spread_mm",
-                    "rigid_body_offset_error_mm",
-                    "marching_residual_mm",
-                    "peak_wheel_leader",
-                    "peak_wheel_follower",
-                    "saturated_leader",
-                    "saturated_follower",
-                )
-            else:
-                for i, c in enumerate(("e_d", "e_alpha", "e_theta")):
-                    put(f"worst_final_{c}", s["worst_final_error"][i])
-                    put(f"worst_settling_{c}", s["worst_settling_secs"][i])
-                put("peak_wheel", max(s["peak_wheel"]))
-                put("saturated", sum(s["saturated"]))
-                keys = ("edges_settled", "worst_rigid_body_spread_mm", "worst_marching_residual_mm", "formation_spread_mm")
-            for key in keys:
-                put(key, s[key])
-        try:
-            import pandas as pd
-        except ImportError:
-            return {k: np.asarray(v) for k, v in columns.items()}
-        return pd.DataFrame(columns)
+        """One row per run, a pandas DataFrame: ``point``, the overrides, ``seed``, every
+        summary metric (the columns of ``lf sweep`` and ``lf.sweep``, computed once in Rust on
+        each run's summary), ``stopped`` and ``stop``. A pair's metric columns are its edge's
+        errors, settling times and residuals; a formation's the worst over its edges
+        (``worst_final_e_d``, …, ``formation_spread_mm``); both have ``closest_approach_m``,
+        and a scenario with ``[safety]`` the ``safety_*`` columns."""
+        return self.table
 
 
 def simulate_many(
@@ -138,6 +196,7 @@ def simulate_many(
             )
         )
     first = parts[0]
+    table = _frame([dict(overrides)], parts, [])
     keys = ["poses", "twists", "edge_errors"]
     if len(first["names"]) == 2:
         keys += [*ARRAYS3, "errors_true", "wheels_leader", "wheels_follower"]
@@ -149,6 +208,7 @@ def simulate_many(
         t=first["t"],
         arrays=arrays,
         summaries=[s for p in parts for s in p["summaries"]],
+        table=table,
     )
 
 

@@ -28,6 +28,7 @@ __all__ = [
     "safety_filter",
     "AX12W_NO_LOAD_SPEED",
     "CSV_COLUMNS",
+    "LONG_CSV_COLUMNS",
     "dynamixel",
     "__version__",
 ]
@@ -40,6 +41,7 @@ __version__: str
 AX12W_NO_LOAD_SPEED: float
 #: The CSV columns of docs/scenarios.md, in order.
 CSV_COLUMNS: list[str]
+LONG_CSV_COLUMNS: list[str]
 
 @final
 class Scenario:

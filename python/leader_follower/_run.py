@@ -30,7 +30,7 @@ ARRAYS3 = (
 )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False, eq=False)
 class Run:
     """One simulated (or recorded) run: numpy arrays, one row per sample ``t_k = k T``.
 
@@ -84,14 +84,22 @@ class Run:
     def __len__(self) -> int:
         return len(self.t)
 
+    def __repr__(self) -> str:
+        return _repr(self)
+
     def csv_table(self) -> NDArray[np.float64]:
         """The run as the CLI's CSV: (N, 18) in the order of ``CSV_COLUMNS``."""
         return np.column_stack(
             [self.t, self.leader, self.follower, self.eta[:, :2], self.errors, self.u_leader, self.u_follower]
         )
 
+    def to_pandas(self) -> Any:
+        """The run as ``lf run --csv`` writes it: a pandas DataFrame, one row a sample, the
+        columns ``CSV_COLUMNS`` (docs/scenarios.md)."""
+        return _pandas().DataFrame(self.csv_table(), columns=list(_native.CSV_COLUMNS))
 
-@dataclass(frozen=True)
+
+@dataclass(frozen=True, repr=False, eq=False)
 class FormationRun:
     """A run of a formation of N robots (docs/formations.md), robots in index order (``names[0]`` is the
     leader, ``follows[i]`` the parent's name, ``""`` for the leader).
@@ -136,6 +144,47 @@ class FormationRun:
     def robots(self) -> int:
         """Number of robots, the leader included."""
         return len(self.names)
+
+    def __repr__(self) -> str:
+        return _repr(self)
+
+    def to_pandas(self) -> Any:
+        """The run as ``lf run --csv`` writes a formation's (the long CSV, docs/scenarios.md):
+        a pandas DataFrame, one row a robot a sample in index order, the columns
+        ``LONG_CSV_COLUMNS``; the leader's ``follows`` is empty and its edge columns NaN."""
+        samples, n = len(self.t), self.robots
+        edge = np.full((samples, n, 5), np.nan)
+        edge[:, 1:, :2] = self.eta[:, :, :2]
+        edge[:, 1:, 2:] = self.errors
+        columns: dict[str, Any] = {
+            "t": np.repeat(self.t, n),
+            "robot": np.tile(np.asarray(self.names, dtype=object), samples),
+            "follows": np.tile(np.asarray(self.follows, dtype=object), samples),
+        }
+        flat = np.concatenate([self.poses, edge, self.twists], axis=2).reshape(samples * n, 11)
+        for name, values in zip(_native.LONG_CSV_COLUMNS[3:], flat.T):
+            columns[name] = values
+        return _pandas().DataFrame(columns)
+
+
+def _pandas() -> Any:
+    try:
+        import pandas as pd
+    except ImportError as e:  # pragma: no cover - pandas is a dependency
+        raise ImportError("to_pandas needs pandas: pip install pandas") from e
+    return pd
+
+
+def _repr(run: Any) -> str:
+    """A run in one line, from what it holds already: nothing is built to show it."""
+    state = run.__dict__
+    native = state.get("_native")
+    samples = len(native) if native is not None else len(state["t"])
+    stop = "" if run.stop is None else f", stop={run.stop!r}"
+    return (
+        f"{type(run).__name__}(name={run.name!r}, seed={run.seed}, robots={len(run.names)}, "
+        f"samples={samples}{stop})"
+    )
 
 
 #: Fields read from the native run under another name, and how: ``(native name, index)``.

@@ -233,7 +233,17 @@ impl Outputs {
     }
 }
 
-fn mcap_failure(name: &str, e: ScenarioError) -> Failure {
+impl From<lf_foxglove::LogError> for Failure {
+    fn from(e: lf_foxglove::LogError) -> Self {
+        if e.is_input() {
+            Failure::Input(e.to_string())
+        } else {
+            Failure::Run(e.to_string())
+        }
+    }
+}
+
+fn mcap_failure(name: &str, e: lf_foxglove::LogError) -> Failure {
     if e.is_input() {
         Failure::Input(e.to_string())
     } else {

@@ -5,17 +5,20 @@
 //! - [`scene`]: the 3D panel's bodies, paths, trails and tree (`/tf`, `/scene`);
 //! - [`log`]: [`McapLog`], one frame at a time, and [`write_mcap`] for a finished run;
 //! - [`live`]: [`Live`], the WebSocket server and its pacing;
-//! - [`drive`]: [`DriveLog`], the summary and the log of a real-time run.
+//! - [`drive`]: [`DriveLog`], the summary and the log of a real-time run;
+//! - [`LogError`]: a live view refused as asked, or a file that could not be written.
 //!
 //! The channels, their schemas and what each message holds are described in `docs/foxglove.md`.
 
 pub mod drive;
+mod error;
 pub mod live;
 pub mod log;
 pub mod messages;
 mod scene;
 
 pub use drive::DriveLog;
+pub use error::LogError;
 pub use live::{Live, LiveOptions};
 pub use log::{
     Extra, FLUSH_INTERVAL_SECS, McapLog, chunk_size, expected_message_count, flush_stride,

@@ -5,11 +5,12 @@
 //! first sample, the caller can [`Live::wait_for_client`] before the first frame; a client that
 //! subscribes to `/scene` later is sent the static scene (bodies, reference path) again.
 
+use crate::error::LogError;
 use crate::messages::PLOT_CHANNEL_ROBOTS;
 pub use foxglove::websocket::Status;
 use foxglove::websocket::{Capability, ChannelView, Client, ServerListener};
 use foxglove::{Context, SinkId, WebSocketServer, WebSocketServerHandle};
-use lf_sim::{Scenario, ScenarioError};
+use lf_sim::Scenario;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -34,9 +35,9 @@ pub struct LiveOptions {
 
 impl LiveOptions {
     /// Parses `HOST:PORT` (or `:PORT`, or `PORT`) and a speed (`max` or a positive number).
-    pub fn parse(addr: &str, speed: &str) -> Result<Self, ScenarioError> {
+    pub fn parse(addr: &str, speed: &str) -> Result<Self, LogError> {
         let bad = |why: &str| {
-            ScenarioError::Input(format!(
+            LogError::Input(format!(
                 "live address {addr}: {why} (expected HOST:PORT, e.g. {DEFAULT_ADDR})"
             ))
         };
@@ -60,13 +61,13 @@ impl LiveOptions {
 }
 
 /// `max` (unpaced) or a positive, finite factor of real time.
-pub fn parse_speed(speed: &str) -> Result<Option<f64>, ScenarioError> {
+pub fn parse_speed(speed: &str) -> Result<Option<f64>, LogError> {
     if speed.eq_ignore_ascii_case("max") {
         return Ok(None);
     }
     match speed.parse::<f64>() {
         Ok(x) if x.is_finite() && x > 0.0 => Ok(Some(x)),
-        _ => Err(ScenarioError::Input(format!(
+        _ => Err(LogError::Input(format!(
             "speed: a positive number of simulated seconds per second, or max (got {speed})"
         ))),
     }
@@ -107,7 +108,7 @@ impl Live {
         ctx: &Arc<Context>,
         options: &LiveOptions,
         scenario: &Scenario,
-    ) -> Result<Self, ScenarioError> {
+    ) -> Result<Self, LogError> {
         let seen = Arc::new(Seen::default());
         // Each client has a queue of messages; a full queue drops the oldest. Unpaced, a run
         // arrives at once, so the queue holds the whole run (up to 2^18 messages).
@@ -124,7 +125,7 @@ impl Live {
             .message_backlog_size(backlog)
             .listener(Arc::clone(&seen) as Arc<dyn ServerListener>);
         let handle = server.start_blocking().map_err(|e| {
-            ScenarioError::Input(format!(
+            LogError::Input(format!(
                 "live address {}:{}: cannot start the server: {e}",
                 options.host, options.port
             ))

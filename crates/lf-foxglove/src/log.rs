@@ -10,6 +10,7 @@
 //! sample), so JSON there would keep most of the cost the SDK removes from `/tf` and `/scene`
 //! (BENCHMARKS.md, "Logs"); the Plot panel reads protobuf fields by the same paths.
 
+use crate::error::LogError;
 use crate::live::{Live, LiveOptions};
 use crate::messages::{
     FollowerFormation, FormationEdge, FormationEdges, FormationSummary, PLOT_CHANNEL_ROBOTS,
@@ -22,14 +23,14 @@ use foxglove::{
     ChannelBuilder, Context, Encode, McapWriter, McapWriterHandle, PartialMetadata, RawChannel,
     SinkId,
 };
-use lf_sim::{Closest, Frame, Run, Scenario, ScenarioError, Summary, desired_pose, true_errors};
+use lf_sim::{Closest, Frame, Run, Scenario, Summary, desired_pose, true_errors};
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
 use std::marker::PhantomData;
 use std::sync::{Arc, OnceLock};
 
-fn out(e: impl std::fmt::Display) -> ScenarioError {
-    ScenarioError::Output(format!("MCAP: {e}"))
+fn out(e: impl std::fmt::Display) -> LogError {
+    LogError::Write(format!("MCAP: {e}"))
 }
 
 /// One robot's plot channels.
@@ -98,7 +99,7 @@ fn open_mcap<W: Write + Seek + Send + 'static>(
     failed: Arc<OnceLock<String>>,
     scenario: &Scenario,
     seed: u64,
-) -> Result<McapWriterHandle<Checked<W>>, ScenarioError> {
+) -> Result<McapWriterHandle<Checked<W>>, LogError> {
     let channels =
         4 + usize::from(scenario.safety.is_some()) + 6 * scenario.robots().min(PLOT_CHANNEL_ROBOTS);
     let options = mcap::WriteOptions::new()
@@ -281,7 +282,7 @@ fn channel<T: Encode>(ctx: &Arc<Context>, topic: &str) -> Typed<T> {
 impl<W: Write + Seek + Send + 'static> McapLog<W> {
     /// Starts an MCAP log of a run of `scenario` with noise `seed`: the scenario as metadata,
     /// and the static scene at `t = 0`.
-    pub fn create(sink: W, scenario: &Scenario, seed: u64) -> Result<Self, ScenarioError> {
+    pub fn create(sink: W, scenario: &Scenario, seed: u64) -> Result<Self, LogError> {
         Self::new(Some(sink), None, scenario, seed)
     }
 
@@ -292,7 +293,7 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
         live: Option<&LiveOptions>,
         scenario: &Scenario,
         seed: u64,
-    ) -> Result<Self, ScenarioError> {
+    ) -> Result<Self, LogError> {
         let ctx = Context::new();
         let failed = Arc::new(OnceLock::new());
         let mcap = match mcap {
@@ -358,7 +359,7 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
         self.live.as_ref()
     }
 
-    fn check(&self) -> Result<(), ScenarioError> {
+    fn check(&self) -> Result<(), LogError> {
         match self.failed.get() {
             Some(e) => Err(out(e)),
             None => Ok(()),
@@ -366,7 +367,7 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
     }
 
     /// Writes one frame on every channel (the caller paces a live view, [`Live::pace`]).
-    pub fn write(&mut self, frame: &Frame<'_>) -> Result<(), ScenarioError> {
+    pub fn write(&mut self, frame: &Frame<'_>) -> Result<(), LogError> {
         let t = frame.t;
         if let Some(live) = &self.live {
             for sink in live.new_scene_subscribers() {
@@ -555,7 +556,7 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
     /// file: summary section and footer, so that readers see a complete log. Returns the
     /// MCAP's sink, if the log had one. A live server stays up until the [`Live`] it returns
     /// is stopped or dropped.
-    pub fn finish(self, summary: &Summary) -> Result<(Option<W>, Option<Live>), ScenarioError> {
+    pub fn finish(self, summary: &Summary) -> Result<(Option<W>, Option<Live>), LogError> {
         let Self {
             mcap, failed, live, ..
         } = self;
@@ -576,10 +577,7 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
 }
 
 /// Writes a finished run as MCAP into `sink`, finishes the file and returns the sink.
-pub fn write_mcap<W: Write + Seek + Send + 'static>(
-    sink: W,
-    run: &Run,
-) -> Result<W, ScenarioError> {
+pub fn write_mcap<W: Write + Seek + Send + 'static>(sink: W, run: &Run) -> Result<W, LogError> {
     let mut log = McapLog::create(sink, &run.scenario, run.seed)?;
     for frame in run.frames() {
         log.write(&frame)?;

@@ -32,6 +32,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(laws::safety_filter, m)?)?;
     m.add("AX12W_NO_LOAD_SPEED", lf_core::AX12W_NO_LOAD_SPEED)?;
     m.add("CSV_COLUMNS", lf_sim::COLUMNS.to_vec())?;
+    m.add("LONG_CSV_COLUMNS", lf_sim::LONG_COLUMNS.to_vec())?;
     dynamixel::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -577,7 +577,7 @@ pub fn simulate_logged<'py>(
         )),
         None => None,
     };
-    let failed = |e: lf_sim::ScenarioError| match &mcap {
+    let failed = |e: lf_foxglove::LogError| match &mcap {
         Some(path) if !e.is_input() => {
             pyo3::exceptions::PyOSError::new_err(format!("cannot write {}: {e}", path.display()))
         }
@@ -600,7 +600,7 @@ pub fn simulate_logged<'py>(
         interrupt.is_some()
     };
     let mut summarizer = lf_sim::Summarizer::new(&s);
-    let written = py.detach(|| -> Result<(), lf_sim::ScenarioError> {
+    let written = py.detach(|| -> Result<(), lf_foxglove::LogError> {
         if let Some(server) = log.live()
             && wait
             && !server.wait_for_client(&mut stop)
@@ -702,7 +702,7 @@ pub fn simulate_many<'py>(
     let d = PyDict::new(py);
     d.set_item("name", s.name())?;
     d.set_item("scenario_toml", s.file.to_toml())?;
-    d.set_item("seeds", Array1::from_vec(seeds).into_pyarray(py))?;
+    d.set_item("seeds", Array1::from_vec(seeds.clone()).into_pyarray(py))?;
     let t = Array1::from_iter((0..n).map(|k| k as f64 * s.period_secs));
     d.set_item("t", t.into_pyarray(py))?;
     let robots = s.robots();
@@ -741,12 +741,51 @@ pub fn simulate_many<'py>(
             stack(&runs, n, Run::samples, |x| x.wheels_follower).into_pyarray(py),
         )?;
     }
-    let summaries = runs
+    let summaries: Vec<Summary> = runs.iter().map(Summary::of).collect();
+    let dicts = summaries
         .iter()
-        .map(|r| summary_dict(py, r))
+        .map(|x| to_py(py, &x.to_json()))
         .collect::<PyResult<Vec<_>>>()?;
-    d.set_item("summaries", PyList::new(py, summaries)?)?;
+    d.set_item("summaries", PyList::new(py, dicts)?)?;
+    let of_runs: Vec<(usize, u64)> = seeds.iter().map(|&seed| (0, seed)).collect();
+    let refs: Vec<&Summary> = summaries.iter().collect();
+    metric_table(&d, &of_runs, &refs, robots == 2)?;
     Ok(d)
+}
+
+/// The metric table of runs `(point, seed)` with their summaries into `d`, as `lf.sweep`
+/// reads it: `point`, `seed`, `metric_names` and one array per metric (the columns of `lf
+/// sweep`, computed once, on the summaries), `stop`.
+fn metric_table(
+    d: &Bound<'_, PyDict>,
+    runs: &[(usize, u64)],
+    summaries: &[&Summary],
+    pair: bool,
+) -> PyResult<()> {
+    let py = d.py();
+    d.set_item(
+        "point",
+        Array1::from_iter(runs.iter().map(|(p, _)| *p as i64)).into_pyarray(py),
+    )?;
+    d.set_item(
+        "seed",
+        Array1::from_iter(runs.iter().map(|(_, s)| *s)).into_pyarray(py),
+    )?;
+    let columns = lf_sim::sweep::metric_columns(summaries, pair);
+    d.set_item(
+        "metric_names",
+        columns.iter().map(|(n, _)| *n).collect::<Vec<_>>(),
+    )?;
+    for (name, values) in columns {
+        d.set_item(name, Array1::from_vec(values).into_pyarray(py))?;
+    }
+    d.set_item(
+        "stop",
+        summaries
+            .iter()
+            .map(|k| k.stop.as_ref().map(|s| s.to_string()))
+            .collect::<Vec<_>>(),
+    )
 }
 
 /// The scenarios of a sweep: `scenario` (a name, a path or a `Scenario`) with each point's
@@ -802,7 +841,7 @@ pub fn sweep<'py>(
     runs: Vec<(usize, u64)>,
     keep: Vec<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use lf_sim::sweep::{Array, metric_columns, sweep as run_sweep};
+    use lf_sim::sweep::{Array, sweep as run_sweep};
     let arrays = keep
         .iter()
         .map(|name| {
@@ -831,28 +870,7 @@ pub fn sweep<'py>(
     let pair = points.first().is_none_or(|s| s.robots() == 2);
     let summaries: Vec<&Summary> = kept.iter().map(|k| &k.summary).collect();
     let d = PyDict::new(py);
-    d.set_item(
-        "point",
-        Array1::from_iter(runs.iter().map(|(p, _)| *p as i64)).into_pyarray(py),
-    )?;
-    d.set_item(
-        "seed",
-        Array1::from_iter(runs.iter().map(|(_, s)| *s)).into_pyarray(py),
-    )?;
-    let columns = metric_columns(&summaries, pair);
-    d.set_item(
-        "metric_names",
-        columns.iter().map(|(n, _)| *n).collect::<Vec<_>>(),
-    )?;
-    for (name, values) in columns {
-        d.set_item(name, Array1::from_vec(values).into_pyarray(py))?;
-    }
-    d.set_item(
-        "stop",
-        kept.iter()
-            .map(|k| k.summary.stop.as_ref().map(|s| s.to_string()))
-            .collect::<Vec<_>>(),
-    )?;
+    metric_table(&d, &runs, &summaries, pair)?;
     for (a, array) in arrays.iter().enumerate() {
         let list = PyList::empty(py);
         for (k, &(p, _)) in kept.iter().zip(&runs) {
