@@ -72,6 +72,26 @@ fn stack_high_water() -> usize {
 /// The sample times, kept out of the stack so that its high-water mark is the control path's.
 static mut TICKS: [u32; SAMPLES] = [0; SAMPLES];
 
+/// Both robots' servos: the leader's IDs 1-4, the follower's 5-8 (one bus stands for both
+/// robots' here), mounted as the paper's.
+fn servos() -> [WheelServos<f32>; 2] {
+    let mirrored = [
+        Mount::Mirrored,
+        Mount::Direct,
+        Mount::Mirrored,
+        Mount::Direct,
+    ];
+    let no_load = AX12W_NO_LOAD_SPEED as f32;
+    let servos = [
+        WheelServos::new([1, 2, 3, 4], mirrored, [1.0; 4], no_load),
+        WheelServos::new([5, 6, 7, 8], mirrored, [1.0; 4], no_load),
+    ];
+    let (Ok(leader), Ok(follower)) = (servos[0], servos[1]) else {
+        fail("servo configuration")
+    };
+    [leader, follower]
+}
+
 #[entry]
 fn main() -> ! {
     paint_stack();
@@ -93,21 +113,7 @@ fn main() -> ! {
     let drive = Drive::new(Mecanum::<f32>::paper(), Some(AX12W_NO_LOAD_SPEED as f32))
         .unwrap_or_else(|_| fail("drive"));
     let path = Circle::<f32>::paper();
-    let mirrored = [
-        Mount::Mirrored,
-        Mount::Direct,
-        Mount::Mirrored,
-        Mount::Direct,
-    ];
-    let no_load = AX12W_NO_LOAD_SPEED as f32;
-    // Leader servos 1-4, follower servos 5-8: one bus stands for both robots' here.
-    let servos = [
-        WheelServos::new([1, 2, 3, 4], mirrored, [1.0; 4], no_load),
-        WheelServos::new([5, 6, 7, 8], mirrored, [1.0; 4], no_load),
-    ];
-    let (Ok(leader_servos), Ok(follower_servos)) = (servos[0], servos[1]) else {
-        fail("servo configuration")
-    };
+    let [leader_servos, follower_servos] = servos();
 
     let mut buf = [0u8; 64];
     for s in [&leader_servos, &follower_servos] {
@@ -175,6 +181,17 @@ fn main() -> ! {
 
     // SAFETY: the loop above is done with TICKS.
     let ticks = unsafe { &mut *core::ptr::addr_of_mut!(TICKS) };
+    report(ticks, calibration_instructions, calibration_ticks);
+    debug::exit(debug::EXIT_SUCCESS);
+    loop {
+        cortex_m::asm::wfi();
+    }
+}
+
+/// The run's figures on the semihosting console: the sample count, instructions per sample
+/// (median and max of `ticks`, SysTick ticks turned into instructions by the calibration),
+/// flash and the stack's high-water mark.
+fn report(ticks: &mut [u32], calibration_instructions: u32, calibration_ticks: u32) {
     // Insertion sort: 513 values, no allocator.
     for i in 1..ticks.len() {
         let mut j = i;
@@ -220,10 +237,6 @@ fn main() -> ! {
         Num(stack_high_water()),
         Text(" bytes"),
     ]);
-    debug::exit(debug::EXIT_SUCCESS);
-    loop {
-        cortex_m::asm::wfi();
-    }
 }
 
 #[panic_handler]

@@ -128,12 +128,8 @@ fn configure(args: &DriveArgs) -> Result<(Scenario, DriveOptions), Failure> {
     Ok((scenario, guards))
 }
 
-/// `lf drive`: exit 0 when the duration ran; 1 for a safety stop, a link or servo failure,
-/// or the law's too-close stop; 2 for bad input (before anything is sent); 130 / 143 for
-/// SIGINT / SIGTERM.
-pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
-    let (scenario, guards) = configure(args)?;
-    let paths = buses(&args.bus, &scenario)?;
+/// Where the Vicon stream is received and from whom, from the flags.
+fn vicon_options(args: &DriveArgs, scenario: &Scenario) -> Result<ViconOptions, Failure> {
     let bind = ViconOptions::parse_bind(&args.vicon).map_err(Failure::Input)?;
     ViconOptions::check_names(&scenario.vicon_names).map_err(Failure::Input)?;
     let from = match &args.vicon_from {
@@ -143,6 +139,86 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         ),
         None => None,
     };
+    Ok(ViconOptions {
+        bind,
+        from,
+        names: scenario.vicon_names.clone(),
+    })
+}
+
+/// The run's log and live view, if either is asked for (a busy live port is bad input).
+fn open_log(
+    file: Option<std::io::BufWriter<std::fs::File>>,
+    live: Option<&LiveOptions>,
+    scenario: &Scenario,
+    mcap_name: &str,
+) -> Result<Option<McapLog<std::io::BufWriter<std::fs::File>>>, Failure> {
+    if file.is_none() && live.is_none() {
+        return Ok(None);
+    }
+    let log = McapLog::new(file, live, scenario, 0).map_err(|e| {
+        if e.is_input() {
+            Failure::Input(e.to_string())
+        } else {
+            Failure::Run(format!("cannot write {mcap_name}: {e}"))
+        }
+    })?;
+    if let Some(server) = log.live() {
+        println!(
+            "live              {} (Foxglove: Open connection > Foxglove WebSocket)",
+            server.ws_url()
+        );
+        println!("open              {}", server.app_url());
+    }
+    Ok(Some(log))
+}
+
+/// The summary of a drive: the scenario, the drive, the run's summary, the motion capture's
+/// counts, the log, the timing and the chips.
+fn print_report(
+    args: &DriveArgs,
+    scenario: &Scenario,
+    summary: &lf_sim::Summary,
+    report: &lf_drive::Report,
+    links: usize,
+) -> Result<(), Failure> {
+    println!(
+        "scenario          {} ({})",
+        scenario.name(),
+        scenario.file.description
+    );
+    println!(
+        "drive             T = {} s, {} robots on {links} links, poses from the motion capture (the only poses on a real run)",
+        scenario.period_secs,
+        scenario.robots(),
+    );
+    let mut text = String::new();
+    summary
+        .write(&mut text, args.verbose)
+        .map_err(|e| Failure::Run(e.to_string()))?;
+    print!("{text}");
+    let c = report.counts;
+    println!(
+        "vicon             {} datagrams, {} complete frames; dropped: {} malformed, {} from other sources, {} old, {} incomplete; {} Tracker restarts",
+        c.received, c.complete, c.malformed, c.foreign, c.old, c.incomplete, c.restarts
+    );
+    if let Some(p) = &args.mcap {
+        println!("mcap              {}", p.display());
+    }
+    println!("{}", report.timing.line());
+    if let Some(chips) = &report.chips {
+        println!("{chips}");
+    }
+    Ok(())
+}
+
+/// `lf drive`: exit 0 when the duration ran; 1 for a safety stop, a link or servo failure,
+/// or the law's too-close stop; 2 for bad input (before anything is sent); 130 / 143 for
+/// SIGINT / SIGTERM.
+pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
+    let (scenario, guards) = configure(args)?;
+    let paths = buses(&args.bus, &scenario)?;
+    let vicon = vicon_options(args, &scenario)?;
     let live = match &args.live {
         Some(addr) => Some(LiveOptions::parse(addr, "max")?),
         None => None,
@@ -158,11 +234,6 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         }
     }
     let slot = Arc::new(PoseSlot::new(scenario.robots()));
-    let vicon = ViconOptions {
-        bind,
-        from,
-        names: scenario.vicon_names.clone(),
-    };
     let receiver = ViconReceiver::start(&vicon, slot)
         .map_err(|e| Failure::Input(format!("--vicon {}: cannot listen there: {e}", args.vicon)))?;
     println!("vicon             listening on {}", receiver.local_addr());
@@ -173,26 +244,7 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         .as_ref()
         .map(|p| p.display().to_string())
         .unwrap_or_default();
-    let log = if file.is_some() || live.is_some() {
-        Some(
-            McapLog::new(file, live.as_ref(), &scenario, 0).map_err(|e| {
-                if e.is_input() {
-                    Failure::Input(e.to_string())
-                } else {
-                    Failure::Run(format!("cannot write {mcap_name}: {e}"))
-                }
-            })?,
-        )
-    } else {
-        None
-    };
-    if let Some(server) = log.as_ref().and_then(McapLog::live) {
-        println!(
-            "live              {} (Foxglove: Open connection > Foxglove WebSocket)",
-            server.ws_url()
-        );
-        println!("open              {}", server.app_url());
-    }
+    let log = open_log(file, live.as_ref(), &scenario, &mcap_name)?;
     let mut robots = lf_drive::open_robots(&scenario, &paths, args.baud).map_err(Failure::Run)?;
     for ((name, sink), p) in scenario.names.iter().zip(&robots).zip(&paths) {
         println!("bus               {name} on {p}: {}", sink.describe());
@@ -212,34 +264,7 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         _ => None,
     };
     let (summary, failure) = out.finish(stop, signals.caught());
-    println!(
-        "scenario          {} ({})",
-        scenario.name(),
-        scenario.file.description
-    );
-    println!(
-        "drive             T = {} s, {} robots on {} links, poses from the motion capture (the only poses on a real run)",
-        scenario.period_secs,
-        scenario.robots(),
-        robots.len()
-    );
-    let mut text = String::new();
-    summary
-        .write(&mut text, args.verbose)
-        .map_err(|e| Failure::Run(e.to_string()))?;
-    print!("{text}");
-    let c = report.counts;
-    println!(
-        "vicon             {} datagrams, {} complete frames; dropped: {} malformed, {} from other sources, {} old, {} incomplete; {} Tracker restarts",
-        c.received, c.complete, c.malformed, c.foreign, c.old, c.incomplete, c.restarts
-    );
-    if let Some(p) = &args.mcap {
-        println!("mcap              {}", p.display());
-    }
-    println!("{}", report.timing.line());
-    if let Some(chips) = &report.chips {
-        println!("{chips}");
-    }
+    print_report(args, &scenario, &summary, &report, robots.len())?;
     if let Some(e) = failure {
         eprintln!("lf: cannot write {mcap_name}: {e}");
     }

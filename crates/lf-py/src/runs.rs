@@ -414,30 +414,6 @@ impl NativeRun {
         let run = &self.run;
         let (s, n) = (run.len(), run.robots());
         let m = n - 1;
-        let pair = |name: &str| -> PyResult<Bound<'py, PyAny>> {
-            if n != 2 {
-                return Err(value_error(format!(
-                    "array '{name}' is the pair's, and this run has {n} robots"
-                )));
-            }
-            let samples = self.samples();
-            Ok(match name {
-                "wheels_leader" => rows(samples, |x| x.wheels_leader)
-                    .into_pyarray(py)
-                    .into_any(),
-                "wheels_follower" => rows(samples, |x| x.wheels_follower)
-                    .into_pyarray(py)
-                    .into_any(),
-                _ => {
-                    let f = COLUMNS3
-                        .iter()
-                        .find(|(c, _)| *c == name)
-                        .map(|(_, f)| *f)
-                        .ok_or_else(|| value_error(format!("no array '{name}'")))?;
-                    rows(samples, f).into_pyarray(py).into_any()
-                }
-            })
-        };
         Ok(match name {
             "t" => Array1::from_vec(run.t.clone()).into_pyarray(py).into_any(),
             "poses" => per_robot(&run.truth, s, n, |p| p.to_array())
@@ -468,34 +444,14 @@ impl NativeRun {
             "edge_errors" => per_robot(&run.edges, s, m, |e| e.error.to_array())
                 .into_pyarray(py)
                 .into_any(),
-            "edge_errors_true" => {
-                let mut flat = Vec::with_capacity(s * m * 3);
-                for f in run.frames() {
-                    for e in lf_sim::true_errors(&run.scenario.edges, &f) {
-                        flat.extend_from_slice(&e.to_array());
-                    }
-                }
-                Array3::from_shape_vec((s, m, 3), flat)
-                    .map_err(value_error)?
-                    .into_pyarray(py)
-                    .into_any()
-            }
-            "desired" => {
-                let parents: Vec<usize> = run.scenario.edges.iter().map(|e| e.parent()).collect();
-                let mut desired = Vec::with_capacity(s * m * 3);
-                for f in run.frames() {
-                    for (e, &p) in f.edges.iter().zip(&parents) {
-                        let parent = f.truth.get(p).copied().unwrap_or_default();
-                        desired.extend_from_slice(
-                            &lf_sim::desired_pose(&parent, &e.reference.eta).to_array(),
-                        );
-                    }
-                }
-                Array3::from_shape_vec((s, m, 3), desired)
-                    .map_err(value_error)?
-                    .into_pyarray(py)
-                    .into_any()
-            }
+            "edge_errors_true" => Array3::from_shape_vec((s, m, 3), true_edge_errors(run))
+                .map_err(value_error)?
+                .into_pyarray(py)
+                .into_any(),
+            "desired" => Array3::from_shape_vec((s, m, 3), desired_poses(run))
+                .map_err(value_error)?
+                .into_pyarray(py)
+                .into_any(),
             "leader_target" => rows(&run.targets, |p| p.to_array())
                 .into_pyarray(py)
                 .into_any(),
@@ -505,7 +461,7 @@ impl NativeRun {
             "seed" => self.seed().into_pyobject(py)?.into_any(),
             "footprint" => self.footprint().into_pyobject(py)?.into_any(),
             "stop" => self.stop().into_pyobject(py)?.into_any(),
-            other if ARRAYS.contains(&other) => pair(other)?,
+            other if ARRAYS.contains(&other) => self.pair_array(py, other)?,
             other => {
                 return Err(value_error(format!(
                     "no array '{other}' (one of {})",
@@ -514,6 +470,59 @@ impl NativeRun {
             }
         })
     }
+}
+
+impl NativeRun {
+    /// One of the pair's named arrays (`leader`, `u_follower`, `wheels_leader`, …).
+    fn pair_array<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.run.robots();
+        if n != 2 {
+            return Err(value_error(format!(
+                "array '{name}' is the pair's, and this run has {n} robots"
+            )));
+        }
+        let samples = self.samples();
+        Ok(match name {
+            "wheels_leader" => rows(samples, |x| x.wheels_leader)
+                .into_pyarray(py)
+                .into_any(),
+            "wheels_follower" => rows(samples, |x| x.wheels_follower)
+                .into_pyarray(py)
+                .into_any(),
+            _ => {
+                let f = COLUMNS3
+                    .iter()
+                    .find(|(c, _)| *c == name)
+                    .map(|(_, f)| *f)
+                    .ok_or_else(|| value_error(format!("no array '{name}'")))?;
+                rows(samples, f).into_pyarray(py).into_any()
+            }
+        })
+    }
+}
+
+/// Every follower's true error, sample-major, flat: (samples, N − 1, 3).
+fn true_edge_errors(run: &Run) -> Vec<f64> {
+    let mut flat = Vec::with_capacity(run.len() * run.robots().saturating_sub(1) * 3);
+    for f in run.frames() {
+        for e in lf_sim::true_errors(&run.scenario.edges, &f) {
+            flat.extend_from_slice(&e.to_array());
+        }
+    }
+    flat
+}
+
+/// Where every follower's edge wants it, from its parent's true pose: (samples, N − 1, 3).
+fn desired_poses(run: &Run) -> Vec<f64> {
+    let parents: Vec<usize> = run.scenario.edges.iter().map(|e| e.parent()).collect();
+    let mut desired = Vec::with_capacity(run.len() * parents.len() * 3);
+    for f in run.frames() {
+        for (e, &p) in f.edges.iter().zip(&parents) {
+            let parent = f.truth.get(p).copied().unwrap_or_default();
+            desired.extend_from_slice(&lf_sim::desired_pose(&parent, &e.reference.eta).to_array());
+        }
+    }
+    desired
 }
 
 /// Runs a scenario (a built-in name, a `.toml` path or a `Scenario`) and returns the run as a

@@ -27,7 +27,7 @@ pub use lf_control::{
 };
 pub use metrics::{
     Approach, EdgeSummary, NOISE_RESERVOIR, NoiseSeen, SETTLING_TOLERANCE, Summarizer, Summary,
-    desired_follower, desired_pose, follower_in_leader_frame, true_error, true_errors,
+    Worst, desired_follower, desired_pose, follower_in_leader_frame, true_error, true_errors,
 };
 pub use noise::MotionCapture;
 pub use sim::{

@@ -555,6 +555,22 @@ impl Summarizer {
     }
 }
 
+/// The worst over a formation's edges, computed once for the JSON, the text report and the
+/// sweep's columns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Worst {
+    /// The largest `|e|` of each component at the end (`e_d`, `e_α`, `e_θ`).
+    pub final_error: [f64; 3],
+    /// The latest settling time of each component; `None` if an edge never settled.
+    pub settling_secs: [Option<f64>; 3],
+    /// Edges whose every component settled.
+    pub edges_settled: usize,
+    /// The largest Theorem 2 spread (mm) and its robot, over the rigid-body edges.
+    pub rigid_body_spread_mm: Option<(f64, usize)>,
+    /// The largest Corollary 4 residual (mm) and its robot, over the marching edges.
+    pub marching_residual_mm: Option<(f64, usize)>,
+}
+
 impl Summary {
     /// Summarizes a finished run.
     pub fn of(run: &Run) -> Summary {
@@ -563,6 +579,37 @@ impl Summary {
             summarizer.push(&f);
         }
         summarizer.finish(run.stop.clone())
+    }
+
+    /// The worst over the edges: a formation's figures (the pair's are its one edge's).
+    pub fn worst(&self) -> Worst {
+        let edges = &self.edges;
+        let largest = |f: fn(&EdgeSummary) -> Option<f64>| {
+            edges
+                .iter()
+                .filter_map(|e| f(e).map(|s| (s, e.robot)))
+                .reduce(first_largest)
+        };
+        Worst {
+            final_error: [0, 1, 2].map(|c| {
+                edges
+                    .iter()
+                    .map(|e| e.final_error.to_array()[c].abs())
+                    .fold(0.0, f64::max)
+            }),
+            settling_secs: [0, 1, 2].map(|c| {
+                edges
+                    .iter()
+                    .map(|e| e.settling_secs[c])
+                    .try_fold(0.0, |m: f64, s| s.map(|s| m.max(s)))
+            }),
+            edges_settled: edges
+                .iter()
+                .filter(|e| e.settling_secs.iter().all(Option::is_some))
+                .count(),
+            rigid_body_spread_mm: largest(|e| e.rigid_body_spread_mm),
+            marching_residual_mm: largest(|e| e.marching_residual_mm),
+        }
     }
 
     /// The first follower's edge: the whole formation of a two-robot run.
@@ -586,24 +633,7 @@ impl Summary {
         let first = self.first_edge().filter(|_| self.names.len() == 2);
         let pair = |v: Option<&f64>| v.filter(|_| self.names.len() == 2).copied();
         let count = |v: Option<&usize>| v.filter(|_| self.names.len() == 2).copied();
-        let worst_final = (0..3)
-            .map(|c| {
-                self.edges
-                    .iter()
-                    .map(|e| e.final_error.to_array()[c].abs())
-                    .fold(0.0, f64::max)
-            })
-            .collect::<Vec<f64>>();
-        let worst_settling = (0..3)
-            .map(|c| {
-                self.edges
-                    .iter()
-                    .map(|e| e.settling_secs[c])
-                    .try_fold(0.0, |m: f64, s| s.map(|s| m.max(s)))
-            })
-            .collect::<Vec<Option<f64>>>();
-        let worst =
-            |f: fn(&EdgeSummary) -> Option<f64>| self.edges.iter().filter_map(f).reduce(f64::max);
+        let worst = self.worst();
         let edges: Vec<_> = self
             .edges
             .iter()
@@ -642,11 +672,11 @@ impl Summary {
             "saturated_follower": count(self.saturated.get(1)),
             "robots": self.names,
             "edges": edges,
-            "worst_final_error": worst_final,
-            "worst_settling_secs": worst_settling,
-            "edges_settled": self.edges.iter().filter(|e| e.settling_secs.iter().all(Option::is_some)).count(),
-            "worst_rigid_body_spread_mm": worst(|e| e.rigid_body_spread_mm),
-            "worst_marching_residual_mm": worst(|e| e.marching_residual_mm),
+            "worst_final_error": worst.final_error,
+            "worst_settling_secs": worst.settling_secs,
+            "edges_settled": worst.edges_settled,
+            "worst_rigid_body_spread_mm": worst.rigid_body_spread_mm.map(|(s, _)| s),
+            "worst_marching_residual_mm": worst.marching_residual_mm.map(|(s, _)| s),
             "peak_wheel": self.peak_wheel,
             "saturated": self.saturated,
             "formation_spread_mm": self.formation_spread_mm.map(|(s, _)| s),
@@ -716,6 +746,23 @@ impl Summary {
                 self.poses
             )?;
         }
+        self.write_safety(f)?;
+        self.write_wheels(f)?;
+        if let Some(stop) = &self.stop {
+            writeln!(f, "stopped early     {stop}")?;
+        }
+        if let Some(signal) = self.interrupted {
+            writeln!(
+                f,
+                "interrupted       by {signal} after {} samples (t = {:.3} s); the logs hold them all",
+                self.samples, self.end_secs
+            )?;
+        }
+        Ok(())
+    }
+
+    /// The safety filter's lines, with `[safety]`.
+    fn write_safety(&self, f: &mut impl std::fmt::Write) -> std::fmt::Result {
         if let Some(s) = &self.safety {
             writeln!(
                 f,
@@ -739,6 +786,11 @@ impl Summary {
                 )?;
             }
         }
+        Ok(())
+    }
+
+    /// The wheels' line: their peak speeds and saturated samples.
+    fn write_wheels(&self, f: &mut impl std::fmt::Write) -> std::fmt::Result {
         let limit = self
             .wheel_limit
             .map_or("no limit".to_string(), |l| format!("limit {l:.2} rad/s"));
@@ -764,16 +816,6 @@ impl Summary {
                 "wheels            peak {peak:.2} rad/s ({}) ({limit}); saturated samples: {saturated} over {robots_saturated} of {} robots",
                 self.name(who),
                 self.names.len()
-            )?;
-        }
-        if let Some(stop) = &self.stop {
-            writeln!(f, "stopped early     {stop}")?;
-        }
-        if let Some(signal) = self.interrupted {
-            writeln!(
-                f,
-                "interrupted       by {signal} after {} samples (t = {:.3} s); the logs hold them all",
-                self.samples, self.end_secs
             )?;
         }
         Ok(())
@@ -885,28 +927,15 @@ impl Summary {
                 residual
             )?;
         }
-        let settled = self
-            .edges
-            .iter()
-            .filter(|e| e.settling_secs.iter().all(Option::is_some))
-            .count();
-        let worst_rigid = self
-            .edges
-            .iter()
-            .filter_map(|e| e.rigid_body_spread_mm.map(|s| (s, e.robot)))
-            .reduce(first_largest);
-        let worst_marching = self
-            .edges
-            .iter()
-            .filter_map(|e| e.marching_residual_mm.map(|s| (s, e.robot)))
-            .reduce(first_largest);
+        let worst = self.worst();
+        let settled = worst.edges_settled;
         writeln!(
             f,
             "edges settled     {settled} of {} (every |e| within {:?} to the end)",
             self.edges.len(),
             SETTLING_TOLERANCE
         )?;
-        if let (Some((s, i)), Some(w)) = (worst_rigid, self.window_secs) {
+        if let (Some((s, i)), Some(w)) = (worst.rigid_body_spread_mm, self.window_secs) {
             writeln!(
                 f,
                 "theorem 2         worst edge: {} in {}'s frame over the last {w:.1} s, spread {s:.4} mm",
@@ -914,7 +943,7 @@ impl Summary {
                 self.parent_name(i)
             )?;
         }
-        if let Some((s, i)) = worst_marching {
+        if let Some((s, i)) = worst.marching_residual_mm {
             writeln!(
                 f,
                 "corollary 4       worst edge: {} from (x_p − d̄, y_p) of {} at the end, {s:.4} mm",

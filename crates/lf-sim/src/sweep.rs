@@ -176,9 +176,9 @@ fn opt(v: Option<f64>) -> f64 {
 
 /// The metric columns of a sweep's runs: for the paper's pair its edge's final errors,
 /// settling times, Theorem 2 and Corollary 4 residuals and both robots' wheel figures; for a
-/// formation the worst of each over its edges and robots; for both the samples, whether the
-/// controller stopped the run, and the closest approach of any two robots (and, with
-/// `[safety]`, the samples the filter acted in and its separation). `pair` chooses
+/// formation the worst of each over its edges and robots ([`Summary::worst`]); for both the
+/// samples, whether the controller stopped the run, and the closest approach of any two robots
+/// (and, with `[safety]`, the samples the filter acted in and its separation). `pair` chooses
 /// (a sweep runs one scenario's variants, so all runs have one size).
 pub fn metric_columns(summaries: &[&Summary], pair: bool) -> Vec<Column> {
     let col = |name: &'static str, f: &dyn Fn(&Summary) -> f64| -> Column {
@@ -189,107 +189,9 @@ pub fn metric_columns(summaries: &[&Summary], pair: bool) -> Vec<Column> {
         col("stopped", &|s| f64::from(u8::from(s.stop.is_some()))),
     ];
     if pair {
-        let first = |s: &Summary| s.edges.first().cloned();
-        for (i, name) in ["final_e_d", "final_e_alpha", "final_e_theta"]
-            .into_iter()
-            .enumerate()
-        {
-            cols.push(col(name, &|s| {
-                opt(first(s).map(|e| e.final_error.to_array()[i]))
-            }));
-        }
-        for (i, name) in ["settling_e_d", "settling_e_alpha", "settling_e_theta"]
-            .into_iter()
-            .enumerate()
-        {
-            cols.push(col(name, &|s| {
-                opt(first(s).and_then(|e| e.settling_secs[i]))
-            }));
-        }
-        cols.push(col("rigid_body_spread_mm", &|s| {
-            opt(first(s).and_then(|e| e.rigid_body_spread_mm))
-        }));
-        cols.push(col("rigid_body_offset_error_mm", &|s| {
-            opt(first(s).and_then(|e| e.rigid_body_offset_error_mm))
-        }));
-        cols.push(col("marching_residual_mm", &|s| {
-            opt(first(s).and_then(|e| e.marching_residual_mm))
-        }));
-        cols.push(col("peak_wheel_leader", &|s| {
-            opt(s.peak_wheel.first().copied())
-        }));
-        cols.push(col("peak_wheel_follower", &|s| {
-            opt(s.peak_wheel.get(1).copied())
-        }));
-        cols.push(col("saturated_leader", &|s| {
-            opt(s.saturated.first().map(|c| *c as f64))
-        }));
-        cols.push(col("saturated_follower", &|s| {
-            opt(s.saturated.get(1).map(|c| *c as f64))
-        }));
+        pair_columns(&col, &mut cols);
     } else {
-        for (i, name) in [
-            "worst_final_e_d",
-            "worst_final_e_alpha",
-            "worst_final_e_theta",
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            cols.push(col(name, &|s| {
-                s.edges
-                    .iter()
-                    .map(|e| e.final_error.to_array()[i].abs())
-                    .reduce(f64::max)
-                    .unwrap_or(f64::NAN)
-            }));
-        }
-        for (i, name) in [
-            "worst_settling_e_d",
-            "worst_settling_e_alpha",
-            "worst_settling_e_theta",
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            // NaN if any edge never settled.
-            cols.push(col(name, &|s| {
-                s.edges
-                    .iter()
-                    .map(|e| e.settling_secs[i])
-                    .try_fold(0.0_f64, |m, v| v.map(|v| m.max(v)))
-                    .unwrap_or(f64::NAN)
-            }));
-        }
-        cols.push(col("edges_settled", &|s| {
-            s.edges
-                .iter()
-                .filter(|e| e.settling_secs.iter().all(Option::is_some))
-                .count() as f64
-        }));
-        cols.push(col("worst_rigid_body_spread_mm", &|s| {
-            opt(s
-                .edges
-                .iter()
-                .filter_map(|e| e.rigid_body_spread_mm)
-                .reduce(f64::max))
-        }));
-        cols.push(col("worst_marching_residual_mm", &|s| {
-            opt(s
-                .edges
-                .iter()
-                .filter_map(|e| e.marching_residual_mm)
-                .reduce(f64::max))
-        }));
-        cols.push(col("formation_spread_mm", &|s| {
-            opt(s.formation_spread_mm.map(|(v, _)| v))
-        }));
-        cols.push(col("peak_wheel", &|s| {
-            opt(s.peak_wheel.iter().copied().reduce(f64::max))
-        }));
-        cols.push(col("saturated", &|s| {
-            s.saturated.iter().sum::<usize>() as f64
-        }));
+        formation_columns(&col, &mut cols);
     }
     cols.push(col("closest_approach_m", &|s| {
         opt(s.closest.map(|c| c.distance))
@@ -307,6 +209,92 @@ pub fn metric_columns(summaries: &[&Summary], pair: bool) -> Vec<Column> {
         }));
     }
     cols
+}
+
+/// A column of every run's value of one metric.
+type ColumnOf<'a> = dyn Fn(&'static str, &dyn Fn(&Summary) -> f64) -> Column + 'a;
+
+/// The pair's columns: its one edge's figures and both robots' wheels.
+fn pair_columns(col: &ColumnOf<'_>, cols: &mut Vec<Column>) {
+    let first = |s: &Summary| s.first_edge().cloned();
+    for (i, name) in ["final_e_d", "final_e_alpha", "final_e_theta"]
+        .into_iter()
+        .enumerate()
+    {
+        cols.push(col(name, &|s| {
+            opt(first(s).map(|e| e.final_error.to_array()[i]))
+        }));
+    }
+    for (i, name) in ["settling_e_d", "settling_e_alpha", "settling_e_theta"]
+        .into_iter()
+        .enumerate()
+    {
+        cols.push(col(name, &|s| {
+            opt(first(s).and_then(|e| e.settling_secs[i]))
+        }));
+    }
+    cols.push(col("rigid_body_spread_mm", &|s| {
+        opt(first(s).and_then(|e| e.rigid_body_spread_mm))
+    }));
+    cols.push(col("rigid_body_offset_error_mm", &|s| {
+        opt(first(s).and_then(|e| e.rigid_body_offset_error_mm))
+    }));
+    cols.push(col("marching_residual_mm", &|s| {
+        opt(first(s).and_then(|e| e.marching_residual_mm))
+    }));
+    cols.push(col("peak_wheel_leader", &|s| {
+        opt(s.peak_wheel.first().copied())
+    }));
+    cols.push(col("peak_wheel_follower", &|s| {
+        opt(s.peak_wheel.get(1).copied())
+    }));
+    cols.push(col("saturated_leader", &|s| {
+        opt(s.saturated.first().map(|c| *c as f64))
+    }));
+    cols.push(col("saturated_follower", &|s| {
+        opt(s.saturated.get(1).map(|c| *c as f64))
+    }));
+}
+
+/// A formation's columns: the worst over its edges and robots.
+fn formation_columns(col: &ColumnOf<'_>, cols: &mut Vec<Column>) {
+    for (i, name) in [
+        "worst_final_e_d",
+        "worst_final_e_alpha",
+        "worst_final_e_theta",
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        cols.push(col(name, &|s| s.worst().final_error[i]));
+    }
+    for (i, name) in [
+        "worst_settling_e_d",
+        "worst_settling_e_alpha",
+        "worst_settling_e_theta",
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        // NaN if any edge never settled.
+        cols.push(col(name, &|s| opt(s.worst().settling_secs[i])));
+    }
+    cols.push(col("edges_settled", &|s| s.worst().edges_settled as f64));
+    cols.push(col("worst_rigid_body_spread_mm", &|s| {
+        opt(s.worst().rigid_body_spread_mm.map(|(v, _)| v))
+    }));
+    cols.push(col("worst_marching_residual_mm", &|s| {
+        opt(s.worst().marching_residual_mm.map(|(v, _)| v))
+    }));
+    cols.push(col("formation_spread_mm", &|s| {
+        opt(s.formation_spread_mm.map(|(v, _)| v))
+    }));
+    cols.push(col("peak_wheel", &|s| {
+        opt(s.peak_wheel.iter().copied().reduce(f64::max))
+    }));
+    cols.push(col("saturated", &|s| {
+        s.saturated.iter().sum::<usize>() as f64
+    }));
 }
 
 #[cfg(test)]
