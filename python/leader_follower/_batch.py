@@ -14,7 +14,7 @@ from . import _native
 from ._native import Scenario
 from ._checks import seeds_of
 from ._progress import _Progress
-from ._run import ARRAYS3, _overrides
+from ._run import _overrides
 from ._sweep import _frame, _keep, sweep
 
 @dataclass(frozen=True, repr=False, eq=False)
@@ -197,10 +197,7 @@ def simulate_many(
         )
     first = parts[0]
     table = _frame([dict(overrides)], parts, [])
-    keys = ["poses", "twists", "edge_errors"]
-    if len(first["names"]) == 2:
-        keys += [*ARRAYS3, "errors_true", "wheels_leader", "wheels_follower"]
-    arrays = {k: np.concatenate([p[k] for p in parts]) for k in keys}
+    arrays = {k: np.concatenate([p[k] for p in parts]) for k in first["arrays"]}
     return Batch(
         name=first["name"],
         scenario_toml=first["scenario_toml"],

@@ -12,19 +12,25 @@ from typing import Any, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from ._native import Scenario
+from ._native import MCAP_TOPICS, Scenario
 from ._run import ARRAYS3, FormationRun, Run
 
+
+def _topic(what: str, robot: str = "") -> str:
+    """The log's topic of ``what`` (a key of ``MCAP_TOPICS``, the log's own list) for ``robot``."""
+    return MCAP_TOPICS[what].replace("{robot}", robot)
+
+
 _POSES = {
-    "leader": "/leader/true",
-    "follower": "/follower/true",
-    "measured_leader": "/leader/measured",
-    "measured_follower": "/follower/measured",
-    "leader_target": "/leader/target",
-    "follower_desired": "/follower/desired",
+    "leader": _topic("true", "leader"),
+    "follower": _topic("true", "follower"),
+    "measured_leader": _topic("measured", "leader"),
+    "measured_follower": _topic("measured", "follower"),
+    "leader_target": _topic("target", "leader"),
+    "follower_desired": _topic("desired", "follower"),
 }
-_TWISTS = {"u_leader": "/leader/command", "u_follower": "/follower/command"}
-_EDGE = "/follower/formation"
+_TWISTS = {"u_leader": _topic("command", "leader"), "u_follower": _topic("command", "follower")}
+_EDGE = _topic("formation", "follower")
 
 
 def _as_dict(message: Any) -> Any:
@@ -116,7 +122,7 @@ def _read_log(path: str | os.PathLike[str]) -> tuple[dict[str, dict[str, str]], 
             meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
             # File order is time order within a topic (the writer logs sample by sample).
             for schema, channel, message in reader.iter_messages(log_time_order=False):
-                if channel.topic != "/scene":
+                if channel.topic != _topic("scene"):
                     topics.setdefault(channel.topic, []).append(decoders.decode(channel, schema, message.data))
         return meta, topics
     except (OSError, McapError, json.JSONDecodeError, DecodeError, ValueError, EOFError, KeyError, struct_error):
@@ -135,7 +141,7 @@ def _read_log(path: str | os.PathLike[str]) -> tuple[dict[str, dict[str, str]], 
                     channels[record.id] = record
                 elif isinstance(record, Message):
                     channel = channels.get(record.channel_id)
-                    if channel is not None and channel.topic != "/scene":
+                    if channel is not None and channel.topic != _topic("scene"):
                         data = decoders.decode(channel, schemas.get(channel.schema_id), record.data)
                         topics.setdefault(channel.topic, []).append(data)
     except OSError as e:
@@ -188,7 +194,7 @@ def read_mcap(path: str | os.PathLike[str]) -> "Run | FormationRun":
         ("errors_true", "error_true", ("e_d", "e_alpha", "e_theta")),
     ):
         arrays[name] = np.array([[m[key][k] for k in keys] for m in formation], dtype=np.float64).reshape(n, 3)
-    wl, wf = topics.get("/leader/wheels", []), topics.get("/follower/wheels", [])
+    wl, wf = topics.get(_topic("wheels", "leader"), []), topics.get(_topic("wheels", "follower"), [])
     arrays["wheels_leader"] = np.array([m["speeds"] for m in wl], dtype=np.float64).reshape(n, 4)
     arrays["wheels_follower"] = np.array([m["speeds"] for m in wf], dtype=np.float64).reshape(n, 4)
     arrays["saturated"] = np.array(
@@ -226,7 +232,7 @@ def _read_formation(
     ``/formation/edges``. What only the per-robot channels carry (measured poses, ``eta``,
     ``eta_ref``) is NaN for robots past the first 100."""
     names = list(summary["robots"])
-    n_robots, edges = len(names), topics.get("/formation/edges", [])
+    n_robots, edges = len(names), topics.get(_topic("edges"), [])
     n = len(edges)
     nan = lambda *shape: np.full(shape, np.nan)  # noqa: E731
     poses, measured = nan(n, n_robots, 3), nan(n, n_robots, 3)
@@ -234,7 +240,7 @@ def _read_formation(
     saturated = np.zeros((n, n_robots), dtype=np.bool_)
     eta, eta_ref, errors, errors_true, desired = (nan(n, n_robots - 1, 3) for _ in range(5))
     index = {name: i for i, name in enumerate(names)}
-    for k, msg in enumerate(topics.get("/tf", [])[:n]):
+    for k, msg in enumerate(topics.get(_topic("tf"), [])[:n]):
         for tr in msg["transforms"]:
             i = index.get(tr["child_frame_id"])
             q, p = tr["rotation"], tr["translation"]
@@ -262,16 +268,17 @@ def _read_formation(
     pose = lambda m: (m["x"], m["y"], m["theta"])  # noqa: E731
     rel = lambda key: lambda m: (m[key]["d"], m[key]["alpha"], m[key]["theta_f"])  # noqa: E731
     for i, name in enumerate(names):
-        put(poses, i, f"/{name}/true", pose)
-        put(measured, i, f"/{name}/measured", pose)
+        put(poses, i, _topic("true", name), pose)
+        put(measured, i, _topic("measured", name), pose)
         if i:
-            put(eta, i - 1, f"/{name}/formation", rel("eta"))
-            put(eta_ref, i - 1, f"/{name}/formation", rel("eta_ref"))
-            put(desired, i - 1, f"/{name}/desired", pose)
-    put(twists, 0, "/leader/command", lambda m: (m["vx"], m["vy"], m["omega"]))
-    put(wheels, 0, "/leader/wheels", lambda m: m["speeds"])
-    put(saturated, 0, "/leader/wheels", lambda m: m["saturated"])
-    target = np.array([pose(m) for m in topics.get("/leader/target", [])[:n]], dtype=np.float64).reshape(-1, 3)
+            put(eta, i - 1, _topic("formation", name), rel("eta"))
+            put(eta_ref, i - 1, _topic("formation", name), rel("eta_ref"))
+            put(desired, i - 1, _topic("desired", name), pose)
+    leader = names[0]
+    put(twists, 0, _topic("command", leader), lambda m: (m["vx"], m["vy"], m["omega"]))
+    put(wheels, 0, _topic("wheels", leader), lambda m: m["speeds"])
+    put(saturated, 0, _topic("wheels", leader), lambda m: m["saturated"])
+    target = np.array([pose(m) for m in topics.get(_topic("target", leader), [])[:n]], dtype=np.float64).reshape(-1, 3)
     footprint = tuple(float(x) for x in json.loads(scenario["footprint"]))
     return FormationRun(
         name=Scenario.from_toml(scenario["toml"], origin=f"{os.fspath(path)} metadata").name,

@@ -29,6 +29,9 @@ __all__ = [
     "AX12W_NO_LOAD_SPEED",
     "CSV_COLUMNS",
     "LONG_CSV_COLUMNS",
+    "MCAP_TOPICS",
+    "PAIR_ARRAYS3",
+    "SWEEP_ARRAYS",
     "dynamixel",
     "__version__",
 ]
@@ -42,6 +45,12 @@ AX12W_NO_LOAD_SPEED: float
 #: The CSV columns of docs/scenarios.md, in order.
 CSV_COLUMNS: list[str]
 LONG_CSV_COLUMNS: list[str]
+#: Every MCAP channel's topic by what it holds; a robot's with ``{robot}`` for its name.
+MCAP_TOPICS: dict[str, str]
+#: The pair's (samples, 3) arrays by name, as ``NativeRun.array`` builds them.
+PAIR_ARRAYS3: list[str]
+#: The arrays ``lf.sweep`` can keep.
+SWEEP_ARRAYS: list[str]
 
 @final
 class Scenario:

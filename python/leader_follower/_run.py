@@ -14,20 +14,8 @@ from . import _native
 from ._checks import seed_of
 from ._native import Scenario
 
-#: The (N, 3) arrays of a run, in the order of the paper's vectors.
-ARRAYS3 = (
-    "leader",
-    "follower",
-    "measured_leader",
-    "measured_follower",
-    "leader_target",
-    "follower_desired",
-    "eta",
-    "eta_ref",
-    "errors",
-    "u_leader",
-    "u_follower",
-)
+#: The pair's (N, 3) arrays of a run, by name (the native run's list).
+ARRAYS3 = tuple(_native.PAIR_ARRAYS3)
 
 
 @dataclass(frozen=True, repr=False, eq=False)

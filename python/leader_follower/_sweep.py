@@ -15,7 +15,8 @@ from ._checks import seeds_of
 from ._progress import _Progress
 
 #: Arrays a sweep can keep per run (``keep=("errors",)``); ``"all"`` keeps every one.
-ARRAYS = ("t", "poses", "measured", "twists", "wheels", "errors", "errors_true", "eta", "eta_ref")
+#: The arrays a sweep can keep (the native sweep's list).
+ARRAYS = tuple(_native.SWEEP_ARRAYS)
 
 
 def _points(grid: Mapping[str, Sequence[Any]] | None, points: Iterable[Mapping[str, Any]] | None) -> list[dict[str, Any]]:

@@ -34,7 +34,8 @@ def test_the_repr_is_one_line_and_builds_nothing(scenario):
 
 
 def test_a_stopped_run_says_why_in_its_repr():
-    run = lf.simulate("experiment1", noise=False, min_distance=0.5)
+    # A formation distance under the too-close stop's: the law refuses once the follower nears.
+    run = lf.simulate("experiment1", noise=False, d_bar=0.06, min_distance=0.1)
     assert run.stop is not None
     assert repr(run).endswith(f", stop={run.stop!r})")
 

@@ -6,6 +6,7 @@
 use crate::session::Failure;
 use lf_core::Pose;
 use lf_dynamixel::{WHEEL_PACKET_LEN, WheelServos};
+use lf_foxglove::{DriveControl, DriveLinks};
 use lf_sim::{Controller, Scenario};
 use prost::Message;
 use std::collections::HashMap;
@@ -17,47 +18,20 @@ pub struct ReplayArgs {
     log: PathBuf,
 }
 
-/// `/drive/control` as written by `lf_foxglove::DriveControl` (field numbers in its
-/// declaration order, as the SDK's derive assigns them).
-#[derive(Clone, PartialEq, Message)]
-struct Control {
-    #[prost(uint64, tag = "1")]
-    k: u64,
-    #[prost(double, tag = "2")]
-    t: f64,
-    #[prost(double, repeated, tag = "3")]
-    measured: Vec<f64>,
-    #[prost(double, repeated, tag = "4")]
-    commands: Vec<f64>,
-}
-
-/// `lf_foxglove::LinkBytes`.
-#[derive(Clone, PartialEq, Message)]
-struct Link {
-    #[prost(string, tag = "1")]
-    robot: String,
-    #[prost(bytes = "vec", tag = "2")]
-    bytes: Vec<u8>,
-}
-
-/// `lf_foxglove::DriveLinks`.
-#[derive(Clone, PartialEq, Message)]
-struct Links {
-    #[prost(uint64, tag = "1")]
-    k: u64,
-    #[prost(message, repeated, tag = "2")]
-    links: Vec<Link>,
-}
-
-/// The Moving Speed registers of a SYNC WRITE packet.
+/// The Moving Speed registers of a SYNC WRITE packet (`lf-dynamixel`'s parser: header,
+/// length and checksum checked); none for anything else.
 fn registers(packet: &[u8]) -> Vec<u16> {
-    // 0xFF 0xFF 0xFE LENGTH 0x83 address=32 length=2, then (ID, lo, hi) a servo.
-    packet
-        .get(7..packet.len().saturating_sub(1))
-        .unwrap_or_default()
-        .chunks_exact(3)
-        .map(|c| u16::from_le_bytes([c[1], c[2]]))
-        .collect()
+    // The parameters: address, bytes a servo (2), then (ID, lo, hi) a servo.
+    match lf_dynamixel::parse_packet(packet) {
+        Ok((p, _)) if p.code == lf_dynamixel::Instruction::SyncWrite as u8 => p
+            .params
+            .get(2..)
+            .unwrap_or_default()
+            .chunks_exact(3)
+            .map(|c| u16::from_le_bytes([c[1], c[2]]))
+            .collect(),
+        _ => Vec::new(),
+    }
 }
 
 fn bad(path: &str, why: impl std::fmt::Display) -> Failure {
@@ -80,15 +54,15 @@ pub fn replay(args: &ReplayArgs) -> Result<u8, Failure> {
         .ok_or_else(|| bad(&path, "no scenario metadata"))?;
     let scenario = Scenario::from_toml(&toml, &format!("{path} metadata"))?;
     let mut controls = Vec::new();
-    let mut links: HashMap<u64, Links> = HashMap::new();
+    let mut links: HashMap<u64, DriveLinks> = HashMap::new();
     for m in mcap::MessageStream::new(&bytes).map_err(|e| bad(&path, e))? {
         let m = m.map_err(|e| bad(&path, e))?;
         match m.channel.topic.as_str() {
             "/drive/control" => {
-                controls.push(Control::decode(&*m.data).map_err(|e| bad(&path, e))?)
+                controls.push(DriveControl::decode(&*m.data).map_err(|e| bad(&path, e))?)
             }
             "/drive/links" => {
-                let l = Links::decode(&*m.data).map_err(|e| bad(&path, e))?;
+                let l = DriveLinks::decode(&*m.data).map_err(|e| bad(&path, e))?;
                 links.insert(l.k, l);
             }
             _ => {}
@@ -138,7 +112,7 @@ pub fn replay(args: &ReplayArgs) -> Result<u8, Failure> {
                 for (a, b) in mine.iter().zip(registers(&link.bytes)) {
                     register_diff = register_diff.max(u32::from(a.abs_diff(b)));
                 }
-                if packet.as_slice() != link.bytes.as_slice() {
+                if packet.as_slice() != &link.bytes[..] {
                     register_diff = register_diff.max(1);
                 }
             }

@@ -49,7 +49,8 @@ pub struct ChipLink {
     pub wire: Wire,
     decoder: Decoder,
     seq: u16,
-    frame: [u8; MAX_FRAME],
+    /// The link frame being sent, encoded.
+    encoded: [u8; MAX_FRAME],
     /// Instructions the chip reported for each frame it acted on (room for the run's frames
     /// is made at the start: nothing is allocated a tick).
     pub instructions: Vec<u32>,
@@ -68,7 +69,7 @@ impl ChipLink {
             wire,
             decoder: Decoder::default(),
             seq: 0,
-            frame: [0; MAX_FRAME],
+            encoded: [0; MAX_FRAME],
             instructions: Vec::with_capacity(frames.min(1 << 22)),
             watchdog_stops: 0,
             dropped: 0,
@@ -80,8 +81,8 @@ impl ChipLink {
     pub fn send(&mut self, link: &mut dyn Link, message: Message) -> io::Result<()> {
         self.seq = self.seq.wrapping_add(1);
         let m = message.with_seq(self.seq);
-        let n = m.encode(&mut self.frame);
-        link.send(self.frame.get(..n).unwrap_or_default())
+        let n = m.encode(&mut self.encoded);
+        link.send(self.encoded.get(..n).unwrap_or_default())
     }
 
     /// Reads what the chip has answered so far, without waiting; returns the acks read.

@@ -32,7 +32,7 @@ impl<W: Write + Seek + Send + 'static> DriveLog<W> {
             )
         });
         Self {
-            summarizer: Summarizer::new(scenario),
+            summarizer: Summarizer::of_measured(scenario),
             log,
             channels,
             names: scenario.names.clone(),
@@ -41,7 +41,7 @@ impl<W: Write + Seek + Send + 'static> DriveLog<W> {
         }
     }
 
-    /// The summary (from the measured poses, marked so) and the log finished with it; the
+    /// The summary (from the measured poses, as it says) and the log finished with it; the
     /// log's first write error, if one happened.
     pub fn finish(
         self,
@@ -56,8 +56,6 @@ impl<W: Write + Seek + Send + 'static> DriveLog<W> {
         } = self;
         let mut summary = summarizer.finish(stop);
         summary.interrupted = interrupted;
-        summary.poses = "measured poses";
-        summary.noise = None;
         if let Some(log) = log
             && let Err(e) = log.finish(&summary)
         {

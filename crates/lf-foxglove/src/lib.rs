@@ -27,5 +27,6 @@ pub use log::{
 pub use messages::{
     CHANNELS, DriveControl, DriveLinks, DriveTiming, Eta, EtaError, FollowerFormation,
     FormationEdge, FormationEdges, FormationSummary, LinkBytes, PLOT_CHANNEL_ROBOTS, Pose2D,
-    SAFETY_CHANNEL, SafetyActive, SafetyConstraint, Twist2D, Wheels, nanos, robot_channels,
+    SAFETY_CHANNEL, SafetyActive, SafetyConstraint, TOPICS, Twist2D, Wheels, nanos, robot_channels,
+    topic,
 };

@@ -186,20 +186,44 @@ pub const CHANNELS: [(&str, &str); 15] = [
 /// and `/formation/edges` whatever the size.
 pub const PLOT_CHANNEL_ROBOTS: usize = 100;
 
+/// Every channel's topic by what it holds, a robot's with `{robot}` for its name: the one list
+/// a reader of the log looks topics up in (Python's `read_mcap`, through `MCAP_TOPICS`).
+pub const TOPICS: [(&str, &str); 11] = [
+    ("tf", "/tf"),
+    ("scene", "/scene"),
+    ("edges", "/formation/edges"),
+    ("summary", "/formation/summary"),
+    ("command", "/{robot}/command"),
+    ("wheels", "/{robot}/wheels"),
+    ("true", "/{robot}/true"),
+    ("measured", "/{robot}/measured"),
+    ("target", "/{robot}/target"),
+    ("formation", "/{robot}/formation"),
+    ("desired", "/{robot}/desired"),
+];
+
+/// The topic of `what` (a key of [`TOPICS`]) for robot `name`.
+pub fn topic(what: &str, name: &str) -> String {
+    TOPICS
+        .iter()
+        .find(|(k, _)| *k == what)
+        .map_or_else(String::new, |(_, t)| t.replace("{robot}", name))
+}
+
 /// The plot channels of one robot: `/{name}/command`, `wheels`, `true`, `measured`, and
 /// `target` for the leader or `formation` and `desired` for a follower.
 pub fn robot_channels(name: &str, leader: bool) -> Vec<(String, &'static str)> {
     let mut c = vec![
-        (format!("/{name}/command"), TWIST2D),
-        (format!("/{name}/wheels"), WHEELS),
-        (format!("/{name}/true"), POSE2D),
-        (format!("/{name}/measured"), POSE2D),
+        (topic("command", name), TWIST2D),
+        (topic("wheels", name), WHEELS),
+        (topic("true", name), POSE2D),
+        (topic("measured", name), POSE2D),
     ];
     if leader {
-        c.push((format!("/{name}/target"), POSE2D));
+        c.push((topic("target", name), POSE2D));
     } else {
-        c.push((format!("/{name}/formation"), FOLLOWER_FORMATION));
-        c.push((format!("/{name}/desired"), POSE2D));
+        c.push((topic("formation", name), FOLLOWER_FORMATION));
+        c.push((topic("desired", name), POSE2D));
     }
     c
 }
@@ -259,34 +283,119 @@ pub struct DriveTiming {
     pub stale: bool,
 }
 
+// The drive's channels are read back (`lf replay`), so their types also decode: `prost`'s
+// derive beside the SDK's, its tags the SDK's (field numbers in declaration order, repeated
+// numbers unpacked), which a test holds to byte for byte.
+
 /// What the law was given and gave at a tick, `/drive/control` (the ticks the law ran): enough
 /// to recompute the tick bit for bit (`lf replay`).
-#[derive(Debug, Clone, Default, PartialEq, Encode)]
+#[derive(Debug, Clone, PartialEq, Encode, prost::Message)]
+#[prost(skip_debug)]
 pub struct DriveControl {
     /// The tick's index k; the law ran at trajectory time `k T`.
+    #[prost(uint64, tag = "1")]
     pub k: u64,
     /// `k T`, s.
+    #[prost(double, tag = "2")]
     pub t: f64,
     /// The measured poses, `x, y, θ` per robot in index order.
+    #[prost(double, repeated, packed = "false", tag = "3")]
     pub measured: Vec<f64>,
     /// The saturated commands, `v_x, v_y, ω` per robot.
+    #[prost(double, repeated, packed = "false", tag = "4")]
     pub commands: Vec<f64>,
 }
 
 /// The bytes one robot's link was sent at a tick.
-#[derive(Debug, Clone, Default, PartialEq, Encode)]
+#[derive(Debug, Clone, PartialEq, Encode, prost::Message)]
+#[prost(skip_debug)]
 pub struct LinkBytes {
     /// The robot.
+    #[prost(string, tag = "1")]
     pub robot: String,
     /// The bytes, as written.
+    #[prost(bytes = "bytes", tag = "2")]
     pub bytes: bytes::Bytes,
 }
 
 /// The bytes every link was sent at a tick, `/drive/links`.
-#[derive(Debug, Clone, Default, PartialEq, Encode)]
+#[derive(Debug, Clone, PartialEq, Encode, prost::Message)]
+#[prost(skip_debug)]
 pub struct DriveLinks {
     /// The tick's index k.
+    #[prost(uint64, tag = "1")]
     pub k: u64,
     /// One entry a robot, in index order.
+    #[prost(message, repeated, tag = "2")]
     pub links: Vec<LinkBytes>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The SDK's encoding of `m`, and `m` decoded back from it by `prost`'s derive.
+    fn round_trip<M: Encode + prost::Message + Default>(m: &M) -> (Vec<u8>, M) {
+        let mut sdk = Vec::new();
+        assert!(Encode::encode(m, &mut sdk).is_ok());
+        let back = M::decode(sdk.as_slice()).expect("decodes");
+        (sdk, back)
+    }
+
+    #[test]
+    fn the_pairs_channels_are_the_topics_of_its_two_robots() {
+        let mut from_topics: Vec<(String, &str)> = CHANNELS[..4]
+            .iter()
+            .map(|(t, s)| (t.to_string(), *s))
+            .collect();
+        from_topics.extend(robot_channels("leader", true));
+        from_topics.extend(robot_channels("follower", false));
+        let listed: Vec<(String, &str)> =
+            CHANNELS.iter().map(|(t, s)| (t.to_string(), *s)).collect();
+        assert_eq!(from_topics, listed);
+        for (what, t) in [
+            ("tf", "/tf"),
+            ("scene", "/scene"),
+            ("edges", "/formation/edges"),
+        ] {
+            assert_eq!(topic(what, "x"), t);
+        }
+        assert_eq!(topic("nothing", "x"), "");
+    }
+
+    #[test]
+    fn the_drive_channels_decode_as_the_sdk_encodes_them() {
+        let control = DriveControl {
+            k: 7,
+            t: 0.819,
+            measured: vec![0.46, -0.027, -0.3909, 0.349, -0.297, -0.7115],
+            commands: vec![0.1, -0.2, 0.3, -1e-300, f64::MIN_POSITIVE, 4.0],
+        };
+        let (sdk, back) = round_trip(&control);
+        assert_eq!(back, control);
+        // The same tags: prost's own encoding is the SDK's, byte for byte.
+        assert_eq!(prost::Message::encode_to_vec(&control), sdk);
+        let links = DriveLinks {
+            k: 7,
+            links: vec![
+                LinkBytes {
+                    robot: "leader".into(),
+                    bytes: bytes::Bytes::from_static(&[0xFF, 0xFF, 0xFE, 16, 0x83]),
+                },
+                LinkBytes {
+                    robot: "follower".into(),
+                    bytes: bytes::Bytes::from_static(&[0xFF, 0xFF, 0xFE, 7]),
+                },
+            ],
+        };
+        let (sdk, back) = round_trip(&links);
+        assert_eq!(back, links);
+        assert_eq!(prost::Message::encode_to_vec(&links), sdk);
+        // A field at its default: the SDK writes it, prost leaves it out; both read it back.
+        let empty = DriveLinks {
+            k: 0,
+            links: vec![LinkBytes::default()],
+        };
+        assert_eq!(round_trip(&empty).1, empty);
+    }
 }

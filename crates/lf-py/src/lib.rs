@@ -33,6 +33,15 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("AX12W_NO_LOAD_SPEED", lf_core::AX12W_NO_LOAD_SPEED)?;
     m.add("CSV_COLUMNS", lf_sim::COLUMNS.to_vec())?;
     m.add("LONG_CSV_COLUMNS", lf_sim::LONG_COLUMNS.to_vec())?;
+    let pair: Vec<&str> = runs::COLUMNS3.iter().map(|(name, _)| *name).collect();
+    m.add("PAIR_ARRAYS3", pair)?;
+    let swept: Vec<&str> = lf_sim::sweep::Array::ALL.iter().map(|(n, _)| *n).collect();
+    m.add("SWEEP_ARRAYS", swept)?;
+    let topics = pyo3::types::PyDict::new(m.py());
+    for (what, topic) in lf_foxglove::TOPICS {
+        topics.set_item(what, topic)?;
+    }
+    m.add("MCAP_TOPICS", topics)?;
     dynamixel::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

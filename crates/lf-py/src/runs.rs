@@ -232,7 +232,7 @@ fn rows<T, const C: usize>(samples: &[T], f: impl Fn(&T) -> [f64; C]) -> Array2<
 type Column = (&'static str, fn(&Sample) -> [f64; 3]);
 
 /// The (N, 3) arrays of a run, by name.
-const COLUMNS3: [Column; 11] = [
+pub(crate) const COLUMNS3: [Column; 11] = [
     ("leader", |s| s.leader.to_array()),
     ("follower", |s| s.follower.to_array()),
     ("measured_leader", |s| s.measured_leader.to_array()),
@@ -716,6 +716,12 @@ pub fn simulate_many<'py>(
     d.set_item("t", t.into_pyarray(py))?;
     let robots = s.robots();
     d.set_item("names", s.names.clone())?;
+    let mut arrays = vec!["poses", "twists", "edge_errors"];
+    if robots == 2 {
+        arrays.extend(COLUMNS3.iter().map(|(name, _)| *name));
+        arrays.extend(["errors_true", "wheels_leader", "wheels_follower"]);
+    }
+    d.set_item("arrays", &arrays)?;
     d.set_item(
         "poses",
         stack_robots(&runs, n, robots, |r| &r.truth, |p| p.to_array()).into_pyarray(py),

@@ -137,9 +137,8 @@ pub struct Summary {
     pub stop: Option<Stop>,
     /// The signal that ended the run early (`SIGINT`, `SIGTERM`), if one did.
     pub interrupted: Option<&'static str>,
-    /// Which poses the numbers come from, as the text says it: `true poses` (the simulator's)
-    /// or `measured poses` (a real run's, where the motion capture's are the only ones).
-    pub poses: &'static str,
+    /// Which poses the numbers come from.
+    pub poses: Poses,
     /// What the safety filter did, in a run with `[safety]`.
     pub safety: Option<SafetySeen>,
 }
@@ -230,10 +229,38 @@ fn first_largest(a: (f64, usize), b: (f64, usize)) -> (f64, usize) {
 /// Robot-samples kept for the rigid-body statistics before the window is thinned.
 const TAIL_BUDGET: usize = 1 << 22;
 
+/// Which poses a summary's numbers come from, as its text says it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Poses {
+    /// The simulator's true poses.
+    #[default]
+    True,
+    /// A real run's measured poses: the motion capture's are the only ones.
+    Measured,
+}
+
+impl Poses {
+    /// `true` or `measured`.
+    pub fn word(self) -> &'static str {
+        match self {
+            Poses::True => "true",
+            Poses::Measured => "measured",
+        }
+    }
+}
+
+impl std::fmt::Display for Poses {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} poses", self.word())
+    }
+}
+
 /// Builds a [`Summary`] one frame at a time, in memory bounded by one lap (the CLI streams
 /// long runs through it; [`Summary::of`] feeds it a finished run).
 #[derive(Debug, Clone)]
 pub struct Summarizer {
+    /// Which poses the frames' numbers are (the summary says it).
+    poses: Poses,
     names: Vec<String>,
     parents: Vec<usize>,
     kinds: Vec<FormationKind<f64>>,
@@ -318,6 +345,16 @@ impl Summarizer {
             }),
             tail_t: VecDeque::with_capacity(capacity / n.max(1) + 1),
             tail: VecDeque::with_capacity(capacity),
+            poses: Poses::True,
+        }
+    }
+
+    /// The summarizer of a real run of `scenario`, whose frames' measured poses are the only
+    /// poses: its summary says so, and has no noise figures (no truth to measure them by).
+    pub fn of_measured(scenario: &Scenario) -> Self {
+        Self {
+            poses: Poses::Measured,
+            ..Self::new(scenario)
         }
     }
 
@@ -539,7 +576,7 @@ impl Summarizer {
             edges,
             formation_spread_mm,
             closest: self.closest,
-            noise: (self.noise_count > 0).then(|| NoiseSeen {
+            noise: (self.noise_count > 0 && self.poses == Poses::True).then(|| NoiseSeen {
                 rms: self.noise_sq.map(|s| (s / self.noise_count as f64).sqrt()),
                 p95: [0, 1, 2].map(|c| p95(&self.noise_sample[c])),
                 count: self.noise_count,
@@ -549,7 +586,7 @@ impl Summarizer {
             saturated: self.saturated.clone(),
             stop,
             interrupted: None,
-            poses: "true poses",
+            poses: self.poses,
             safety: self.safety,
         }
     }
@@ -899,7 +936,7 @@ impl Summary {
             "",
             "",
             format!("final error ({})", self.poses),
-            format!("settled at [s] ({})", self.poses.trim_end_matches(" poses"))
+            format!("settled at [s] ({})", self.poses.word())
         )?;
         writeln!(
             f,
