@@ -40,7 +40,7 @@ pub use follower::{Follower, FollowerStep, Gains};
 pub use leader::{Leader, LeaderGains};
 pub use mecanum::{AX12W_NO_LOAD_SPEED, Drive, Mecanum, Saturated, WheelSpeeds};
 pub use model::{Geometry, a_matrix, b_inverse, b_matrix, relative, relative_rate, rotation};
-pub use reference::{Formation, FormationKind, Profile, Reference, rigid_body_offset};
+pub use reference::{Formation, FormationKind, Profile, Reference, rigid_body_offset, true_error};
 pub use trajectory::{Circle, FigureEight, Line, Path, Trajectory, TrajectorySample};
 pub use tree::{
     Edge, EdgeState, FormationTree, ParentTwist, RobotError, SampleInput, SampleOutput,

@@ -2,7 +2,7 @@
 //! time-varying "flexible" formation, the future work the paper names.
 
 use crate::error::{Error, finite, positive};
-use crate::types::{Real, Relative};
+use crate::types::{Pose, Real, Relative};
 
 /// A reference `η* = [d*, α*, θ_F*]` with its rate `η̇*` for the follower law, eq. (7).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -45,6 +45,30 @@ impl<T: Real> Reference<T> {
 pub fn rigid_body_offset<T: Real>(distance: T, angle: T) -> [T; 2] {
     let (s, c) = angle.sincos();
     [-distance * c, distance * s]
+}
+
+/// The true formation error of an edge holding `formation`: `η` of the true poses of `parent`
+/// and `child` (eq. (2): `d`, `α = θ_F − atan2(y_p − y_F, x_p − x_F)` wrapped, `θ_F`) minus
+/// the reference `η*` evaluated as the law evaluates it, but from the parent's true heading (and its
+/// commanded `ω`, which only moves `η̇*`), angles wrapped. NaN if the two coincide. Computed
+/// with one `atan2` rather than the law's geometry (two `sincos` more), since a summary
+/// evaluates it on every edge of every sample; the two agree to the last bits (1e-15).
+pub fn true_error(
+    formation: &Formation<f64>,
+    parent: &Pose<f64>,
+    child: &Pose<f64>,
+    parent_omega: f64,
+    t: f64,
+) -> Relative<f64> {
+    let reference = formation.reference(t, parent.theta, parent_omega);
+    let (dx, dy) = (parent.x - child.x, parent.y - child.y);
+    // libm's square root is correctly rounded, as every IEEE 754 one: the same bits anywhere.
+    let d = libm::sqrt(dx * dx + dy * dy);
+    if d.is_nan() || d <= 0.0 {
+        return Relative::new(f64::NAN, f64::NAN, f64::NAN);
+    }
+    let alpha = crate::wrap_angle(child.theta - dy.arctan2(dx));
+    Relative::new(d, alpha, child.theta).error_from(&reference.eta)
 }
 
 /// A smooth scalar profile `v(t) = mean + amplitude · sin(2π t / period + phase)` with its

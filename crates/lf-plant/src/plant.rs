@@ -226,7 +226,7 @@ fn true_state(
             continue;
         };
         let omega = commands.get(p).map_or(0.0, |u| u.twist.omega);
-        let e = true_error(edge, parent, child, omega, t);
+        let e = true_error(edge.formation(), parent, child, omega, t);
         let reference = edge.formation().reference(t, parent.theta, omega);
         state.error = e;
         state.reference = reference;

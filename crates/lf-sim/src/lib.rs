@@ -26,8 +26,9 @@ pub use lf_control::{
     Constraint, Controller, Frame, STILL, SafetyFrame, SafetyRecord, Sample, ScenarioError, Stop,
 };
 pub use metrics::{
-    Approach, EdgeSummary, NOISE_RESERVOIR, NoiseSeen, SETTLING_TOLERANCE, Summarizer, Summary,
-    Worst, desired_follower, desired_pose, follower_in_leader_frame, true_error, true_errors,
+    Approach, EdgeSummary, NOISE_RESERVOIR, NoiseSeen, Poses, SETTLING_TOLERANCE, SafetySeen,
+    Summarizer, Summary, Worst, desired_follower, desired_pose, follower_in_leader_frame,
+    true_error, true_errors,
 };
 pub use noise::MotionCapture;
 pub use sim::{
