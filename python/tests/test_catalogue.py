@@ -33,6 +33,7 @@ CLI = [
     ("CLI flags", "more than 10⁹ samples", ["run", "experiment1", "--duration", "1e9", "--period", "0.001"], "lf: duration_secs: 1000000000 s at a period of 0.001 s is 1000000000001 samples, more than this program runs (1000000000)"),
     ("CLI flags", "an unknown scenario", ["run", "nope"], "lf: unknown scenario 'nope': not a built-in (experiment1, experiment2, flexible, wedge5, chain10, lattice3x3, swap4, overtake) nor a .toml file"),
     ("CLI flags", "an output that cannot be created", ["run", "experiment1", "--mcap", "/nonexistent/x.mcap"], "lf: cannot create /nonexistent/x.mcap: No such file or directory (os error 2)"),
+    ("CLI flags", "a ROS 2 bag's directory that exists", ["run", "experiment1", "--no-mcap", "--ros2-bag", "/tmp"], "lf: --ros2-bag: /tmp: already exists (a bag is a new directory)"),
     ("CLI flags", "the wide CSV of a formation", ["run", "wedge5", "--csv", "/tmp/lf-catalogue.csv", "--csv-format", "wide"], "lf: --csv-format wide is the two-robot layout; wedge5 has 5 robots (use long)"),
     ("CLI flags", "a seed range backwards", ["sweep", "experiment1", "--seeds", "3..1"], "lf: --seeds 3..1: expected A..B with 0 <= A < B, or one seed"),
     ("CLI flags", "a --set without values", ["sweep", "experiment1", "--set", "k_d"], "lf: --set k_d: expected FIELD=V1,V2,..."),

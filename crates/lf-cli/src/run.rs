@@ -64,6 +64,10 @@ pub struct RunArgs {
     /// Write no MCAP log (with --live: only watch).
     #[arg(long, conflicts_with = "mcap")]
     no_mcap: bool,
+    /// Also write the run as a ROS 2 bag (rosbag2, MCAP storage) in the new directory DIR:
+    /// `/tf`, each robot's `/<robot>/pose` and `/<robot>/cmd_vel` (docs/ros2.md).
+    #[arg(long, value_name = "DIR")]
+    ros2_bag: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, PartialEq, clap::ValueEnum)]
@@ -129,6 +133,7 @@ fn output_paths(args: &RunArgs, scenario: &Scenario) -> Result<OutputPaths, Fail
         csv: args.csv.clone().map(|p| (p, long)),
         mcap,
         live,
+        ros2_bag: args.ros2_bag.clone(),
     })
 }
 

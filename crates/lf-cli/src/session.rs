@@ -140,6 +140,8 @@ pub struct OutputPaths {
     pub mcap: Option<PathBuf>,
     /// The live view, if any.
     pub live: Option<LiveOptions>,
+    /// The ROS 2 bag's directory, if any.
+    pub ros2_bag: Option<PathBuf>,
 }
 
 /// A run's files and live view, open: every frame goes to each as it is made, so that a long
@@ -149,6 +151,7 @@ pub struct Outputs {
     csv: Option<Csv>,
     /// `None` with neither an MCAP nor a live view: no message is built at all.
     log: Option<McapLog<BufWriter<File>>>,
+    bag: Option<lf_ros2::RunBag>,
     csv_name: String,
     mcap_name: String,
 }
@@ -181,9 +184,16 @@ impl Outputs {
         } else {
             None
         };
+        let bag = match &paths.ros2_bag {
+            Some(dir) => Some(
+                lf_ros2::RunBag::create(dir, scenario, lf_ros2::Clock::Run).map_err(bag_failure)?,
+            ),
+            None => None,
+        };
         Ok(Self {
             csv,
             log,
+            bag,
             csv_name,
             mcap_name,
         })
@@ -198,6 +208,9 @@ impl Outputs {
     pub fn write(&mut self, frame: &Frame<'_>) -> Result<(), Failure> {
         if let Some(c) = self.csv.as_mut() {
             c.write(frame).map_err(|e| self.csv_failure(e))?;
+        }
+        if let Some(b) = self.bag.as_mut() {
+            b.write(frame).map_err(bag_failure)?;
         }
         match self.log.as_mut() {
             Some(log) => log
@@ -217,9 +230,11 @@ impl Outputs {
         let Self {
             csv,
             log,
+            bag,
             csv_name,
             mcap_name,
         } = self;
+        let bag_done = bag.map_or(Ok(()), |b| b.finish().map(|_| ()).map_err(bag_failure));
         let csv_done = csv.map_or(Ok(()), |c| {
             c.finish()
                 .map_err(|e| Failure::Run(format!("cannot write {csv_name}: {e}")))
@@ -229,7 +244,7 @@ impl Outputs {
             Some(Ok((_, server))) => (Ok(()), server),
             Some(Err(e)) => (Err(mcap_failure(&mcap_name, e)), None),
         };
-        (csv_done.and(mcap_done), server)
+        (csv_done.and(mcap_done).and(bag_done), server)
     }
 }
 
@@ -240,6 +255,13 @@ impl From<lf_foxglove::LogError> for Failure {
         } else {
             Failure::Run(e.to_string())
         }
+    }
+}
+
+fn bag_failure(e: lf_ros2::BagError) -> Failure {
+    match e {
+        lf_ros2::BagError::Input(m) => Failure::Input(format!("--ros2-bag: {m}")),
+        lf_ros2::BagError::Write(m) => Failure::Run(format!("cannot write the ROS 2 bag {m}")),
     }
 }
 
@@ -300,6 +322,9 @@ pub fn print_report(
     }
     if let Some(path) = &paths.mcap {
         println!("mcap              {}", path.display());
+    }
+    if let Some(dir) = &paths.ros2_bag {
+        println!("ros2 bag          {}", dir.display());
     }
     Ok(())
 }
