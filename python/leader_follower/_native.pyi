@@ -227,6 +227,8 @@ class NativeRun:
         """Why the run ended early, or None."""
     def __len__(self) -> int:
         """Samples in the run."""
+    def write_ros2_bag(self, dir: str | os.PathLike[str]) -> None:
+        """Writes the run as a ROS 2 bag in the new directory `dir`, as `lf run --ros2-bag`."""
     def array(self, name: str) -> Any:
         """One of the run's arrays by name (the fields of `Run` and `FormationRun`, before their
         renaming; `"summary"` the CLI's metrics as a dict, `"scenario_toml"` the scenario),

@@ -263,6 +263,7 @@ def simulate(
     speed: float | str = 1.0,
     wait: bool = True,
     on_live: Callable[[str, str], None] | None = None,
+    ros2_bag: str | os.PathLike[str] | None = None,
     **overrides: Any,
 ) -> "Run | FormationRun":
     """Runs a scenario: a built-in name (``"experiment1"``), a ``.toml`` path or a ``Scenario``.
@@ -285,12 +286,18 @@ def simulate(
     ``on_live(ws_url, app_url)`` is called once the server listens (default: print the link
     to stderr). The server stops when the call returns; Ctrl-C raises ``KeyboardInterrupt``
     and finishes the MCAP as an interrupted run's. The arrays returned are ``simulate``'s.
+
+    ``ros2_bag="DIR"`` also writes the run as a ROS 2 bag in that new directory, as ``lf run
+    --ros2-bag`` does (``/tf``, each robot's ``pose`` and ``cmd_vel``; docs/ros2.md):
+    ``ValueError`` if it cannot be one (it exists, a robot's name is no ROS name).
     """
     seed = seed_of(seed)
     if mcap is None and live is False:
         d = _native.simulate(
             scenario, noise=noise, seed=int(seed), duration=duration, period=period, overrides=_overrides(overrides)
         )
+        if ros2_bag is not None:
+            d.write_ros2_bag(os.fspath(ros2_bag))
         return _run_of(d)
     if live is True:
         live = "127.0.0.1:8765"
@@ -315,4 +322,6 @@ def simulate(
         wait=wait,
         ready=on_live or announce,
     )
+    if ros2_bag is not None:
+        d.write_ros2_bag(os.fspath(ros2_bag))
     return _run_of(d)

@@ -137,3 +137,14 @@ def test_a_bag_directory_that_cannot_be_one_is_refused_before_the_run(tmp_path, 
     assert out.returncode == 2, out.stderr
     assert out.stderr.startswith("lf: --ros2-bag: ") and len(out.stderr.splitlines()) == 1
     assert "samples" not in out.stdout
+
+
+def test_python_writes_the_same_bag(tmp_path):
+    cli, _ = record(tmp_path, "experiment1", "--seed", "5", "--duration", "3")
+    py = tmp_path / "py"
+    lf.simulate("experiment1", seed=5, duration=3.0, ros2_bag=py)
+    assert by_topic(py).keys() == by_topic(cli).keys()
+    for topic, messages in by_topic(py).items():
+        assert [(t, repr(m)) for t, m in messages] == [(t, repr(m)) for t, m in by_topic(cli)[topic]], topic
+    with pytest.raises(ValueError, match="ros2_bag: .*already exists"):
+        lf.simulate("experiment1", duration=1.0, ros2_bag=py)

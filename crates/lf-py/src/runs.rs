@@ -407,6 +407,20 @@ impl NativeRun {
         self.run.len()
     }
 
+    /// Writes the run as a ROS 2 bag in the new directory `dir`, as `lf run --ros2-bag`
+    /// does (ValueError if it cannot be one, OSError if writing fails); the GIL released.
+    fn write_ros2_bag(&self, py: Python<'_>, dir: std::path::PathBuf) -> PyResult<()> {
+        let run = &self.run;
+        py.detach(|| -> Result<(), lf_ros2::BagError> {
+            let mut bag = lf_ros2::RunBag::create(&dir, &run.scenario, lf_ros2::Clock::Run)?;
+            for frame in run.frames() {
+                bag.write(&frame)?;
+            }
+            bag.finish().map(|_| ())
+        })
+        .map_err(|e| bag_error(&e))
+    }
+
     /// One of the run's arrays by name (the fields of `Run` and `FormationRun`, before their
     /// renaming; `"summary"` the CLI's metrics as a dict, `"scenario_toml"` the scenario),
     /// built anew on each call: the Python classes keep what they asked for.
@@ -547,6 +561,16 @@ pub fn simulate<'py>(
     let s = prepare(scenario, noise, duration, period, overrides)?;
     let run = py.detach(|| lf_sim::simulate(&s, seed));
     Ok(NativeRun::new(run))
+}
+
+/// A bag's error as Python's: bad input a ValueError, a failed write an OSError.
+fn bag_error(e: &lf_ros2::BagError) -> PyErr {
+    match e {
+        lf_ros2::BagError::Input(m) => value_error(format!("ros2_bag: {m}")),
+        lf_ros2::BagError::Write(m) => {
+            pyo3::exceptions::PyOSError::new_err(format!("cannot write the ROS 2 bag {m}"))
+        }
+    }
 }
 
 /// Runs a scenario as `simulate` does, and logs it through the Foxglove SDK: to an MCAP file
