@@ -72,6 +72,49 @@ pub struct DriveArgs {
     /// List every edge in the summary.
     #[arg(long)]
     verbose: bool,
+    /// Also record the run as a ROS 2 bag in the new directory DIR: `/tf` and each robot's
+    /// `pose` (the measured poses) and `cmd_vel`, stamped with wall time (docs/ros2.md).
+    #[arg(long, value_name = "DIR")]
+    ros2_bag: Option<PathBuf>,
+}
+
+/// What observes a drive: its log and summary, and its ROS 2 bag if asked for.
+struct Recorders {
+    log: DriveLog<std::io::BufWriter<std::fs::File>>,
+    bag: Option<lf_ros2::RunBag>,
+    /// The wall clock's reading at tick 0 is set at the first tick the law ran.
+    started: bool,
+    bag_failure: Option<String>,
+}
+
+impl lf_drive::Observer for Recorders {
+    fn control(
+        &mut self,
+        frame: &lf_sim::Frame<'_>,
+        timing: &lf_drive::TickTiming,
+        records: &[Vec<u8>],
+    ) {
+        self.log.control(frame, timing, records);
+        if let Some(bag) = self.bag.as_mut()
+            && self.bag_failure.is_none()
+        {
+            if !self.started {
+                let now = std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX));
+                let since = (frame.t.max(0.0) * 1e9).round() as u64;
+                bag.set_clock(lf_ros2::Clock::Since(now.saturating_sub(since)));
+                self.started = true;
+            }
+            if let Err(e) = bag.write(frame) {
+                self.bag_failure = Some(e.to_string());
+            }
+        }
+    }
+
+    fn tick(&mut self, timing: &lf_drive::TickTiming, records: &[Vec<u8>]) {
+        self.log.tick(timing, records);
+    }
 }
 
 /// Each robot's link path in robot index order, from `--bus ROBOT=PATH`.
@@ -205,6 +248,9 @@ fn print_report(
     if let Some(p) = &args.mcap {
         println!("mcap              {}", p.display());
     }
+    if let Some(dir) = &args.ros2_bag {
+        println!("ros2 bag          {}", dir.display());
+    }
     println!("{}", report.timing.line());
     if let Some(chips) = &report.chips {
         println!("{chips}");
@@ -245,11 +291,27 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         .map(|p| p.display().to_string())
         .unwrap_or_default();
     let log = open_log(file, live.as_ref(), &scenario, &mcap_name)?;
+    let bag = match &args.ros2_bag {
+        Some(dir) => Some(
+            lf_ros2::RunBag::create(dir, &scenario, lf_ros2::Clock::Run).map_err(|e| match e {
+                lf_ros2::BagError::Input(m) => Failure::Input(format!("--ros2-bag: {m}")),
+                lf_ros2::BagError::Write(m) => {
+                    Failure::Run(format!("cannot write the ROS 2 bag {m}"))
+                }
+            })?,
+        ),
+        None => None,
+    };
     let mut robots = lf_drive::open_robots(&scenario, &paths, args.baud).map_err(Failure::Run)?;
     for ((name, sink), p) in scenario.names.iter().zip(&robots).zip(&paths) {
         println!("bus               {name} on {p}: {}", sink.describe());
     }
-    let mut out = DriveLog::new(&scenario, log);
+    let mut out = Recorders {
+        log: DriveLog::new(&scenario, log),
+        bag,
+        started: false,
+        bag_failure: None,
+    };
     let report = lf_drive::run(
         &scenario,
         &receiver,
@@ -263,10 +325,22 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         Ending::Refused(s) => Some(s.clone()),
         _ => None,
     };
-    let (summary, failure) = out.finish(stop, signals.caught());
+    let Recorders {
+        log,
+        bag,
+        mut bag_failure,
+        ..
+    } = out;
+    let (summary, failure) = log.finish(stop, signals.caught());
+    if let Some(Err(e)) = bag.map(lf_ros2::RunBag::finish) {
+        bag_failure.get_or_insert(e.to_string());
+    }
     print_report(args, &scenario, &summary, &report, robots.len())?;
     if let Some(e) = failure {
         eprintln!("lf: cannot write {mcap_name}: {e}");
+    }
+    if let Some(e) = bag_failure {
+        eprintln!("lf: cannot write the ROS 2 bag {e}");
     }
     let awaited = format!(
         "is Tracker streaming to {}, with objects named {}?",

@@ -216,11 +216,18 @@ fn software_in_the_loop_holds_the_formation_as_lf_run_does_and_replays_bit_for_b
         &["--no-noise", "--capture", d.to_str().unwrap()],
     );
     let mcap = d.join("drive.mcap");
+    let bag = d.join("bag");
+    let _ = std::fs::remove_dir_all(&bag);
     let out = drive(
         &pair(),
         port,
         &plant.bus_flags(),
-        &["--mcap", mcap.to_str().unwrap()],
+        &[
+            "--mcap",
+            mcap.to_str().unwrap(),
+            "--ros2-bag",
+            bag.to_str().unwrap(),
+        ],
     )
     .output()
     .unwrap();
@@ -260,6 +267,69 @@ fn software_in_the_loop_holds_the_formation_as_lf_run_does_and_replays_bit_for_b
     assert_eq!(replay.status.code(), Some(0), "{r}{re}");
     assert!(r.contains("max_twist_diff=0e0 max_register_diff=0"), "{r}");
     assert_eq!(number(&r.replace("replay: ", ""), "ticks"), ticks, "{r}");
+    the_bag_is_the_logs(&mcap, &bag, 0.02);
+}
+
+/// The drive's ROS 2 bag holds, at every tick the law ran, each robot's measured pose and
+/// command as the log's `/drive/control` has them, stamped with wall time `k T` apart.
+fn the_bag_is_the_logs(mcap: &Path, bag: &Path, period_secs: f64) {
+    use lf_ros2::msg::{PoseStamped, TwistStamped};
+    use prost::Message as _;
+    let log = std::fs::read(mcap).unwrap();
+    let controls: Vec<lf_foxglove::DriveControl> = mcap::MessageStream::new(&log)
+        .unwrap()
+        .map(Result::unwrap)
+        .filter(|m| m.channel.topic == "/drive/control")
+        .map(|m| lf_foxglove::DriveControl::decode(&*m.data).unwrap())
+        .collect();
+    let bytes = std::fs::read(bag.join("bag_0.mcap")).unwrap();
+    let mut poses: Vec<Vec<PoseStamped>> = vec![Vec::new(); 2];
+    let mut commands: Vec<Vec<(u64, TwistStamped)>> = vec![Vec::new(); 2];
+    for m in mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(Result::unwrap)
+    {
+        let robot = ["leader", "follower"]
+            .iter()
+            .position(|r| m.channel.topic.starts_with(&format!("/{r}/")));
+        match (robot, m.channel.topic.rsplit('/').next()) {
+            (Some(i), Some("pose")) => poses[i].push(lf_ros2::cdr::decode(&m.data).unwrap()),
+            (Some(i), Some("cmd_vel")) => {
+                commands[i].push((m.log_time, lf_ros2::cdr::decode(&m.data).unwrap()))
+            }
+            _ => assert_eq!(m.channel.topic, "/tf"),
+        }
+    }
+    for i in 0..2 {
+        assert_eq!(commands[i].len(), controls.len());
+        assert_eq!(poses[i].len(), controls.len());
+        for ((c, (t, u)), p) in controls.iter().zip(&commands[i]).zip(&poses[i]) {
+            let tw = &u.twist;
+            assert_eq!(
+                [tw.linear.x, tw.linear.y, tw.angular.z],
+                c.commands[3 * i..3 * i + 3]
+            );
+            assert_eq!(
+                [p.pose.position.x, p.pose.position.y],
+                c.measured[3 * i..3 * i + 2]
+            );
+            let (sec, nanos) = (u.header.stamp.sec, u.header.stamp.nanosec);
+            assert_eq!(
+                u64::try_from(sec).unwrap() * 1_000_000_000 + u64::from(nanos),
+                *t
+            );
+        }
+        // Wall time (after 2020), tick k at k T after the first.
+        let (first, last) = (&commands[i][0], commands[i].last().unwrap());
+        assert!(first.0 > 1_577_836_800_000_000_000, "{}", first.0);
+        let (k0, k1) = (controls[0].k, controls.last().unwrap().k);
+        let span = (k1 - k0) as f64 * period_secs * 1e9;
+        assert!(
+            ((last.0 - first.0) as f64 - span).abs() < 1e3,
+            "{} vs {span}",
+            last.0 - first.0
+        );
+    }
 }
 
 #[test]

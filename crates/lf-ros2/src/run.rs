@@ -73,6 +73,11 @@ impl RunBag {
         })
     }
 
+    /// Stamps the frames from now on by `clock` (a drive sets it at its first tick).
+    pub fn set_clock(&mut self, clock: Clock) {
+        self.clock = clock;
+    }
+
     /// One sample: `/tf` from the frame's true poses (a drive's measured ones), each robot's
     /// measured pose and its command.
     pub fn write(&mut self, f: &Frame<'_>) -> Result<(), BagError> {
