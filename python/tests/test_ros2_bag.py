@@ -148,3 +148,14 @@ def test_python_writes_the_same_bag(tmp_path):
         assert [(t, repr(m)) for t, m in messages] == [(t, repr(m)) for t, m in by_topic(cli)[topic]], topic
     with pytest.raises(ValueError, match="ros2_bag: .*already exists"):
         lf.simulate("experiment1", duration=1.0, ros2_bag=py)
+
+
+def test_each_schema_is_the_msg_text_rosbags_generates(tmp_path):
+    bag, _ = record(tmp_path, "experiment1", "--no-noise", "--duration", "1")
+    with open(bag / "bag_0.mcap", "rb") as f:
+        schemas = make_reader(f).get_summary().schemas.values()
+    assert {s.name for s in schemas} == {"tf2_msgs/msg/TFMessage", "geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/TwistStamped"}
+    for schema in schemas:
+        text, _ = TYPESTORE.generate_msgdef(schema.name, ros_version=2)
+        assert schema.encoding == "ros2msg"
+        assert schema.data.decode().strip() == text.strip(), schema.name

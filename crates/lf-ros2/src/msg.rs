@@ -193,15 +193,47 @@ macro_rules! definition {
     };
 }
 
+// Each dependency's block of a schema, written once: `MSG: pkg/Type`, then its fields.
+macro_rules! time_block {
+    () => {
+        "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec"
+    };
+}
+macro_rules! header_block {
+    () => {
+        "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id"
+    };
+}
+macro_rules! vector3_block {
+    () => {
+        "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z"
+    };
+}
+macro_rules! point_block {
+    () => {
+        "MSG: geometry_msgs/Point\nfloat64 x\nfloat64 y\nfloat64 z"
+    };
+}
+macro_rules! quaternion_block {
+    () => {
+        "MSG: geometry_msgs/Quaternion\nfloat64 x\nfloat64 y\nfloat64 z\nfloat64 w"
+    };
+}
+macro_rules! twist_fields {
+    () => {
+        "geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular"
+    };
+}
+
 impl Message for PoseStamped {
     const TYPE: &'static str = "geometry_msgs/msg/PoseStamped";
     const DEFINITION: &'static str = definition!(
         "std_msgs/Header header\ngeometry_msgs/Pose pose",
-        "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id",
-        "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec",
+        header_block!(),
+        time_block!(),
         "MSG: geometry_msgs/Pose\ngeometry_msgs/Point position\ngeometry_msgs/Quaternion orientation",
-        "MSG: geometry_msgs/Point\nfloat64 x\nfloat64 y\nfloat64 z",
-        "MSG: geometry_msgs/Quaternion\nfloat64 x\nfloat64 y\nfloat64 z\nfloat64 w"
+        point_block!(),
+        quaternion_block!()
     );
 }
 
@@ -209,19 +241,16 @@ impl Message for TwistStamped {
     const TYPE: &'static str = "geometry_msgs/msg/TwistStamped";
     const DEFINITION: &'static str = definition!(
         "std_msgs/Header header\ngeometry_msgs/Twist twist",
-        "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id",
-        "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec",
-        "MSG: geometry_msgs/Twist\ngeometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular",
-        "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z"
+        header_block!(),
+        time_block!(),
+        concat!("MSG: geometry_msgs/Twist\n", twist_fields!()),
+        vector3_block!()
     );
 }
 
 impl Message for Twist {
     const TYPE: &'static str = "geometry_msgs/msg/Twist";
-    const DEFINITION: &'static str = definition!(
-        "geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular",
-        "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z"
-    );
+    const DEFINITION: &'static str = definition!(twist_fields!(), vector3_block!());
 }
 
 impl Message for TFMessage {
@@ -229,11 +258,11 @@ impl Message for TFMessage {
     const DEFINITION: &'static str = definition!(
         "geometry_msgs/TransformStamped[] transforms",
         "MSG: geometry_msgs/TransformStamped\nstd_msgs/Header header\nstring child_frame_id\ngeometry_msgs/Transform transform",
-        "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id",
-        "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec",
+        header_block!(),
+        time_block!(),
         "MSG: geometry_msgs/Transform\ngeometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation",
-        "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z",
-        "MSG: geometry_msgs/Quaternion\nfloat64 x\nfloat64 y\nfloat64 z\nfloat64 w"
+        vector3_block!(),
+        quaternion_block!()
     );
 }
 
