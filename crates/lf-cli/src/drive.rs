@@ -283,6 +283,13 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
     let receiver = ViconReceiver::start(&vicon, slot)
         .map_err(|e| Failure::Input(format!("--vicon {}: cannot listen there: {e}", args.vicon)))?;
     println!("vicon             listening on {}", receiver.local_addr());
+    if args.vicon_from.is_none() {
+        // Whoever can reach the port steers the robots: said once, before anything moves.
+        eprintln!(
+            "lf: --vicon {}: datagrams from any sender on this port are taken as poses (--vicon-from HOST accepts Tracker's only)",
+            args.vicon
+        );
+    }
     // The log (and the live view) before any link: a busy live port is bad input, refused
     // before a servo is touched.
     let mcap_name = args

@@ -233,6 +233,14 @@ fn software_in_the_loop_holds_the_formation_as_lf_run_does_and_replays_bit_for_b
     .unwrap();
     let (stdout, stderr) = text(&out);
     assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
+    // Without --vicon-from, once: anyone who can reach the port steers the robots.
+    assert_eq!(
+        stderr
+            .matches("datagrams from any sender on this port are taken as poses")
+            .count(),
+        1,
+        "{stderr}"
+    );
     let (stopped, _) = plant.stop();
     assert!(stopped);
     let timing = stdout.lines().find(|l| l.starts_with("timing: ")).unwrap();
@@ -604,6 +612,70 @@ fn malformed_and_old_datagrams_are_counted_and_dropped_whole() {
         counts.contains("dropped: 4 malformed, 0 from other sources, 1 old"),
         "{counts}"
     );
+}
+
+#[test]
+fn a_stray_old_frame_sent_again_and_again_never_reaches_the_law() {
+    // Tracker's stream from frame 20,000 on and, after each of its frames, the same stray
+    // datagram of frame 7 with the leader 5 m away: a jump back that never makes a restart.
+    let (port, nobody) = (free_port(), free_port());
+    let plant = Plant::start(&pair(), nobody, &[]);
+    let d = dir("stray");
+    let mcap = d.join("stray.mcap");
+    let sender = std::thread::spawn(move || {
+        let s = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let frame = |f: u32, leader_x: f64| {
+            let mut d = Vec::new();
+            vicon::encode(
+                &mut d,
+                f,
+                [
+                    ("leader", leader_x, -0.027, -0.3909),
+                    ("follower", 0.349, -0.297, -0.7115),
+                ]
+                .into_iter(),
+            );
+            d
+        };
+        let start = Instant::now();
+        let mut f = 20_000;
+        while start.elapsed() < Duration::from_millis(1500) {
+            let _ = s.send_to(&frame(f, 0.46), ("127.0.0.1", port));
+            let _ = s.send_to(&frame(7, 5.0), ("127.0.0.1", port));
+            f += 1;
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    });
+    let out = drive(
+        &pair(),
+        port,
+        &plant.bus_flags(),
+        &["--duration", "1.0", "--mcap", mcap.to_str().unwrap()],
+    )
+    .output()
+    .unwrap();
+    sender.join().unwrap();
+    let (stdout, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
+    let counts = stdout
+        .lines()
+        .find(|l| l.starts_with("vicon ") && l.contains("datagrams"))
+        .unwrap();
+    assert!(counts.ends_with("; 0 Tracker restarts"), "{counts}");
+    use prost::Message as _;
+    let log = std::fs::read(&mcap).unwrap();
+    let leader_x: Vec<f64> = mcap::MessageStream::new(&log)
+        .unwrap()
+        .map(Result::unwrap)
+        .filter(|m| m.channel.topic == "/drive/control")
+        .map(|m| {
+            lf_foxglove::DriveControl::decode(&*m.data)
+                .unwrap()
+                .measured[0]
+        })
+        .collect();
+    assert!(leader_x.len() > 10, "{} ticks the law ran", leader_x.len());
+    assert!(leader_x.iter().all(|&x| x == 0.46), "{leader_x:?}");
 }
 
 #[test]

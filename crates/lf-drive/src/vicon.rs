@@ -3,9 +3,11 @@
 //! (`--vicon-from`), follows Tracker's restarts of its frame numbers and fills a
 //! [`PoseSlot`] with the frames (docs/real-robots.md, "The Vicon stream").
 //!
-//! A jump back of more than [`RESTART_JUMP`] frames is taken as Tracker restarting (its frame
-//! numbers start again): it is counted and the new numbering followed; a smaller jump back is
-//! an old frame, which the slot drops.
+//! A jump back of more than [`RESTART_JUMP`] frames may be Tracker restarting (its frame
+//! numbers start again): the new numbering is followed, and the restart counted, once
+//! [`RESTART_CONFIRM`] of its frames came in a row; until then the old numbering's frames go
+//! on being used and the new one's are dropped (counted as old). A smaller jump back is an old
+//! frame, which the slot drops.
 
 pub use lf_vicon::*;
 
@@ -80,28 +82,66 @@ struct Counters {
     malformed: Counter,
     foreign: Counter,
     restarts: Counter,
+    /// Frames of a new numbering not (yet) confirmed as a restart.
+    unconfirmed: Counter,
+}
+
+/// Frames of a new numbering, in a row, that make a restart of Tracker's frame numbers: a
+/// restart is followed only once this many frames of the new numbering have come, each a
+/// little after the one before ([`RESTART_STEP`]). At 100 Hz that is 50 ms of Tracker's
+/// stream, at 1 kHz 5 ms: a real restart costs the loop that long (frames of the old
+/// numbering no longer come, so the poses age, within `--stale` at the defaults), while a stray
+/// datagram, or the same old frame sent again and again, never makes five frames in a row.
+pub const RESTART_CONFIRM: u32 = 5;
+
+/// Largest step between two frames of a new numbering that still counts them as in a row (a
+/// few lost datagrams).
+pub const RESTART_STEP: u32 = 10;
+
+/// What became of a datagram's frame number.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Numbered {
+    /// Its stamp in the numbering followed (the slot drops it if not newer than the newest).
+    Stamp(u64),
+    /// The frame confirmed a restart: its stamp in the new numbering.
+    Restart(u64),
+    /// A frame of a new numbering not yet confirmed: dropped.
+    Unconfirmed,
 }
 
 /// Tracker's frame numbers as the slot's stamps: the number in the low 32 bits, the restarts
-/// seen so far above it, so that the stamps of a new numbering are newer than every old one.
+/// followed so far above it, so that the stamps of a new numbering are newer than every old
+/// one.
 #[derive(Debug, Default)]
 struct Numbering {
     restarts: u64,
+    /// The last frame of a new numbering and how many came in a row, until it is confirmed.
+    candidate: Option<(u32, u32)>,
 }
 
 impl Numbering {
-    /// The stamp of frame number `frame`, given the slot's newest stamp; `true` with it when
-    /// this frame restarts the numbering (a jump back of more than [`RESTART_JUMP`] frames
-    /// from the newest frame used of the current numbering).
-    fn stamp(&mut self, frame: u32, newest: Option<u64>) -> (u64, bool) {
+    /// What frame number `frame` is, given the slot's newest stamp: a jump back of more than
+    /// [`RESTART_JUMP`] frames from the newest frame used of the current numbering begins a
+    /// new numbering, followed once [`RESTART_CONFIRM`] frames of it came in a row.
+    fn stamp(&mut self, frame: u32, newest: Option<u64>) -> Numbered {
         let current = newest
             .filter(|n| n >> 32 == self.restarts)
             .map(|n| n as u32);
-        let restart = current.is_some_and(|n| frame <= n && n - frame > RESTART_JUMP);
-        if restart {
-            self.restarts += 1;
+        let jump_back = current.is_some_and(|n| frame <= n && n - frame > RESTART_JUMP);
+        if !jump_back {
+            return Numbered::Stamp((self.restarts << 32) | u64::from(frame));
         }
-        ((self.restarts << 32) | u64::from(frame), restart)
+        let in_row = match self.candidate {
+            Some((last, count)) if frame > last && frame - last <= RESTART_STEP => count + 1,
+            _ => 1,
+        };
+        if in_row < RESTART_CONFIRM {
+            self.candidate = Some((frame, in_row));
+            return Numbered::Unconfirmed;
+        }
+        self.candidate = None;
+        self.restarts += 1;
+        Numbered::Restart((self.restarts << 32) | u64::from(frame))
     }
 }
 
@@ -147,12 +187,15 @@ impl PoseSource for ViconReceiver {
 
     fn counts(&self) -> Counts {
         let c = &self.counters;
+        let mut slot_counts = self.slot.counts();
+        // Frames of a numbering not followed are dropped as old frames are.
+        slot_counts.old += c.unconfirmed.get();
         Counts {
             received: c.received.get(),
             malformed: c.malformed.get(),
             foreign: c.foreign.get(),
             restarts: c.restarts.get(),
-            ..self.slot.counts()
+            ..slot_counts
         }
     }
 }
@@ -194,11 +237,17 @@ fn receive(
                         .get(o.name)
                         .map(|&i| (i, Pose::new(o.x, o.y, o.theta)))
                 });
-                let (stamp, restart) = numbering.stamp(d.frame, slot.newest_stamp());
-                if restart {
-                    counters.restarts.bump();
+                match numbering.stamp(d.frame, slot.newest_stamp()) {
+                    Numbered::Stamp(stamp) => {
+                        slot.offer(stamp, poses, arrival);
+                    }
+                    Numbered::Restart(stamp) => {
+                        counters.restarts.bump();
+                        slot.offer(stamp, poses, arrival);
+                    }
+                    // Counted with the old frames: a numbering not followed.
+                    Numbered::Unconfirmed => counters.unconfirmed.bump(),
                 }
-                slot.offer(stamp, poses, arrival);
             }
             Err(_) => counters.malformed.bump(),
         }
@@ -209,29 +258,59 @@ fn receive(
 mod tests {
     use super::*;
 
-    #[test]
-    fn a_restart_is_followed_and_old_frames_are_not() {
+    /// Feeds frame numbers to a numbering and a one-robot slot, the pose `x` each; returns
+    /// what each became.
+    fn feed(frames: &[(u32, f64)]) -> (PoseSlot, Vec<Numbered>) {
         let slot = PoseSlot::new(1);
         let mut numbering = Numbering::default();
         let now = Instant::now();
-        let mut offer = |frame: u32, x: f64| {
-            let (stamp, restart) = numbering.stamp(frame, slot.newest_stamp());
-            (
-                slot.offer(stamp, [(0, Pose::new(x, 0.0, 0.0))].into_iter(), now),
-                restart,
-            )
-        };
-        assert_eq!(offer(5_000, 1.0), (true, false));
-        // Within RESTART_JUMP back: old frames, dropped by the slot.
-        assert_eq!(offer(4_999, 9.0), (false, false));
-        assert_eq!(offer(5_000, 9.0), (false, false));
-        // Tracker restarted: frame numbers begin again near 0, and are followed.
-        assert_eq!(offer(3, 2.0), (true, true));
-        assert_eq!(offer(4, 3.0), (true, false));
-        let mut out = [Pose::default(); 1];
-        let used = slot.newest(&mut out).map(|u| u.stamp);
-        assert_eq!(used, Some((1 << 32) | 4));
-        assert_eq!(out[0], Pose::new(3.0, 0.0, 0.0));
+        let out = frames
+            .iter()
+            .map(|&(frame, x)| {
+                let n = numbering.stamp(frame, slot.newest_stamp());
+                if let Numbered::Stamp(s) | Numbered::Restart(s) = n {
+                    slot.offer(s, [(0, Pose::new(x, 0.0, 0.0))].into_iter(), now);
+                }
+                n
+            })
+            .collect();
+        (slot, out)
+    }
+
+    #[test]
+    fn a_restart_is_followed_once_confirmed() {
+        let mut frames = vec![(5_000, 1.0), (4_999, 9.0), (5_000, 9.0)];
+        // Tracker restarted: frame numbers begin again near 0, five of them in a row.
+        frames.extend((3..8).map(|f| (f, f64::from(f))));
+        frames.push((8, 8.0));
+        let (slot, out) = feed(&frames);
+        assert!(matches!(out[0], Numbered::Stamp(_)));
+        // Within RESTART_JUMP back: old frames, stamped but dropped by the slot.
         assert_eq!(slot.counts().old, 2);
+        assert_eq!(&out[3..7], &[Numbered::Unconfirmed; 4]);
+        assert_eq!(out[7], Numbered::Restart((1 << 32) | 7));
+        assert_eq!(out[8], Numbered::Stamp((1 << 32) | 8));
+        let mut p = [Pose::default(); 1];
+        assert_eq!(slot.newest(&mut p).map(|u| u.stamp), Some((1 << 32) | 8));
+        assert_eq!(p[0].x, 8.0);
+    }
+
+    #[test]
+    fn a_stray_old_frame_sent_again_and_again_is_never_followed() {
+        // Tracker's stream at frames 20,000 on, and beside it the same old frame 7 each time.
+        let mut frames = Vec::new();
+        for k in 0..100 {
+            frames.push((20_000 + k, 1.0));
+            frames.push((7, 99.0));
+        }
+        let (slot, out) = feed(&frames);
+        assert!(out.iter().all(|n| !matches!(n, Numbered::Restart(_))));
+        assert_eq!(
+            out.iter().filter(|n| **n == Numbered::Unconfirmed).count(),
+            100
+        );
+        let mut p = [Pose::default(); 1];
+        assert_eq!(slot.newest(&mut p).map(|u| u.stamp), Some(20_099));
+        assert_eq!(p[0].x, 1.0);
     }
 }
