@@ -456,6 +456,56 @@ fn with_resume_the_run_goes_on_when_fresh_frames_return() {
     );
 }
 
+#[test]
+fn killed_outright_the_drive_leaves_a_log_that_reads_up_to_its_last_chunk() {
+    // SIGKILL, 12 s in: no handler runs, no summary is written. The log closes a chunk every
+    // 10 s of run time, so the first 10 s (500 ticks at 20 ms, fewer on a loaded machine,
+    // whose misses skip ticks) read back whole.
+    let d = dir("kill9");
+    let port = free_port();
+    let plant = Plant::start(&pair(), port, &[]);
+    let mcap = d.join("killed.mcap");
+    let child = drive(
+        &pair(),
+        port,
+        &plant.bus_flags(),
+        &["--mcap", mcap.to_str().unwrap(), "--duration", "30"],
+    )
+    .stdout(Stdio::piped())
+    .stderr(Stdio::piped())
+    .spawn()
+    .unwrap();
+    std::thread::sleep(Duration::from_millis(12_000));
+    signal(child.id(), "-KILL");
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), None, "killed by a signal");
+    let bytes = std::fs::read(&mcap).unwrap();
+    let mut ticks = Vec::new();
+    let mut cut = false;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        match m {
+            Ok(m) if m.channel.topic == "/drive/timing" => ticks.push(m.log_time),
+            Ok(_) => {}
+            Err(_) => {
+                cut = true;
+                break;
+            }
+        }
+    }
+    assert!(
+        cut || mcap::Summary::read(&bytes).unwrap().is_none(),
+        "the log was cut"
+    );
+    // The ticks up to the first chunk's end, in order.
+    assert!(ticks.len() >= 300, "{} ticks read back", ticks.len());
+    assert!(ticks.windows(2).all(|w| w[0] < w[1]));
+    assert!(
+        *ticks.last().unwrap() >= 9_000_000_000,
+        "{:?}",
+        ticks.last()
+    );
+}
+
 fn interrupted_by(sig: &str, code: i32) {
     let d = dir(&format!("signal{code}"));
     let port = free_port();
