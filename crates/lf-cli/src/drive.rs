@@ -87,6 +87,46 @@ struct Recorders {
     bag_failure: Option<String>,
 }
 
+impl Recorders {
+    /// The drive's log, and its bag in the new directory `bag` if asked for (refused before
+    /// any link opens).
+    fn open(
+        scenario: &Scenario,
+        log: Option<McapLog<std::io::BufWriter<std::fs::File>>>,
+        bag: Option<&std::path::Path>,
+    ) -> Result<Self, Failure> {
+        let bag = match bag {
+            Some(dir) => Some(lf_ros2::RunBag::create(dir, scenario, lf_ros2::Clock::Run)?),
+            None => None,
+        };
+        Ok(Self {
+            log: DriveLog::new(scenario, log),
+            bag,
+            started: false,
+            bag_failure: None,
+        })
+    }
+
+    /// The summary, the log and the bag finished; the log's and the bag's first failures.
+    fn finish(
+        self,
+        stop: Option<lf_sim::Stop>,
+        signal: Option<&'static str>,
+    ) -> (lf_sim::Summary, Option<String>, Option<String>) {
+        let Self {
+            log,
+            bag,
+            mut bag_failure,
+            ..
+        } = self;
+        let (summary, log_failure) = log.finish(stop, signal);
+        if let Some(Err(e)) = bag.map(lf_ros2::RunBag::finish) {
+            bag_failure.get_or_insert(e.to_string());
+        }
+        (summary, log_failure, bag_failure)
+    }
+}
+
 impl lf_drive::Observer for Recorders {
     fn control(
         &mut self,
@@ -102,7 +142,7 @@ impl lf_drive::Observer for Recorders {
                 let now = std::time::SystemTime::now()
                     .duration_since(std::time::UNIX_EPOCH)
                     .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX));
-                let since = (frame.t.max(0.0) * 1e9).round() as u64;
+                let since = lf_ros2::nanos(frame.t);
                 bag.set_clock(lf_ros2::Clock::Since(now.saturating_sub(since)));
                 self.started = true;
             }
@@ -298,27 +338,11 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         .map(|p| p.display().to_string())
         .unwrap_or_default();
     let log = open_log(file, live.as_ref(), &scenario, &mcap_name)?;
-    let bag = match &args.ros2_bag {
-        Some(dir) => Some(
-            lf_ros2::RunBag::create(dir, &scenario, lf_ros2::Clock::Run).map_err(|e| match e {
-                lf_ros2::BagError::Input(m) => Failure::Input(format!("--ros2-bag: {m}")),
-                lf_ros2::BagError::Write(m) => {
-                    Failure::Run(format!("cannot write the ROS 2 bag {m}"))
-                }
-            })?,
-        ),
-        None => None,
-    };
+    let mut out = Recorders::open(&scenario, log, args.ros2_bag.as_deref())?;
     let mut robots = lf_drive::open_robots(&scenario, &paths, args.baud).map_err(Failure::Run)?;
     for ((name, sink), p) in scenario.names.iter().zip(&robots).zip(&paths) {
         println!("bus               {name} on {p}: {}", sink.describe());
     }
-    let mut out = Recorders {
-        log: DriveLog::new(&scenario, log),
-        bag,
-        started: false,
-        bag_failure: None,
-    };
     let report = lf_drive::run(
         &scenario,
         &receiver,
@@ -332,16 +356,7 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         Ending::Refused(s) => Some(s.clone()),
         _ => None,
     };
-    let Recorders {
-        log,
-        bag,
-        mut bag_failure,
-        ..
-    } = out;
-    let (summary, failure) = log.finish(stop, signals.caught());
-    if let Some(Err(e)) = bag.map(lf_ros2::RunBag::finish) {
-        bag_failure.get_or_insert(e.to_string());
-    }
+    let (summary, failure, bag_failure) = out.finish(stop, signals.caught());
     print_report(args, &scenario, &summary, &report, robots.len())?;
     if let Some(e) = failure {
         eprintln!("lf: cannot write {mcap_name}: {e}");
@@ -349,20 +364,39 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
     if let Some(e) = bag_failure {
         eprintln!("lf: cannot write the ROS 2 bag {e}");
     }
+    Ok(say_ending(
+        args,
+        &scenario,
+        &paths,
+        &guards,
+        &report.ending,
+        summary.interrupted,
+    ))
+}
+
+/// Says how the drive ended, on stderr (nothing when the duration ran); its exit status.
+fn say_ending(
+    args: &DriveArgs,
+    scenario: &Scenario,
+    links: &[String],
+    guards: &DriveOptions,
+    ending: &Ending,
+    signal: Option<&'static str>,
+) -> u8 {
     let awaited = format!(
         "is Tracker streaming to {}, with objects named {}?",
         args.vicon,
         scenario.vicon_names.join(", ")
     );
     let context = EndingContext {
-        scenario: &scenario,
-        links: &paths,
+        scenario,
+        links,
         awaited: &awaited,
         stale_exit: guards.stale_exit,
-        signal: summary.interrupted,
+        signal,
     };
-    if let Some(message) = report.ending.message(&context) {
+    if let Some(message) = ending.message(&context) {
         eprintln!("lf: {message}");
     }
-    Ok(report.ending.exit_code(summary.interrupted))
+    ending.exit_code(signal)
 }

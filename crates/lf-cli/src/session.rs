@@ -185,9 +185,7 @@ impl Outputs {
             None
         };
         let bag = match &paths.ros2_bag {
-            Some(dir) => Some(
-                lf_ros2::RunBag::create(dir, scenario, lf_ros2::Clock::Run).map_err(bag_failure)?,
-            ),
+            Some(dir) => Some(lf_ros2::RunBag::create(dir, scenario, lf_ros2::Clock::Run)?),
             None => None,
         };
         Ok(Self {
@@ -210,7 +208,7 @@ impl Outputs {
             c.write(frame).map_err(|e| self.csv_failure(e))?;
         }
         if let Some(b) = self.bag.as_mut() {
-            b.write(frame).map_err(bag_failure)?;
+            b.write(frame)?;
         }
         match self.log.as_mut() {
             Some(log) => log
@@ -234,7 +232,7 @@ impl Outputs {
             csv_name,
             mcap_name,
         } = self;
-        let bag_done = bag.map_or(Ok(()), |b| b.finish().map(|_| ()).map_err(bag_failure));
+        let bag_done = bag.map_or(Ok(()), |b| b.finish().map(|_| ()).map_err(Failure::from));
         let csv_done = csv.map_or(Ok(()), |c| {
             c.finish()
                 .map_err(|e| Failure::Run(format!("cannot write {csv_name}: {e}")))
@@ -258,10 +256,12 @@ impl From<lf_foxglove::LogError> for Failure {
     }
 }
 
-fn bag_failure(e: lf_ros2::BagError) -> Failure {
-    match e {
-        lf_ros2::BagError::Input(m) => Failure::Input(format!("--ros2-bag: {m}")),
-        lf_ros2::BagError::Write(m) => Failure::Run(format!("cannot write the ROS 2 bag {m}")),
+impl From<lf_ros2::BagError> for Failure {
+    fn from(e: lf_ros2::BagError) -> Self {
+        match e {
+            lf_ros2::BagError::Input(m) => Failure::Input(format!("--ros2-bag: {m}")),
+            lf_ros2::BagError::Write(m) => Failure::Run(format!("cannot write the ROS 2 bag {m}")),
+        }
     }
 }
 

@@ -183,24 +183,30 @@ fn number(line: &str, key: &str) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
+/// Frame `frame` of the pair as Tracker sends it, the robots where they start but the leader
+/// at `leader_x`.
+fn datagram(frame: u32, leader_x: f64) -> Vec<u8> {
+    let mut d = Vec::new();
+    vicon::encode(
+        &mut d,
+        frame,
+        [
+            ("leader", leader_x, -0.027, -0.3909),
+            ("follower", 0.349, -0.297, -0.7115),
+        ]
+        .into_iter(),
+    );
+    d
+}
+
 /// A fake Tracker: sends frames of the pair at 100 Hz to `port` until `until` (frames
 /// numbered from `first`), the robots where they start.
 fn track(port: u16, first: u32, until: Duration) {
     let s = UdpSocket::bind("127.0.0.1:0").unwrap();
-    let mut d = Vec::new();
     let start = Instant::now();
     let mut f = first;
     while start.elapsed() < until {
-        vicon::encode(
-            &mut d,
-            f,
-            [
-                ("leader", 0.46, -0.027, -0.3909),
-                ("follower", 0.349, -0.297, -0.7115),
-            ]
-            .into_iter(),
-        );
-        let _ = s.send_to(&d, ("127.0.0.1", port));
+        let _ = s.send_to(&datagram(f, 0.46), ("127.0.0.1", port));
         f += 1;
         std::thread::sleep(Duration::from_millis(10));
     }
@@ -609,19 +615,7 @@ fn malformed_and_old_datagrams_are_counted_and_dropped_whole() {
         let send = |d: &[u8]| {
             let _ = s.send_to(d, ("127.0.0.1", port));
         };
-        let good = |f: u32| {
-            let mut d = Vec::new();
-            vicon::encode(
-                &mut d,
-                f,
-                [
-                    ("leader", 0.46, -0.027, -0.3909),
-                    ("follower", 0.349, -0.297, -0.7115),
-                ]
-                .into_iter(),
-            );
-            d
-        };
+        let good = |f: u32| datagram(f, 0.46);
         let start = Instant::now();
         let mut f = 10;
         while start.elapsed() < Duration::from_millis(1500) {
@@ -674,24 +668,11 @@ fn a_stray_old_frame_sent_again_and_again_never_reaches_the_law() {
     let mcap = d.join("stray.mcap");
     let sender = std::thread::spawn(move || {
         let s = UdpSocket::bind("127.0.0.1:0").unwrap();
-        let frame = |f: u32, leader_x: f64| {
-            let mut d = Vec::new();
-            vicon::encode(
-                &mut d,
-                f,
-                [
-                    ("leader", leader_x, -0.027, -0.3909),
-                    ("follower", 0.349, -0.297, -0.7115),
-                ]
-                .into_iter(),
-            );
-            d
-        };
         let start = Instant::now();
         let mut f = 20_000;
         while start.elapsed() < Duration::from_millis(1500) {
-            let _ = s.send_to(&frame(f, 0.46), ("127.0.0.1", port));
-            let _ = s.send_to(&frame(7, 5.0), ("127.0.0.1", port));
+            let _ = s.send_to(&datagram(f, 0.46), ("127.0.0.1", port));
+            let _ = s.send_to(&datagram(7, 5.0), ("127.0.0.1", port));
             f += 1;
             std::thread::sleep(Duration::from_millis(10));
         }

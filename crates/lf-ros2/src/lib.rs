@@ -10,4 +10,4 @@ pub mod msg;
 mod run;
 
 pub use bag::{Bag, BagError, Topic, is_topic_name};
-pub use run::{Clock, RunBag, WORLD};
+pub use run::{Clock, RunBag, WORLD, nanos};

@@ -33,7 +33,8 @@ pub struct RunBag {
     transforms: TFMessage,
 }
 
-fn nanos(t: f64) -> u64 {
+/// Run time `t` (s) as whole nanoseconds, a bag's time unit.
+pub fn nanos(t: f64) -> u64 {
     (t.max(0.0) * 1e9).round() as u64
 }
 
