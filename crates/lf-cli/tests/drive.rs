@@ -183,6 +183,14 @@ fn number(line: &str, key: &str) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
+/// The summary's line of what the Vicon receiver counted.
+fn vicon_line(stdout: &str) -> &str {
+    stdout
+        .lines()
+        .find(|l| l.starts_with("vicon ") && l.contains("datagrams"))
+        .unwrap()
+}
+
 /// Frame `frame` of the pair as Tracker sends it, the robots where they start but the leader
 /// at `leader_x`.
 fn datagram(frame: u32, leader_x: f64) -> Vec<u8> {
@@ -648,10 +656,7 @@ fn malformed_and_old_datagrams_are_counted_and_dropped_whole() {
     sender.join().unwrap();
     let (stdout, stderr) = text(&out);
     assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
-    let counts = stdout
-        .lines()
-        .find(|l| l.starts_with("vicon ") && l.contains("datagrams"))
-        .unwrap();
+    let counts = vicon_line(&stdout);
     assert!(
         counts.contains("dropped: 4 malformed, 0 from other sources, 1 old"),
         "{counts}"
@@ -688,10 +693,7 @@ fn a_stray_old_frame_sent_again_and_again_never_reaches_the_law() {
     sender.join().unwrap();
     let (stdout, stderr) = text(&out);
     assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
-    let counts = stdout
-        .lines()
-        .find(|l| l.starts_with("vicon ") && l.contains("datagrams"))
-        .unwrap();
+    let counts = vicon_line(&stdout);
     assert!(counts.ends_with("; 0 Tracker restarts"), "{counts}");
     use prost::Message as _;
     let log = std::fs::read(&mcap).unwrap();
@@ -730,10 +732,7 @@ fn datagrams_from_another_source_are_dropped_with_vicon_from() {
         stderr.contains("no complete motion-capture frame"),
         "{stderr}"
     );
-    let counts = stdout
-        .lines()
-        .find(|l| l.starts_with("vicon ") && l.contains("datagrams"))
-        .unwrap();
+    let counts = vicon_line(&stdout);
     assert!(!counts.contains(" 0 from other sources"), "{counts}");
 }
 
