@@ -91,7 +91,12 @@ async def first_messages(
         assert info["op"] == "serverInfo", info
         channels: dict[str, dict] = {}
         while "/tf" not in channels or "/scene" not in channels:
-            msg = json.loads(await ws.recv())
+            frame = await ws.recv()
+            # A server with the "time" capability may send binary time frames (opcode 2) before
+            # it has advertised every channel; only the JSON ops are read here.
+            if isinstance(frame, bytes):
+                continue
+            msg = json.loads(frame)
             if msg["op"] == "advertise":
                 channels.update({c["topic"]: c for c in msg["channels"]})
         ch = channels[topic]
