@@ -3,6 +3,7 @@
 //! before a byte is sent: the scenario, the flags, one link per robot, every servo's PING.
 
 use crate::session::{Failure, Signals, create, positive_flag};
+use lf_drive::CommandSink as _;
 use lf_drive::{
     DriveOptions, Ending, EndingContext, LinkPathError, PoseSlot, ViconOptions, ViconReceiver,
     ask_realtime,
@@ -21,12 +22,23 @@ pub struct DriveArgs {
     scenario: String,
     /// Where Tracker's UDP Object Stream arrives: `[HOST:]PORT` to bind (HOST the lab
     /// network's interface; Tracker's default port is 51001).
-    #[arg(long, value_name = "[HOST:]PORT")]
-    vicon: String,
+    #[arg(
+        long,
+        value_name = "[HOST:]PORT",
+        required_unless_present = "ros2",
+        conflicts_with = "ros2"
+    )]
+    vicon: Option<String>,
     /// Accept Vicon datagrams from this source address only (anyone who can send one to the
     /// port can move the robots: use it).
-    #[arg(long, value_name = "HOST")]
+    #[arg(long, value_name = "HOST", conflicts_with = "ros2")]
     vicon_from: Option<String>,
+    /// On the ROS 2 graph (node lf_drive): poses from mocap topics (--ros2-poses), and every
+    /// robot without a --bus commanded on its cmd_vel (--ros2-cmd). docs/ros2.md.
+    #[arg(long)]
+    ros2: bool,
+    #[command(flatten)]
+    ros2_args: crate::ros2::Ros2Args,
     /// A robot's link, one for every robot: `ROBOT=PATH`, its servos straight (a U2D2, or the
     /// robot's Bluetooth serial port to its servo bus); `ROBOT=mcu:PATH`, its chip, sent the
     /// law's twist (it saturates and drives the servos); `ROBOT=mcu-edge:PATH`, its chip, sent
@@ -157,8 +169,13 @@ impl lf_drive::Observer for Recorders {
     }
 }
 
-/// Each robot's link path in robot index order, from `--bus ROBOT=PATH`.
-fn buses(flags: &[String], scenario: &Scenario) -> Result<Vec<String>, Failure> {
+/// Each robot's link path in robot index order, from `--bus ROBOT=PATH`; with `ros2`, a robot
+/// without one is on ROS 2 (`None`).
+fn buses(
+    flags: &[String],
+    scenario: &Scenario,
+    ros2: bool,
+) -> Result<Vec<Option<String>>, Failure> {
     let mut pairs = Vec::with_capacity(flags.len());
     for flag in flags {
         let Some((robot, path)) = flag.split_once('=') else {
@@ -175,7 +192,12 @@ fn buses(flags: &[String], scenario: &Scenario) -> Result<Vec<String>, Failure> 
         }
         pairs.push((robot.to_string(), path.to_string()));
     }
-    lf_drive::link_paths(&pairs, &scenario.names).map_err(|e| {
+    let paths = if ros2 {
+        lf_drive::some_link_paths(&pairs, &scenario.names)
+    } else {
+        lf_drive::link_paths(&pairs, &scenario.names).map(|p| p.into_iter().map(Some).collect())
+    };
+    paths.map_err(|e| {
         Failure::Input(match e {
             LinkPathError::Unknown(k) => format!(
                 "--bus {}: '{}' is not a robot of {} ({})",
@@ -213,7 +235,8 @@ fn configure(args: &DriveArgs) -> Result<(Scenario, DriveOptions), Failure> {
 
 /// Where the Vicon stream is received and from whom, from the flags.
 fn vicon_options(args: &DriveArgs, scenario: &Scenario) -> Result<ViconOptions, Failure> {
-    let bind = ViconOptions::parse_bind(&args.vicon).map_err(Failure::Input)?;
+    let bind = ViconOptions::parse_bind(args.vicon.as_deref().unwrap_or_default())
+        .map_err(Failure::Input)?;
     ViconOptions::check_names(&scenario.vicon_names).map_err(Failure::Input)?;
     let from = match &args.vicon_from {
         Some(h) => Some(
@@ -256,6 +279,133 @@ fn open_log(
     Ok(Some(log))
 }
 
+/// Where the poses come from: the Vicon receiver, or the ROS 2 graph's mocap topics (and the
+/// graph, which the cmd_vel writers join too).
+enum Poses {
+    Vicon(ViconReceiver),
+    Ros2 {
+        graph: Box<lf_ros2_node::Graph>,
+        poses: lf_ros2_node::Ros2Poses,
+        flags: crate::ros2::Ros2,
+    },
+}
+
+impl Poses {
+    /// Starts the one the flags ask for, and says where it listens.
+    fn start(args: &DriveArgs, scenario: &Scenario) -> Result<Self, Failure> {
+        if args.ros2 {
+            let flags = args.ros2_args.parse()?;
+            let mut graph = Box::new(flags.join("lf_drive")?);
+            let poses = lf_ros2_node::Ros2Poses::start(
+                &mut graph,
+                &flags.poses,
+                &scenario.vicon_names,
+                &flags.frame,
+            )
+            .map_err(|e| Failure::Input(e.to_string()))?;
+            println!("{}", flags.line(&graph));
+            return Ok(Self::Ros2 {
+                graph,
+                poses,
+                flags,
+            });
+        }
+        let vicon = vicon_options(args, scenario)?;
+        let spoken = args.vicon.as_deref().unwrap_or_default();
+        let slot = Arc::new(PoseSlot::new(scenario.robots()));
+        let receiver = ViconReceiver::start(&vicon, slot)
+            .map_err(|e| Failure::Input(format!("--vicon {spoken}: cannot listen there: {e}")))?;
+        println!("vicon             listening on {}", receiver.local_addr());
+        if args.vicon_from.is_none() {
+            // Whoever can reach the port steers the robots: said once, before anything moves.
+            eprintln!(
+                "lf: --vicon {spoken}: datagrams from any sender on this port are taken as poses (--vicon-from HOST accepts Tracker's only)"
+            );
+        }
+        Ok(Self::Vicon(receiver))
+    }
+
+    fn source(&self) -> &dyn lf_drive::PoseSource {
+        match self {
+            Self::Vicon(r) => r,
+            Self::Ros2 { poses, .. } => poses,
+        }
+    }
+
+    /// The question to ask when no frame came.
+    fn awaited(&self, scenario: &Scenario, args: &DriveArgs) -> String {
+        match self {
+            Self::Vicon(_) => format!(
+                "is Tracker streaming to {}, with objects named {}?",
+                args.vicon.as_deref().unwrap_or_default(),
+                scenario.vicon_names.join(", ")
+            ),
+            Self::Ros2 { poses, flags, .. } => format!(
+                "is the motion capture publishing {} in frame {}, with bodies named {}?",
+                poses.topics().join(", "),
+                flags.frame,
+                scenario.vicon_names.join(", ")
+            ),
+        }
+    }
+
+    /// The summary's line of what the source counted.
+    fn line(&self, c: &lf_drive::Counts) -> String {
+        match self {
+            Self::Vicon(_) => format!(
+                "vicon             {} datagrams, {} complete frames; dropped: {} malformed, {} from other sources, {} old, {} incomplete; {} Tracker restarts",
+                c.received, c.complete, c.malformed, c.foreign, c.old, c.incomplete, c.restarts
+            ),
+            Self::Ros2 { .. } => format!(
+                "ros2 poses        {} received, {} taken; dropped: {} malformed, {} in another frame, {} not newer than the robot's newest",
+                c.received, c.complete, c.malformed, c.foreign, c.old
+            ),
+        }
+    }
+}
+
+/// Every robot's way to its wheels, robot index order.
+type Sinks = Vec<Box<dyn lf_drive::CommandSink>>;
+
+/// Every robot's sink, brought up: its serial link where it has a `--bus`, else (with
+/// `--ros2`) its cmd_vel. Returns the sinks and each robot's link as the messages name it.
+fn open_sinks(
+    args: &DriveArgs,
+    scenario: &Scenario,
+    paths: &[Option<String>],
+    poses: &Poses,
+) -> Result<(Sinks, Vec<String>), Failure> {
+    let mut sinks: Sinks = Vec::with_capacity(paths.len());
+    let mut links = Vec::with_capacity(paths.len());
+    for (i, (name, path)) in scenario.names.iter().zip(paths).enumerate() {
+        let opened = match (path, poses) {
+            (Some(p), _) => lf_drive::open_robot(scenario, i, p, args.baud).inspect(|sink| {
+                println!("bus               {name} on {p}: {}", sink.describe());
+                links.push(p.clone());
+            }),
+            (None, Poses::Ros2 { graph, flags, .. }) => {
+                let topic = lf_ros2_node::topics::for_robot(&flags.cmd.topic, name);
+                lf_ros2_node::TwistSink::open(graph, &flags.cmd, &topic, name)
+                    .map(|sink| {
+                        println!("ros2 cmd          {name} on {topic}: {}", sink.describe());
+                        links.push(topic);
+                        Box::new(sink) as Box<dyn lf_drive::CommandSink>
+                    })
+                    .map_err(|e| format!("robot '{name}': {e}; no wheel was commanded"))
+            }
+            (None, Poses::Vicon(_)) => Err(format!("robot '{name}' has no link")),
+        };
+        match opened {
+            Ok(sink) => sinks.push(sink),
+            Err(e) => {
+                sinks.iter_mut().for_each(|s| s.release());
+                return Err(Failure::Run(e));
+            }
+        }
+    }
+    Ok((sinks, links))
+}
+
 /// The summary of a drive: the scenario, the drive, the run's summary, the motion capture's
 /// counts, the log, the timing and the chips.
 fn print_report(
@@ -263,6 +413,7 @@ fn print_report(
     scenario: &Scenario,
     summary: &lf_sim::Summary,
     report: &lf_drive::Report,
+    poses: &Poses,
     links: usize,
 ) -> Result<(), Failure> {
     println!(
@@ -280,11 +431,7 @@ fn print_report(
         .write(&mut text, args.verbose)
         .map_err(|e| Failure::Run(e.to_string()))?;
     print!("{text}");
-    let c = report.counts;
-    println!(
-        "vicon             {} datagrams, {} complete frames; dropped: {} malformed, {} from other sources, {} old, {} incomplete; {} Tracker restarts",
-        c.received, c.complete, c.malformed, c.foreign, c.old, c.incomplete, c.restarts
-    );
+    println!("{}", poses.line(&report.counts));
     if let Some(p) = &args.mcap {
         println!("mcap              {}", p.display());
     }
@@ -303,8 +450,7 @@ fn print_report(
 /// SIGINT / SIGTERM.
 pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
     let (scenario, guards) = configure(args)?;
-    let paths = buses(&args.bus, &scenario)?;
-    let vicon = vicon_options(args, &scenario)?;
+    let paths = buses(&args.bus, &scenario, args.ros2)?;
     let live = match &args.live {
         Some(addr) => Some(LiveOptions::parse(addr, "max")?),
         None => None,
@@ -319,17 +465,7 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
             eprintln!("lf: --realtime: {refused}");
         }
     }
-    let slot = Arc::new(PoseSlot::new(scenario.robots()));
-    let receiver = ViconReceiver::start(&vicon, slot)
-        .map_err(|e| Failure::Input(format!("--vicon {}: cannot listen there: {e}", args.vicon)))?;
-    println!("vicon             listening on {}", receiver.local_addr());
-    if args.vicon_from.is_none() {
-        // Whoever can reach the port steers the robots: said once, before anything moves.
-        eprintln!(
-            "lf: --vicon {}: datagrams from any sender on this port are taken as poses (--vicon-from HOST accepts Tracker's only)",
-            args.vicon
-        );
-    }
+    let poses = Poses::start(args, &scenario)?;
     // The log (and the live view) before any link: a busy live port is bad input, refused
     // before a servo is touched.
     let mcap_name = args
@@ -339,64 +475,44 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         .unwrap_or_default();
     let log = open_log(file, live.as_ref(), &scenario, &mcap_name)?;
     let mut out = Recorders::open(&scenario, log, args.ros2_bag.as_deref())?;
-    let mut robots = lf_drive::open_robots(&scenario, &paths, args.baud).map_err(Failure::Run)?;
-    for ((name, sink), p) in scenario.names.iter().zip(&robots).zip(&paths) {
-        println!("bus               {name} on {p}: {}", sink.describe());
-    }
+    let (mut robots, links) = open_sinks(args, &scenario, &paths, &poses)?;
     let report = lf_drive::run(
         &scenario,
-        &receiver,
+        poses.source(),
         &mut robots,
         &guards,
         &mut out,
         &|| signals.interrupted(),
     );
-    drop(receiver);
     let stop = match &report.ending {
         Ending::Refused(s) => Some(s.clone()),
         _ => None,
     };
     let (summary, failure, bag_failure) = out.finish(stop, signals.caught());
-    print_report(args, &scenario, &summary, &report, robots.len())?;
+    print_report(args, &scenario, &summary, &report, &poses, robots.len())?;
     if let Some(e) = failure {
         eprintln!("lf: cannot write {mcap_name}: {e}");
     }
     if let Some(e) = bag_failure {
         eprintln!("lf: cannot write the ROS 2 bag {e}");
     }
-    Ok(say_ending(
-        args,
-        &scenario,
-        &paths,
-        &guards,
-        &report.ending,
-        summary.interrupted,
-    ))
-}
-
-/// Says how the drive ended, on stderr (nothing when the duration ran); its exit status.
-fn say_ending(
-    args: &DriveArgs,
-    scenario: &Scenario,
-    links: &[String],
-    guards: &DriveOptions,
-    ending: &Ending,
-    signal: Option<&'static str>,
-) -> u8 {
-    let awaited = format!(
-        "is Tracker streaming to {}, with objects named {}?",
-        args.vicon,
-        scenario.vicon_names.join(", ")
-    );
-    let context = EndingContext {
-        scenario,
-        links,
-        awaited: &awaited,
-        stale_exit: guards.stale_exit,
-        signal,
+    let serial = paths.iter().filter(|p| p.is_some()).count();
+    let parked = match (serial, paths.len() - serial) {
+        (_, 0) => lf_drive::PARKED_SERVOS,
+        (0, _) => "a zero twist on its cmd_vel",
+        _ => "zero speed (torque off on a serial link, a zero twist on a cmd_vel)",
     };
-    if let Some(message) = ending.message(&context) {
+    let context = EndingContext {
+        scenario: &scenario,
+        links: &links,
+        awaited: &poses.awaited(&scenario, args),
+        stale_exit: guards.stale_exit,
+        signal: summary.interrupted,
+        parked,
+    };
+    drop(poses);
+    if let Some(message) = report.ending.message(&context) {
         eprintln!("lf: {message}");
     }
-    ending.exit_code(signal)
+    Ok(report.ending.exit_code(summary.interrupted))
 }

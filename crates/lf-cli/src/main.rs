@@ -5,6 +5,7 @@
 mod drive;
 mod plant;
 mod replay;
+mod ros2;
 mod run;
 mod session;
 mod sweep;

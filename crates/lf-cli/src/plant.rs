@@ -3,7 +3,7 @@
 //! each robot's servos on a pseudo-terminal, the measured poses sent as Vicon datagrams.
 
 use crate::session::{Failure, Signals, positive_flag};
-use lf_plant::{Plant, PlantOptions};
+use lf_plant::{Emulation, Plant, PlantOptions};
 use lf_sim::Scenario;
 use std::io::Write;
 use std::net::{SocketAddr, ToSocketAddrs};
@@ -15,8 +15,19 @@ pub struct PlantArgs {
     /// Built-in scenario name or path to a scenario .toml file: the robots and their starts.
     scenario: String,
     /// Where to send the Vicon datagrams, HOST:PORT (where `lf drive --vicon` listens).
-    #[arg(long, value_name = "HOST:PORT")]
-    vicon_to: String,
+    #[arg(
+        long,
+        value_name = "HOST:PORT",
+        required_unless_present = "ros2",
+        conflicts_with = "ros2"
+    )]
+    vicon_to: Option<String>,
+    /// The lab on the ROS 2 graph (node lf_plant): each robot a base taking its cmd_vel
+    /// (--ros2-cmd), the poses published as --ros2-poses says (docs/ros2.md).
+    #[arg(long, conflicts_with_all = ["missing", "cut", "capture"])]
+    ros2: bool,
+    #[command(flatten)]
+    ros2_args: crate::ros2::Ros2Args,
     /// Vicon frames a second.
     #[arg(
         long,
@@ -63,19 +74,54 @@ fn robot_index(scenario: &Scenario, name: &str, flag: &str) -> Result<usize, Fai
         })
 }
 
+/// `lf plant --ros2`: the lab on the ROS 2 graph.
+fn ros2_plant(args: &PlantArgs, scenario: &Scenario, emulation: &Emulation) -> Result<u8, Failure> {
+    let flags = args.ros2_args.parse()?;
+    let signals = Signals::register()?;
+    let mut graph = flags.join("lf_plant")?;
+    let mut lab = lf_ros2_node::Ros2Lab::open(
+        &mut graph,
+        &flags.poses,
+        &flags.cmd,
+        &scenario.names,
+        &scenario.vicon_names,
+        &flags.frame,
+        scenario.drive,
+    )
+    .map_err(|e| Failure::Input(e.to_string()))?;
+    println!("{}", flags.line(&graph));
+    let _ = std::io::stdout().flush();
+    let errors = lf_plant::emulate(scenario, emulation, &mut lab, &|| signals.interrupted())
+        .map_err(|e| Failure::Run(format!("the plant failed: {e}")))?;
+    println!(
+        "cmd_vel           {} taken, {} dropped (not finite)",
+        lab.taken, lab.dropped
+    );
+    print_errors(scenario, &errors);
+    Ok(0)
+}
+
 /// `lf plant`.
 pub fn plant(args: &PlantArgs) -> Result<u8, Failure> {
     let scenario = Scenario::load(&args.scenario)?;
-    let vicon_to: SocketAddr = args
-        .vicon_to
+    let rate = positive_flag("rate", Some(args.rate), false)?.unwrap_or(100.0);
+    let duration = positive_flag("duration", args.duration, false)?.map(Duration::from_secs_f64);
+    if args.ros2 {
+        let emulation = Emulation {
+            rate_hz: rate,
+            seed: args.seed,
+            noise: !args.no_noise,
+            duration,
+            csv: args.csv.clone(),
+        };
+        return ros2_plant(args, &scenario, &emulation);
+    }
+    let spoken = args.vicon_to.as_deref().unwrap_or_default();
+    let vicon_to: SocketAddr = spoken
         .to_socket_addrs()
         .ok()
         .and_then(|mut a| a.next())
-        .ok_or_else(|| {
-            Failure::Input(format!("--vicon-to {}: expected HOST:PORT", args.vicon_to))
-        })?;
-    let rate = positive_flag("rate", Some(args.rate), false)?.unwrap_or(100.0);
-    let duration = positive_flag("duration", args.duration, false)?.map(Duration::from_secs_f64);
+        .ok_or_else(|| Failure::Input(format!("--vicon-to {spoken}: expected HOST:PORT")))?;
     let mut missing = Vec::new();
     for m in &args.missing {
         let bad = || Failure::Input(format!("--missing {m}: expected ROBOT:ID with ID 0 to 253"));
@@ -123,6 +169,12 @@ pub fn plant(args: &PlantArgs) -> Result<u8, Failure> {
     let errors = plant
         .run(&|| signals.interrupted())
         .map_err(|e| Failure::Run(format!("the plant failed: {e}")))?;
+    print_errors(&scenario, &errors);
+    Ok(0)
+}
+
+/// Each edge's true errors at the end and the worst of the last 2 s.
+fn print_errors(scenario: &Scenario, errors: &[lf_plant::EdgeError]) {
     for e in errors {
         let name = scenario.names.get(e.robot).cloned().unwrap_or_default();
         let parent = scenario
@@ -135,5 +187,4 @@ pub fn plant(args: &PlantArgs) -> Result<u8, Failure> {
             e.last[0], e.last[1], e.last[2], e.worst[0], e.worst[1], e.worst[2]
         );
     }
-    Ok(0)
 }

@@ -89,7 +89,13 @@ pub struct EndingContext<'a> {
     pub stale_exit: Duration,
     /// The signal that stopped the run, if one did.
     pub signal: Option<&'static str>,
+    /// What the end of a run sends every robot: [`PARKED_SERVOS`] on servo links and chips,
+    /// a zero twist on ROS 2.
+    pub parked: &'a str,
 }
+
+/// What the end of a run sends a robot on a servo link or a chip.
+pub const PARKED_SERVOS: &str = "zero speed and torque off";
 
 impl Ending {
     /// Its name, as `lf.drive` reports it.
@@ -120,27 +126,34 @@ impl Ending {
         Some(match self {
             Ending::Done => return None,
             Ending::Stopped => format!(
-                "interrupted by {}: every robot sent zero speed and torque off",
-                c.signal.unwrap_or("SIGINT")
+                "interrupted by {}: every robot sent {}",
+                c.signal.unwrap_or("SIGINT"),
+                c.parked
             ),
             Ending::NoFrame => format!(
                 "no complete motion-capture frame of every robot within {:?} ({}); nothing was commanded",
                 c.stale_exit, c.awaited
             ),
             Ending::Stale { age } => format!(
-                "stale motion capture: {} for longer than {:?}; every robot was stopped at the first stale tick, and is now at zero speed, torque off",
+                "stale motion capture: {} for longer than {:?}; every robot was stopped at the first stale tick, and {}",
                 age.map_or("no frame".to_string(), |a| format!(
                     "the newest frame is {a:?} old"
                 )),
-                c.stale_exit
+                c.stale_exit,
+                if c.parked == PARKED_SERVOS {
+                    "is now at zero speed, torque off".to_string()
+                } else {
+                    format!("was sent {}", c.parked)
+                }
             ),
             Ending::LinkFailed { robot, error } => format!(
-                "robot '{}': its link {} failed ({error}); every other robot sent zero speed and torque off",
+                "robot '{}': its link {} failed ({error}); every other robot sent {}",
                 c.scenario.names.get(*robot).map_or("", String::as_str),
                 c.links.get(*robot).map_or("", String::as_str),
+                c.parked
             ),
             Ending::Refused(stop) => {
-                format!("{stop}; every robot sent zero speed and torque off")
+                format!("{stop}; every robot sent {}", c.parked)
             }
         })
     }
@@ -365,18 +378,7 @@ pub fn link_paths(
     pairs: &[(String, String)],
     names: &[String],
 ) -> Result<Vec<String>, LinkPathError> {
-    let mut paths: Vec<Option<String>> = vec![None; names.len()];
-    for (k, (robot, path)) in pairs.iter().enumerate() {
-        let i = names
-            .iter()
-            .position(|n| n == robot)
-            .ok_or(LinkPathError::Unknown(k))?;
-        if let Some(slot) = paths.get_mut(i)
-            && slot.replace(path.clone()).is_some()
-        {
-            return Err(LinkPathError::Twice(robot.clone()));
-        }
-    }
+    let paths = some_link_paths(pairs, names)?;
     let missing: Vec<String> = names
         .iter()
         .zip(&paths)
@@ -389,6 +391,27 @@ pub fn link_paths(
     Ok(paths.into_iter().flatten().collect())
 }
 
+/// Each robot's link in robot index order, if it has one, from `(robot, path)` pairs (the
+/// others reached another way).
+pub fn some_link_paths(
+    pairs: &[(String, String)],
+    names: &[String],
+) -> Result<Vec<Option<String>>, LinkPathError> {
+    let mut paths: Vec<Option<String>> = vec![None; names.len()];
+    for (k, (robot, path)) in pairs.iter().enumerate() {
+        let i = names
+            .iter()
+            .position(|n| n == robot)
+            .ok_or(LinkPathError::Unknown(k))?;
+        if let Some(slot) = paths.get_mut(i)
+            && slot.replace(path.clone()).is_some()
+        {
+            return Err(LinkPathError::Twice(robot.clone()));
+        }
+    }
+    Ok(paths)
+}
+
 /// Opens every robot's link (`paths` in robot index order, each a serial port, or
 /// `mcu:PORT` / `mcu-edge:PORT` for a robot reached through its chip) at `baud` and brings it
 /// up: a servo link's servos (PING each, wheel mode, torque on), a chip its configuration. On a
@@ -399,40 +422,50 @@ pub fn open_robots(
     paths: &[String],
     baud: u32,
 ) -> Result<Vec<Box<dyn CommandSink>>, String> {
-    let servos = WheelServos::<f64>::paper();
     let mut sinks: Vec<Box<dyn CommandSink>> = Vec::with_capacity(paths.len());
-    for (i, (name, path)) in scenario.names.iter().zip(paths).enumerate() {
-        let (wire, port) = Wire::parse(path);
-        let failed = match crate::link::SerialLink::open(port, baud) {
-            Ok(mut link) => {
-                let up: Result<Box<dyn CommandSink>, String> = if wire == Wire::Servos {
-                    crate::link::bring_up(&mut link, &servos)
-                        .map(|()| Box::new(ServoSink::new(Box::new(link), servos)) as _)
-                        .map_err(|e| e.to_string())
-                } else {
-                    let mut chip = ChipLink::new(wire, scenario.sample_count());
-                    chip.bring_up(&mut link, scenario, i).map(|()| {
-                        Box::new(ChipSink::new(Box::new(link), chip, servos, scenario, i)) as _
-                    })
-                };
-                match up {
-                    Ok(sink) => {
-                        sinks.push(sink);
-                        continue;
-                    }
-                    Err(e) => format!("robot '{name}' on {port}: {e}; no wheel was commanded"),
+    for (i, path) in paths.iter().enumerate() {
+        match open_robot(scenario, i, path, baud) {
+            Ok(sink) => sinks.push(sink),
+            Err(failed) => {
+                for sink in &mut sinks {
+                    sink.release();
                 }
+                return Err(failed);
             }
-            Err(e) => {
-                format!("robot '{name}': cannot open its link {port}: {e}; no wheel was commanded")
-            }
-        };
-        for sink in &mut sinks {
-            sink.release();
         }
-        return Err(failed);
     }
     Ok(sinks)
+}
+
+/// Opens robot `i`'s link `path` (as [`open_robots`] says) and brings it up; the error names
+/// the robot, its port and what failed.
+pub fn open_robot(
+    scenario: &Scenario,
+    i: usize,
+    path: &str,
+    baud: u32,
+) -> Result<Box<dyn CommandSink>, String> {
+    let servos = WheelServos::<f64>::paper();
+    let name = scenario.names.get(i).map_or("?", String::as_str);
+    let (wire, port) = Wire::parse(path);
+    match crate::link::SerialLink::open(port, baud) {
+        Ok(mut link) => {
+            let up: Result<Box<dyn CommandSink>, String> = if wire == Wire::Servos {
+                crate::link::bring_up(&mut link, &servos)
+                    .map(|()| Box::new(ServoSink::new(Box::new(link), servos)) as _)
+                    .map_err(|e| e.to_string())
+            } else {
+                let mut chip = ChipLink::new(wire, scenario.sample_count());
+                chip.bring_up(&mut link, scenario, i).map(|()| {
+                    Box::new(ChipSink::new(Box::new(link), chip, servos, scenario, i)) as _
+                })
+            };
+            up.map_err(|e| format!("robot '{name}' on {port}: {e}; no wheel was commanded"))
+        }
+        Err(e) => Err(format!(
+            "robot '{name}': cannot open its link {port}: {e}; no wheel was commanded"
+        )),
+    }
 }
 
 /// Asks for real-time scheduling of the calling thread (SCHED_FIFO) and memory locked in RAM

@@ -25,8 +25,8 @@ pub mod vicon;
 
 pub use chip::{ChipLink, ChipSink, Wire};
 pub use drive::{
-    DriveOptions, EXIT_SIGINT, EXIT_SIGTERM, Ending, EndingContext, LinkPathError, Report,
-    ask_realtime, exit_code_of, link_paths, open_robots, run,
+    DriveOptions, EXIT_SIGINT, EXIT_SIGTERM, Ending, EndingContext, LinkPathError, PARKED_SERVOS,
+    Report, ask_realtime, exit_code_of, link_paths, open_robot, open_robots, run, some_link_paths,
 };
 pub use lf_clock as clock;
 pub use lf_control::Observer;

@@ -6,12 +6,13 @@
 //!
 //! - [`servo`]: one AX-12W's control table and answers;
 //! - [`bus`]: a robot's servos on a pseudo-terminal;
-//! - [`plant`]: the robots, their integration, the Vicon datagrams, the true errors.
+//! - [`plant`]: the robots, their integration ([`emulate`], for any [`Lab`]), the Vicon
+//!   datagrams, the true errors.
 
 pub mod bus;
 pub mod plant;
 pub mod servo;
 
 pub use bus::Bus;
-pub use plant::{EdgeError, Plant, PlantOptions};
+pub use plant::{EdgeError, Emulation, Lab, Plant, PlantOptions, emulate};
 pub use servo::Servo;

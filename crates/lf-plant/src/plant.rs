@@ -64,6 +64,7 @@ pub struct Plant<'a> {
     buses: Vec<Option<Bus>>,
     servos: WheelServos<f64>,
     socket: UdpSocket,
+    datagram: Vec<u8>,
 }
 
 impl<'a> Plant<'a> {
@@ -97,6 +98,7 @@ impl<'a> Plant<'a> {
             buses,
             servos,
             socket,
+            datagram: Vec::with_capacity(8 + 75 * scenario.robots()),
         })
     }
 
@@ -112,103 +114,160 @@ impl<'a> Plant<'a> {
 
     /// Runs until the duration ends or `stop()`; returns every edge's true errors.
     pub fn run(&mut self, stop: &dyn Fn() -> bool) -> io::Result<Vec<EdgeError>> {
-        let s = self.scenario;
-        let n = s.robots();
-        let base = *s.drive.base();
-        let mut truth = s.starts.clone();
-        let mut measured = vec![Pose::default(); n];
-        let mut noise = s.noise;
-        noise.enabled = self.options.noise && noise.enabled;
-        let mut capture = MotionCapture::new(noise, n, self.options.seed);
-        let mut csv = match &self.options.csv {
-            Some(p) => Some(LongCsvWriter::new(BufWriter::new(File::create(p)?), s)?),
-            None => None,
+        let o = &self.options;
+        let emulation = Emulation {
+            rate_hz: o.rate_hz,
+            seed: o.seed,
+            noise: o.noise,
+            duration: o.duration,
+            csv: o.csv.clone(),
         };
-        let mut commands = vec![lf_sim::STILL; n];
-        let mut edges = vec![EdgeState::default(); n.saturating_sub(1)];
-        let mut window: VecDeque<(f64, Vec<[f64; 3]>)> = VecDeque::new();
-        let frame_every = Duration::from_secs_f64(1.0 / self.options.rate_hz.max(1e-3));
-        let clock = Ticks::start(STEP);
-        let start = Instant::now();
-        let (mut last, mut next_frame, mut frame_number) = (start, start, 1_u32);
-        let mut datagram = Vec::with_capacity(8 + 75 * n);
-        let mut k = 0_u64;
-        loop {
-            let now = clock.sleep_until(k, stop);
-            k = clock.next_after(now);
-            let elapsed = now.saturating_duration_since(start);
-            if stop() || self.options.duration.is_some_and(|d| elapsed >= d) {
-                break;
-            }
-            for &(robot, after) in &self.options.cut {
-                if elapsed >= after
-                    && let Some(slot) = self.buses.get_mut(robot)
-                {
-                    slot.take();
-                }
-            }
-            // Integrate the twist held since the last step over the time it was held.
-            let dt = now.saturating_duration_since(last).as_secs_f64();
-            last = now;
-            for ((pose, bus), u) in truth.iter_mut().zip(&self.buses).zip(commands.iter_mut()) {
-                *pose = pose.advance(&u.twist, dt);
-                let registers = bus
-                    .as_ref()
-                    .map_or(vec![0; 4], |b| b.turning(&self.servos.ids()));
-                let mut wheels = [0.0; 4];
-                for (w, (i, r)) in wheels.iter_mut().zip(registers.iter().enumerate()) {
-                    *w = self.servos.speed(i, *r);
-                }
-                let twist: Twist<f64> = base.twist(&wheels);
-                *u = Saturated {
-                    twist,
-                    wheels,
-                    scale: 1.0,
-                    acted: false,
-                };
-            }
-            if now < next_frame {
-                continue;
-            }
-            next_frame += frame_every;
-            capture.measure(&truth, &mut measured);
-            vicon::encode(
-                &mut datagram,
-                frame_number,
-                s.names
-                    .iter()
-                    .zip(&measured)
-                    .map(|(name, p)| (name.as_str(), p.x, p.y, p.theta)),
-            );
-            frame_number = frame_number.wrapping_add(1);
-            let _ = self.socket.send_to(&datagram, self.options.vicon_to);
-            let t = elapsed.as_secs_f64();
-            let errors = true_state(s, &truth, &commands, t, &mut edges);
-            window.push_back((t, errors));
-            while window
-                .front()
-                .is_some_and(|(t0, _)| t - t0 > WORST_WINDOW_SECS)
-            {
-                window.pop_front();
-            }
-            if let Some(w) = csv.as_mut() {
-                let frame = Frame {
-                    t,
-                    truth: &truth,
-                    measured: &measured,
-                    target: s.path.sample(t).pose,
-                    commands: &commands,
-                    edges: &edges,
-                    safety: Default::default(),
-                };
-                w.write(&frame)?;
-            }
-        }
-        if let Some(w) = csv {
-            w.finish()?;
-        }
-        Ok(worst(&window, n))
+        let scenario = self.scenario;
+        emulate(scenario, &emulation, self, stop)
     }
+}
+
+impl Lab for Plant<'_> {
+    fn held(&mut self, elapsed: Duration, held: &mut [Saturated<f64>]) {
+        for &(robot, after) in &self.options.cut {
+            if elapsed >= after
+                && let Some(slot) = self.buses.get_mut(robot)
+            {
+                slot.take();
+            }
+        }
+        let base = *self.scenario.drive.base();
+        for (bus, u) in self.buses.iter().zip(held.iter_mut()) {
+            let registers = bus
+                .as_ref()
+                .map_or(vec![0; 4], |b| b.turning(&self.servos.ids()));
+            let mut wheels = [0.0; 4];
+            for (w, (i, r)) in wheels.iter_mut().zip(registers.iter().enumerate()) {
+                *w = self.servos.speed(i, *r);
+            }
+            let twist: Twist<f64> = base.twist(&wheels);
+            *u = Saturated {
+                twist,
+                wheels,
+                scale: 1.0,
+                acted: false,
+            };
+        }
+    }
+
+    fn publish(&mut self, frame: u32, measured: &[Pose<f64>]) {
+        vicon::encode(
+            &mut self.datagram,
+            frame,
+            self.scenario
+                .names
+                .iter()
+                .zip(measured)
+                .map(|(name, p)| (name.as_str(), p.x, p.y, p.theta)),
+        );
+        let _ = self.socket.send_to(&self.datagram, self.options.vicon_to);
+    }
+}
+
+/// What moves the emulated robots and what sees them: the serial lab's servos and Vicon
+/// ([`Plant`]), or another middleware's (`lf plant --ros2`).
+pub trait Lab {
+    /// Each robot's twist as its wheels hold it now (`elapsed` since the start), into `held`
+    /// (robot index order); held over the next physics step.
+    fn held(&mut self, elapsed: Duration, held: &mut [Saturated<f64>]);
+    /// Publishes frame `frame` (numbered from 1) of the measured poses.
+    fn publish(&mut self, frame: u32, measured: &[Pose<f64>]);
+}
+
+/// How a lab runs: its mocap's rate and noise, its duration, its CSV.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Emulation {
+    /// Mocap frames a second.
+    pub rate_hz: f64,
+    /// The motion capture's noise seed.
+    pub seed: u64,
+    /// The scenario's motion-capture noise, or the true poses.
+    pub noise: bool,
+    /// Wall-clock run time; `None` runs until stopped.
+    pub duration: Option<Duration>,
+    /// The true poses as the long CSV, a row per robot and mocap frame.
+    pub csv: Option<PathBuf>,
+}
+
+/// Runs `lab` until the duration ends or `stop()`: the robots start at the scenario's initial
+/// poses and move by the twists the lab holds, integrated every [`STEP`]; measured poses go
+/// out at the rate. Returns every edge's true errors.
+pub fn emulate(
+    s: &Scenario,
+    options: &Emulation,
+    lab: &mut dyn Lab,
+    stop: &dyn Fn() -> bool,
+) -> io::Result<Vec<EdgeError>> {
+    let n = s.robots();
+    let mut truth = s.starts.clone();
+    let mut measured = vec![Pose::default(); n];
+    let mut noise = s.noise;
+    noise.enabled = options.noise && noise.enabled;
+    let mut capture = MotionCapture::new(noise, n, options.seed);
+    let mut csv = match &options.csv {
+        Some(p) => Some(LongCsvWriter::new(BufWriter::new(File::create(p)?), s)?),
+        None => None,
+    };
+    let mut commands = vec![lf_sim::STILL; n];
+    let mut edges = vec![EdgeState::default(); n.saturating_sub(1)];
+    let mut window: VecDeque<(f64, Vec<[f64; 3]>)> = VecDeque::new();
+    let frame_every = Duration::from_secs_f64(1.0 / options.rate_hz.max(1e-3));
+    let clock = Ticks::start(STEP);
+    let start = Instant::now();
+    let (mut last, mut next_frame, mut frame_number) = (start, start, 1_u32);
+    let mut k = 0_u64;
+    loop {
+        let now = clock.sleep_until(k, stop);
+        k = clock.next_after(now);
+        let elapsed = now.saturating_duration_since(start);
+        if stop() || options.duration.is_some_and(|d| elapsed >= d) {
+            break;
+        }
+        // Integrate the twist held since the last step over the time it was held.
+        let dt = now.saturating_duration_since(last).as_secs_f64();
+        last = now;
+        for (pose, u) in truth.iter_mut().zip(&commands) {
+            *pose = pose.advance(&u.twist, dt);
+        }
+        lab.held(elapsed, &mut commands);
+        if now < next_frame {
+            continue;
+        }
+        next_frame += frame_every;
+        capture.measure(&truth, &mut measured);
+        lab.publish(frame_number, &measured);
+        frame_number = frame_number.wrapping_add(1);
+        let t = elapsed.as_secs_f64();
+        let errors = true_state(s, &truth, &commands, t, &mut edges);
+        window.push_back((t, errors));
+        while window
+            .front()
+            .is_some_and(|(t0, _)| t - t0 > WORST_WINDOW_SECS)
+        {
+            window.pop_front();
+        }
+        if let Some(w) = csv.as_mut() {
+            let frame = Frame {
+                t,
+                truth: &truth,
+                measured: &measured,
+                target: s.path.sample(t).pose,
+                commands: &commands,
+                edges: &edges,
+                safety: Default::default(),
+            };
+            w.write(&frame)?;
+        }
+    }
+    if let Some(w) = csv {
+        w.finish()?;
+    }
+    Ok(worst(&window, n))
 }
 
 /// Every edge's state from the true poses (η, η*, `e_true`); returns the errors.

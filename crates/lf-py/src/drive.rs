@@ -178,6 +178,7 @@ impl DriveSession {
             awaited: &awaited,
             stale_exit: guards.stale_exit,
             signal,
+            parked: lf_drive::PARKED_SERVOS,
         };
         let ending = &report.ending;
         let (message, code) = (ending.message(&context), ending.exit_code(signal));

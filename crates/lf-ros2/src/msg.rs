@@ -187,6 +187,70 @@ pub struct TFMessage {
     pub transforms: Vec<TransformStamped>,
 }
 
+/// `motion_capture_tracking_interfaces/NamedPose` (Crazyswarm2's motion capture node): a
+/// rigid body's name and pose.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct NamedPose {
+    /// The rigid body's name.
+    pub name: String,
+    /// Its pose in the header's frame.
+    pub pose: Pose,
+}
+
+/// `motion_capture_tracking_interfaces/NamedPoseArray`: every tracked body of one frame.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct NamedPoseArray {
+    /// When, and the frame the poses are in.
+    pub header: Header,
+    /// Each body's pose.
+    pub poses: Vec<NamedPose>,
+}
+
+/// `diagnostic_msgs/KeyValue`.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct KeyValue {
+    /// The figure's name.
+    pub key: String,
+    /// Its value, as text.
+    pub value: String,
+}
+
+/// `diagnostic_msgs/DiagnosticStatus`.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct DiagnosticStatus {
+    /// [`DiagnosticStatus::OK`], [`DiagnosticStatus::WARN`], [`DiagnosticStatus::ERROR`] or
+    /// [`DiagnosticStatus::STALE`].
+    pub level: u8,
+    /// What is reported on (`lf_drive: timing`).
+    pub name: String,
+    /// One line for a person.
+    pub message: String,
+    /// The hardware it is about.
+    pub hardware_id: String,
+    /// Its figures.
+    pub values: Vec<KeyValue>,
+}
+
+impl DiagnosticStatus {
+    /// All is well.
+    pub const OK: u8 = 0;
+    /// Worth a look.
+    pub const WARN: u8 = 1;
+    /// Something is wrong.
+    pub const ERROR: u8 = 2;
+    /// No news.
+    pub const STALE: u8 = 3;
+}
+
+/// `diagnostic_msgs/DiagnosticArray`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct DiagnosticArray {
+    /// When.
+    pub header: Header,
+    /// One status a thing reported on.
+    pub status: Vec<DiagnosticStatus>,
+}
+
 macro_rules! definition {
     ($own:expr $(, $dep:expr)*) => {
         concat!($own $(, "\n", "================================================================================", "\n", $dep)*)

@@ -1,0 +1,384 @@
+//! Poses from ROS 2 topics into the loop: one receiving thread takes every message the
+//! subscriptions get and keeps each robot's newest pose; the loop copies them out at a tick
+//! through [`PoseSource`].
+//!
+//! Robots' poses arrive on their own (a topic each, or in one message), so a frame is every
+//! robot's newest pose once each has one, its arrival the *oldest* of theirs: a robot whose
+//! poses stop makes the frame stale, and the loop's stale stop acts on it as on a silent
+//! Vicon. A pose is dropped (and counted) if it is not newer than the newest taken for its
+//! robot (by its header's stamp), not finite, or in another frame than the world frame asked
+//! for; nothing a topic carries is fatal.
+
+use crate::graph::{Graph, Ros2Error, SENSOR};
+use crate::topics::{PoseKind, PoseSpec};
+use lf_drive::poses::Counter;
+use lf_drive::{Counts, PoseSource, Used};
+use lf_ros2::msg::{self, NamedPoseArray, PoseStamped, TFMessage};
+use mio::{Events, Interest, Poll, Token};
+use ros2_client::Subscription;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// How often the receiving thread looks whether it should end.
+const WAKE: Duration = Duration::from_millis(50);
+
+/// One robot's newest pose.
+#[derive(Debug, Clone, Copy)]
+struct Newest {
+    pose: lf_core::Pose<f64>,
+    /// Its header's stamp, ns since the epoch (signed: a stamp before 1970 is still ordered).
+    stamp: i64,
+    arrival: Instant,
+}
+
+/// What the thread and the loop share.
+#[derive(Debug)]
+struct Shared {
+    newest: Mutex<(Vec<Option<Newest>>, u64)>,
+    received: Counter,
+    taken: Counter,
+    malformed: Counter,
+    foreign: Counter,
+    old: Counter,
+}
+
+impl Shared {
+    /// Takes robot `robot`'s pose `pose` stamped `stamp` in frame `frame`, arrived `now`.
+    fn offer(
+        &self,
+        robot: usize,
+        stamp: msg::Time,
+        pose: &msg::Pose,
+        frame_ok: bool,
+        now: Instant,
+    ) {
+        self.received.bump();
+        if !frame_ok {
+            self.foreign.bump();
+            return;
+        }
+        let Some(planar) = planar(pose) else {
+            self.malformed.bump();
+            return;
+        };
+        let stamp = i64::from(stamp.sec) * 1_000_000_000 + i64::from(stamp.nanosec);
+        let mut guard = self.newest.lock().unwrap_or_else(PoisonError::into_inner);
+        let (robots, sequence) = &mut *guard;
+        let Some(slot) = robots.get_mut(robot) else {
+            return;
+        };
+        if slot.is_some_and(|n| stamp <= n.stamp) {
+            self.old.bump();
+            return;
+        }
+        *slot = Some(Newest {
+            pose: planar,
+            stamp,
+            arrival: now,
+        });
+        *sequence += 1;
+        self.taken.bump();
+    }
+}
+
+/// The planar pose `(x, y, θ)` of a ROS pose, θ the heading of its quaternion; `None` if a
+/// value is not finite or the quaternion is zero.
+pub fn planar(p: &msg::Pose) -> Option<lf_core::Pose<f64>> {
+    let q = p.orientation;
+    let values = [p.position.x, p.position.y, q.x, q.y, q.z, q.w];
+    let norm = q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w;
+    if !values.iter().all(|v| v.is_finite()) || norm < 1e-12 {
+        return None;
+    }
+    let theta = q.heading();
+    theta
+        .is_finite()
+        .then(|| lf_core::Pose::new(p.position.x, p.position.y, theta))
+}
+
+/// A subscription of the source and whose poses it carries.
+enum Reader {
+    /// One robot's `PoseStamped`.
+    Pose(Subscription<PoseStamped>, usize),
+    /// Transforms to the robots.
+    Tf(Subscription<TFMessage>),
+    /// Named poses of the robots.
+    Named(Subscription<NamedPoseArray>),
+}
+
+/// The robots' poses from ROS 2 topics.
+pub struct Ros2Poses {
+    shared: Arc<Shared>,
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+    topics: Vec<String>,
+}
+
+impl Ros2Poses {
+    /// Subscribes `graph`'s node to `spec`'s topics for robots of mocap names `names` (robot
+    /// index order), their poses in frame `frame`, and starts receiving.
+    pub fn start(
+        graph: &mut Graph,
+        spec: &PoseSpec,
+        names: &[String],
+        frame: &str,
+    ) -> Result<Self, Ros2Error> {
+        let topics = spec.topics(names).map_err(Ros2Error)?;
+        let mut readers = Vec::with_capacity(topics.len());
+        for (k, name) in topics.iter().enumerate() {
+            let topic = graph.topic(name, spec.ros_type(), &SENSOR)?;
+            let made = |e| Ros2Error(format!("{name}: cannot subscribe: {e:?}"));
+            let node = &mut graph.node;
+            readers.push(match spec.kind {
+                PoseKind::Pose => {
+                    Reader::Pose(node.create_subscription(&topic, None).map_err(made)?, k)
+                }
+                PoseKind::Tf => Reader::Tf(node.create_subscription(&topic, None).map_err(made)?),
+                PoseKind::Named => {
+                    Reader::Named(node.create_subscription(&topic, None).map_err(made)?)
+                }
+            });
+        }
+        let shared = Arc::new(Shared {
+            newest: Mutex::new((vec![None; names.len()], 0)),
+            received: Counter::default(),
+            taken: Counter::default(),
+            malformed: Counter::default(),
+            foreign: Counter::default(),
+            old: Counter::default(),
+        });
+        let stop = Arc::new(AtomicBool::new(false));
+        let poll = Poll::new().map_err(|e| Ros2Error(format!("cannot poll the readers: {e}")))?;
+        for (k, reader) in readers.iter_mut().enumerate() {
+            let registry = poll.registry();
+            let (token, interest) = (Token(k), Interest::READABLE);
+            let done = match reader {
+                Reader::Pose(s, _) => registry.register(s, token, interest),
+                Reader::Tf(s) => registry.register(s, token, interest),
+                Reader::Named(s) => registry.register(s, token, interest),
+            };
+            done.map_err(|e| Ros2Error(format!("cannot poll the readers: {e}")))?;
+        }
+        let receiving = Receiving {
+            shared: shared.clone(),
+            stop: stop.clone(),
+            names: names.to_vec(),
+            frame: frame.to_string(),
+        };
+        let thread = std::thread::Builder::new()
+            .name("lf-ros2-poses".into())
+            .spawn(move || receiving.run(poll, readers))
+            .map_err(|e| Ros2Error(format!("cannot start the pose thread: {e}")))?;
+        Ok(Self {
+            shared,
+            stop,
+            thread: Some(thread),
+            topics,
+        })
+    }
+
+    /// The topics it reads.
+    pub fn topics(&self) -> &[String] {
+        &self.topics
+    }
+}
+
+impl Drop for Ros2Poses {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl PoseSource for Ros2Poses {
+    fn newest(&self, out: &mut [lf_core::Pose<f64>]) -> Option<Used> {
+        let guard = self
+            .shared
+            .newest
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner);
+        let (robots, sequence) = &*guard;
+        let mut oldest: Option<Instant> = None;
+        for (o, n) in out.iter_mut().zip(robots) {
+            let n = (*n)?;
+            *o = n.pose;
+            oldest = Some(oldest.map_or(n.arrival, |a| a.min(n.arrival)));
+        }
+        Some(Used {
+            stamp: *sequence,
+            arrival: oldest?,
+        })
+    }
+
+    fn counts(&self) -> Counts {
+        let s = &self.shared;
+        Counts {
+            received: s.received.get(),
+            complete: s.taken.get(),
+            malformed: s.malformed.get(),
+            foreign: s.foreign.get(),
+            old: s.old.get(),
+            ..Counts::default()
+        }
+    }
+}
+
+/// The receiving thread's state.
+struct Receiving {
+    shared: Arc<Shared>,
+    stop: Arc<AtomicBool>,
+    /// Mocap names, robot index order.
+    names: Vec<String>,
+    frame: String,
+}
+
+impl Receiving {
+    fn run(self, mut poll: Poll, readers: Vec<Reader>) {
+        let mut events = Events::with_capacity(readers.len().max(1) * 2);
+        while !self.stop.load(Ordering::Relaxed) {
+            if poll.poll(&mut events, Some(WAKE)).is_err() {
+                std::thread::sleep(WAKE);
+            }
+            // Readiness is edge-triggered: take everything from every reader that woke.
+            for event in &events {
+                if let Some(reader) = readers.get(event.token().0) {
+                    self.drain(reader);
+                }
+            }
+        }
+    }
+
+    fn robot(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+
+    fn drain(&self, reader: &Reader) {
+        let s = &self.shared;
+        match reader {
+            Reader::Pose(sub, robot) => {
+                while let Some(m) = take(sub, s) {
+                    let ok = m.header.frame_id == self.frame;
+                    s.offer(*robot, m.header.stamp, &m.pose, ok, Instant::now());
+                }
+            }
+            Reader::Tf(sub) => {
+                while let Some(m) = take(sub, s) {
+                    let now = Instant::now();
+                    for t in &m.transforms {
+                        // Transforms to other children (a base's odom, a sensor) are not ours.
+                        if let Some(robot) = self.robot(&t.child_frame_id) {
+                            let pose = msg::Pose {
+                                position: t.transform.translation,
+                                orientation: t.transform.rotation,
+                            };
+                            let ok = t.header.frame_id == self.frame;
+                            s.offer(robot, t.header.stamp, &pose, ok, now);
+                        }
+                    }
+                }
+            }
+            Reader::Named(sub) => {
+                while let Some(m) = take(sub, s) {
+                    let now = Instant::now();
+                    let ok = m.header.frame_id == self.frame;
+                    for p in &m.poses {
+                        if let Some(robot) = self.robot(&p.name) {
+                            s.offer(robot, m.header.stamp, &p.pose, ok, now);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The next message of `sub`; one that does not decode is counted malformed and skipped.
+fn take<M: serde::de::DeserializeOwned + 'static>(
+    sub: &Subscription<M>,
+    shared: &Shared,
+) -> Option<M> {
+    loop {
+        match sub.take() {
+            Ok(Some((m, _))) => return Some(m),
+            Ok(None) => return None,
+            Err(_) => {
+                shared.received.bump();
+                shared.malformed.bump();
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shared(n: usize) -> Shared {
+        Shared {
+            newest: Mutex::new((vec![None; n], 0)),
+            received: Counter::default(),
+            taken: Counter::default(),
+            malformed: Counter::default(),
+            foreign: Counter::default(),
+            old: Counter::default(),
+        }
+    }
+
+    fn at(x: f64, theta: f64) -> msg::Pose {
+        msg::Pose::planar(&lf_core::Pose::new(x, 0.0, theta))
+    }
+
+    fn time(sec: i32) -> msg::Time {
+        msg::Time { sec, nanosec: 0 }
+    }
+
+    #[test]
+    fn only_newer_finite_poses_in_the_world_frame_are_taken() {
+        let s = shared(1);
+        let now = Instant::now();
+        s.offer(0, time(5), &at(1.0, 0.5), true, now);
+        s.offer(0, time(5), &at(2.0, 0.0), true, now); // not newer
+        s.offer(0, time(4), &at(2.0, 0.0), true, now); // older
+        s.offer(0, time(6), &at(f64::NAN, 0.0), true, now); // not finite
+        s.offer(0, time(7), &at(2.0, 0.0), false, now); // another frame
+        let mut zero = at(2.0, 0.0);
+        zero.orientation = msg::Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 0.0,
+        };
+        s.offer(0, time(8), &zero, true, now); // no rotation
+        let (robots, sequence) = &*s.newest.lock().unwrap();
+        let n = robots[0].unwrap();
+        assert_eq!((n.pose.x, n.stamp, *sequence), (1.0, 5_000_000_000, 1));
+        assert!((n.pose.theta - 0.5).abs() < 1e-15);
+        let counts = [&s.received, &s.taken, &s.old, &s.malformed, &s.foreign].map(Counter::get);
+        assert_eq!(counts, [6, 1, 2, 2, 1]);
+    }
+
+    #[test]
+    fn a_frame_waits_for_every_robot_and_is_as_old_as_its_oldest_pose() {
+        let s = Arc::new(shared(2));
+        let source = Ros2Poses {
+            shared: s.clone(),
+            stop: Arc::new(AtomicBool::new(false)),
+            thread: None,
+            topics: Vec::new(),
+        };
+        let mut out = [lf_core::Pose::default(); 2];
+        let early = Instant::now();
+        s.offer(0, time(1), &at(1.0, 0.0), true, early);
+        assert_eq!(source.newest(&mut out), None);
+        let late = early + Duration::from_millis(30);
+        s.offer(1, time(1), &at(2.0, 0.0), true, late);
+        s.offer(1, time(2), &at(3.0, 0.0), true, late);
+        let used = source.newest(&mut out).unwrap();
+        assert_eq!((used.stamp, used.arrival), (3, early));
+        assert_eq!((out[0].x, out[1].x), (1.0, 3.0));
+    }
+}
