@@ -268,7 +268,7 @@ class Lab(threading.Thread):
         self.source, self.rate, self.frame = source, rate, frame
         self.silent, self.silent_after = silent, silent_after
         self.frames = 0
-        self._stop = threading.Event()
+        self._halt = threading.Event()
         if source == "pose":
             self.writers = {r: peer.writer(f"/vrpn_mocap/{r}/pose", PoseStamped, writer_qos) for r in starts}
         elif source == "tf":
@@ -300,7 +300,7 @@ class Lab(threading.Thread):
         period = 1.0 / self.rate
         start = last = time.monotonic()
         k = 0
-        while not self._stop.is_set():
+        while not self._halt.is_set():
             k += 1
             time.sleep(max(0.0, start + k * period - time.monotonic()))
             now = time.monotonic()
@@ -312,5 +312,5 @@ class Lab(threading.Thread):
             self.publish(now - start)
 
     def stop(self) -> None:
-        self._stop.set()
+        self._halt.set()
         self.join(timeout=5)

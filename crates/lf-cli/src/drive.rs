@@ -291,10 +291,14 @@ enum Poses {
 }
 
 impl Poses {
-    /// Starts the one the flags ask for, and says where it listens.
-    fn start(args: &DriveArgs, scenario: &Scenario) -> Result<Self, Failure> {
-        if args.ros2 {
-            let flags = args.ros2_args.parse()?;
+    /// Starts the one the flags ask for (`ros2`: the ROS 2 flags, parsed), and says where it
+    /// listens.
+    fn start(
+        args: &DriveArgs,
+        scenario: &Scenario,
+        ros2: Option<crate::ros2::Ros2>,
+    ) -> Result<Self, Failure> {
+        if let Some(flags) = ros2 {
             let mut graph = Box::new(flags.join("lf_drive")?);
             let poses = lf_ros2_node::Ros2Poses::start(
                 &mut graph,
@@ -384,7 +388,8 @@ fn open_sinks(
                 links.push(p.clone());
             }),
             (None, Poses::Ros2 { graph, flags, .. }) => {
-                let topic = lf_ros2_node::topics::for_robot(&flags.cmd.topic, name);
+                let topic = flags.cmd.topics(std::slice::from_ref(name)).map_err(Failure::Input)?;
+                let topic = topic.into_iter().next().unwrap_or_default();
                 lf_ros2_node::TwistSink::open(graph, &flags.cmd, &topic, name)
                     .map(|sink| {
                         println!("ros2 cmd          {name} on {topic}: {}", sink.describe());
@@ -451,6 +456,22 @@ fn print_report(
 pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
     let (scenario, guards) = configure(args)?;
     let paths = buses(&args.bus, &scenario, args.ros2)?;
+    let ros2 = if args.ros2 {
+        let flags = args.ros2_args.parse()?;
+        // Every robot on ROS 2 a cmd_vel topic of its own, checked before the graph is joined.
+        let on_ros2: Vec<String> = scenario
+            .names
+            .iter()
+            .zip(&paths)
+            .filter(|(_, p)| p.is_none())
+            .map(|(n, _)| n.clone())
+            .collect();
+        flags.cmd.topics(&on_ros2).map_err(Failure::Input)?;
+        flags.poses.topics(&scenario.vicon_names).map_err(Failure::Input)?;
+        Some(flags)
+    } else {
+        None
+    };
     let live = match &args.live {
         Some(addr) => Some(LiveOptions::parse(addr, "max")?),
         None => None,
@@ -465,7 +486,7 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
             eprintln!("lf: --realtime: {refused}");
         }
     }
-    let poses = Poses::start(args, &scenario)?;
+    let poses = Poses::start(args, &scenario, ros2)?;
     // The log (and the live view) before any link: a busy live port is bad input, refused
     // before a servo is touched.
     let mcap_name = args

@@ -1,0 +1,257 @@
+"""`lf drive --ros2` and `lf plant --ros2` on the ROS 2 graph, tested against an independent DDS:
+Eclipse Cyclone DDS (`cyclonedds` on PyPI, ROS 2's rmw_cyclonedds), its ROS 2 types written from
+their `.msg` definitions (cyclone.py). No ROS 2 installation is involved (none installs here).
+Each test on a domain of its own, discovery on the loopback interface only."""
+
+from __future__ import annotations
+
+import re
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("cyclonedds")
+
+from cyclone import CmdVel, Header, Lab, Peer, PoseStamped, Time, TwistStamped, new_domain, now_stamp, pose, ros_env  # noqa: E402
+
+from conftest import ROOT, lf_binary  # noqa: E402
+
+# Experiment 1's pair with gains that settle in seconds, 20 ms period, 12 s.
+PAIR = ROOT / "crates" / "lf-cli" / "tests" / "data" / "drive_pair.toml"
+STARTS = {"leader": (0.460, -0.027, -0.3909), "follower": (0.349, -0.297, -0.7115)}
+# How long a run may take beyond its duration on a loaded machine (discovery, the first pose).
+SLACK_S = 30.0
+
+
+def drive(domain: int, *args: str, scenario: Path = PAIR) -> subprocess.Popen:
+    return subprocess.Popen(
+        [str(lf_binary()), "drive", str(scenario), "--ros2", *args],
+        env=ros_env(domain),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def finished(p: subprocess.Popen, within: float) -> tuple[int, str, str]:
+    out, err = p.communicate(timeout=within)
+    return p.returncode, out, err
+
+
+def summary_value(text: str, line: str, key: str) -> float:
+    """`key = value` on the first line starting with `line`."""
+    row = next(r for r in text.splitlines() if r.startswith(line))
+    return float(row.split(f"{key} = ")[1].split()[0])
+
+
+def simulated_final_error(key: str) -> float:
+    run = subprocess.run([str(lf_binary()), "run", str(PAIR), "--no-noise", "--no-mcap"], capture_output=True, text=True, check=True)
+    return summary_value(run.stdout, "final error", key)
+
+
+def ros2_counts(out: str) -> dict[str, int]:
+    """The summary's counts of the poses received."""
+    m = re.search(
+        r"ros2 poses +(\d+) received, (\d+) taken; dropped: (\d+) malformed, (\d+) in another frame, (\d+) not newer", out
+    )
+    assert m, out
+    return dict(zip(["received", "taken", "malformed", "foreign", "old"], map(int, m.groups())))
+
+
+def assert_zero_last(cmd: CmdVel, robots) -> None:
+    """The last message on every robot's cmd_vel is a zero twist, after moving ones."""
+    for r in robots:
+        twists = cmd.twists(r)
+        assert len(twists) > 10, (r, len(twists))
+        assert twists[-1] == (0.0, 0.0, 0.0), (r, twists[-3:])
+        assert any(t != (0.0, 0.0, 0.0) for t in twists), r
+
+
+# Tolerances against `lf run` of the same pair (no noise), from what differs between this lab
+# and the simulator: the lab's poses are up to a frame (10 ms) old when a tick reads them, and
+# its bases take a command at their next 10 ms step, so the law acts up to ~25 ms late (Python's
+# sleeps on a loaded machine); the rigid pair turns at ω = 2π/20 s, a 25 ms lag is 8 mrad in α and
+# θ, and the velocity error it leaves is held at e = error / k (k = 1/s): ≤ 0.3 m/s · 0.025 s ·
+# ω = 2.4 mm in d. So 5 mm in e_d and 25 mrad in the angles (2× and 3× those).
+TOLERANCES = {"e_d": 0.005, "e_alpha": 0.025, "e_theta": 0.025}
+
+
+@pytest.mark.parametrize("source", ["pose", "tf", "named"])
+def test_lf_drive_holds_the_formation_of_a_cyclone_lab(source):
+    domain = new_domain()
+    peer = Peer(domain)
+    lab = Lab(peer, STARTS, source=source)
+    lab.start()
+    flag = {"pose": "pose:/vrpn_mocap/{robot}/pose", "tf": "tf:/tf", "named": "named:/poses"}[source]
+    try:
+        p = drive(domain, "--ros2-poses", flag)
+        code, out, err = finished(p, 12 + SLACK_S)
+    finally:
+        lab.stop()
+    assert code == 0, (out, err)
+    assert "ros2 domain=" in out and f"poses={flag}" in out
+    counts = ros2_counts(out)
+    # Every pose the lab published reached the law's source (best effort on loopback may lose
+    # a few); none was dropped.
+    assert counts["taken"] > 0.9 * 2 * 12 * 100 * 0.95, counts
+    assert counts["malformed"] == counts["foreign"] == counts["old"] == 0, counts
+    for key, tol in TOLERANCES.items():
+        got = summary_value(out, "final error", key)
+        want = simulated_final_error(key)
+        assert abs(got - want) <= tol, (source, key, got, want)
+    assert_zero_last(lab.cmd, STARTS)
+
+
+def test_poses_in_another_frame_or_not_newer_are_dropped_and_counted():
+    domain = new_domain()
+    peer = Peer(domain)
+    lab = Lab(peer, STARTS)
+    stray = peer.writer("/vrpn_mocap/follower/pose", PoseStamped)
+    lab.start()
+    try:
+        p = drive(domain, "--duration", "4")
+        # Once the drive is up and the lab's poses flow: a pose in the map frame, and one
+        # stamped in 2001, each 20 times a second. Neither may move the follower (it would jump
+        # to the origin, next to nothing).
+        time.sleep(1.0)
+        sent_map = sent_old = 0
+        while p.poll() is None:
+            stray.write(PoseStamped(Header(now_stamp(), "map"), pose(0.0, 0.0, 0.0)))
+            stray.write(PoseStamped(Header(Time(1_000_000_000, 0), "world"), pose(0.0, 0.0, 0.0)))
+            sent_map += 1
+            sent_old += 1
+            time.sleep(0.05)
+        code, out, err = finished(p, 10)
+    finally:
+        lab.stop()
+    assert code == 0, (out, err)
+    counts = ros2_counts(out)
+    # Sent before the drive was up are not counted; most of them reached it.
+    assert 0.5 * sent_map <= counts["foreign"] <= sent_map, (counts, sent_map)
+    assert 0.5 * sent_old <= counts["old"] <= sent_old, (counts, sent_old)
+    # The follower never jumped to the origin: the robots never came closer than they start.
+    closest = float(next(r for r in out.splitlines() if r.startswith("closest approach")).split()[2])
+    assert closest >= 0.29, out
+
+
+def test_lf_drive_against_lf_plant_over_dds_and_the_bag_holds_what_cyclone_received(tmp_path):
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    domain = new_domain()
+    peer = Peer(domain)
+    watch = CmdVel(peer, list(STARTS))
+    plant = subprocess.Popen(
+        [str(lf_binary()), "plant", str(PAIR), "--ros2", "--no-noise"],
+        env=ros_env(domain),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert plant.stdout is not None
+        ready = plant.stdout.readline()
+        assert ready.startswith(f"ros2 domain={domain} poses=pose:/vrpn_mocap/{{robot}}/pose cmd=twist:/{{robot}}/cmd_vel"), ready
+        bag = tmp_path / "bag"
+        code, out, err = finished(drive(domain, "--ros2-bag", str(bag)), 12 + SLACK_S)
+        assert code == 0, (out, err)
+    finally:
+        plant.send_signal(signal.SIGINT)
+        rest, perr = plant.communicate(timeout=10)
+    line = next(r for r in rest.splitlines() if r.startswith("true error follower -> leader"))
+    values = dict(kv.split("=") for kv in line.split()[5:8])
+    for key, tol in TOLERANCES.items():
+        assert abs(float(values[key]) - simulated_final_error(key)) <= tol, (key, line)
+    assert_zero_last(watch, STARTS)
+    # The bag's cmd_vel (the twist of every tick the law ran) is what Cyclone received, value
+    # for value, then the zero twist of the end.
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(bag) as reader:
+        bagged = {r: [] for r in STARTS}
+        for connection, _, raw in reader.messages():
+            if connection.topic.endswith("/cmd_vel"):
+                t = store.deserialize_cdr(raw, connection.msgtype).twist
+                bagged[connection.topic.split("/")[1]].append((t.linear.x, t.linear.y, t.angular.z))
+    for r in STARTS:
+        assert watch.twists(r) == bagged[r] + [(0.0, 0.0, 0.0)], r
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_sends_every_robot_a_zero_twist_delivered_then_exits(sig, code):
+    domain = new_domain()
+    peer = Peer(domain)
+    lab = Lab(peer, STARTS)
+    lab.start()
+    try:
+        p = drive(domain, "--duration", "60")
+        deadline = time.monotonic() + SLACK_S
+        # Until the robots are moving.
+        while time.monotonic() < deadline and not any(t != (0.0, 0.0, 0.0) for t in lab.cmd.twists("leader")):
+            time.sleep(0.1)
+        time.sleep(1.0)
+        p.send_signal(sig)
+        got, out, err = finished(p, 10)
+        time.sleep(0.2)
+    finally:
+        lab.stop()
+    assert got == code, (out, err)
+    assert "every robot sent a zero twist on its cmd_vel" in err, err
+    assert_zero_last(lab.cmd, STARTS)
+
+
+def test_a_silent_robot_stops_every_robot_and_ends_the_run():
+    domain = new_domain()
+    peer = Peer(domain)
+    # The follower's mocap goes silent 3 s in; the leader's poses keep coming.
+    lab = Lab(peer, STARTS, silent=("follower",), silent_after=3.0)
+    lab.start()
+    try:
+        start = time.monotonic()
+        code, out, err = finished(drive(domain, "--duration", "60", "--stale-exit", "1"), SLACK_S + 10)
+        took = time.monotonic() - start
+    finally:
+        lab.stop()
+    assert code == 1, (out, err)
+    assert "stale motion capture" in err and "was sent a zero twist on its cmd_vel" in err, err
+    assert took < 3.0 + 1.0 + SLACK_S
+    assert_zero_last(lab.cmd, STARTS)
+
+
+def test_twist_stamped_commands_carry_the_robots_name_and_wall_time():
+    domain = new_domain()
+    peer = Peer(domain)
+    lab = Lab(peer, STARTS)
+    stamped = CmdVel(peer, list(STARTS), kind=TwistStamped, template="/{robot}/cmd_vel_stamped")
+    lab.start()
+    try:
+        before = time.time()
+        code, out, err = finished(drive(domain, "--duration", "3", "--ros2-cmd", "twist_stamped:/{robot}/cmd_vel_stamped"), SLACK_S)
+        after = time.time()
+    finally:
+        lab.stop()
+    assert code == 0, (out, err)
+    stamped.poll()
+    for r in STARTS:
+        msgs = stamped.got[r]
+        assert len(msgs) > 50
+        assert {m.header.frame_id for m in msgs} == {r}
+        stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in msgs]
+        assert before - 1 <= stamps[0] <= stamps[-1] <= after + 1
+        assert stamps == sorted(stamps)
+        last = msgs[-1].twist
+        assert (last.linear.x, last.linear.y, last.angular.z) == (0.0, 0.0, 0.0)
+
+
+def test_bad_ros2_flags_are_refused_before_anything_starts():
+    for args, says in [
+        (["--ros2-poses", "odom:/odom"], "not a pose source"),
+        (["--ros2-cmd", "twist:/cmd_vel"], "put {robot} in it"),
+        (["--ros2-domain", "240"], "0 to 232"),
+        (["--vicon", "51001"], "cannot be used with"),
+    ]:
+        p = subprocess.run([str(lf_binary()), "drive", str(PAIR), "--ros2", *args], capture_output=True, text=True, timeout=30)
+        assert p.returncode == 2, (args, p.stderr)
+        assert says in p.stderr, (args, p.stderr)
