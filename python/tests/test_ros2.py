@@ -5,6 +5,7 @@ Each test on a domain of its own, discovery on the loopback interface only."""
 
 from __future__ import annotations
 
+import math
 import re
 import signal
 import subprocess
@@ -15,7 +16,21 @@ import pytest
 
 pytest.importorskip("cyclonedds")
 
-from cyclone import CmdVel, Header, Lab, Peer, PoseStamped, Time, TwistStamped, new_domain, now_stamp, pose, ros_env  # noqa: E402
+from cyclone import (  # noqa: E402
+    CmdVel,
+    DiagnosticArray,
+    Header,
+    Lab,
+    Peer,
+    PoseStamped,
+    Time,
+    TwistStamped,
+    new_domain,
+    now_stamp,
+    pose,
+    ros_env,
+    valid,
+)
 
 from conftest import ROOT, lf_binary  # noqa: E402
 
@@ -255,3 +270,39 @@ def test_bad_ros2_flags_are_refused_before_anything_starts():
         p = subprocess.run([str(lf_binary()), "drive", str(PAIR), "--ros2", *args], capture_output=True, text=True, timeout=30)
         assert p.returncode == 2, (args, p.stderr)
         assert says in p.stderr, (args, p.stderr)
+
+
+def test_diagnostics_every_second_and_the_followers_desired_pose_are_on_the_graph():
+    domain = new_domain()
+    peer = Peer(domain)
+    lab = Lab(peer, STARTS)
+    diagnostics = peer.reader("/diagnostics", DiagnosticArray)
+    desired = peer.reader("/follower/desired_pose", PoseStamped)
+    lab.start()
+    try:
+        code, out, err = finished(drive(domain, "--duration", "8"), 8 + SLACK_S)
+        time.sleep(0.3)
+    finally:
+        lab.stop()
+    assert code == 0, (out, err)
+    reports = [s for m in valid(diagnostics.take(N=100)) for s in m.status]
+    assert {s.name for s in reports} == {"lf_drive: loop"}
+    # One a second over 8 s, then the ending's.
+    assert 6 <= len(reports) <= 10, len(reports)
+    assert reports[-1].message == "ended: done" and reports[-1].level == 0
+    running = reports[1:-1]
+    assert all(r.level in (0, 1) for r in running), [(r.level, r.message) for r in running]
+    values = [{kv.key: kv.value for kv in r.values} for r in running]
+    # A second of 20 ms ticks is 50 of them (give or take the second's edges).
+    assert all(45 <= int(v["ticks_this_second"]) <= 55 for v in values), values
+    assert all(v["stale_robots"] == "" and v["stale_stops"] == "0" for v in values), values
+    # Converged, the desired pose is where the follower is (the leader's measured pose, d* and
+    # the reference's angles put it there): within the tolerances of the formation.
+    want = valid(desired.take(N=1000))
+    assert len(want) > 300
+    x, y, theta = lab.truth["follower"]
+    last = want[-1].pose
+    assert want[-1].header.frame_id == "world"
+    assert math.hypot(last.position.x - x, last.position.y - y) <= TOLERANCES["e_d"] + 0.005
+    heading = 2 * math.atan2(last.orientation.z, last.orientation.w)
+    assert abs(math.remainder(heading - theta, math.tau)) <= TOLERANCES["e_theta"]

@@ -97,6 +97,8 @@ struct Recorders {
     /// The wall clock's reading at tick 0 is set at the first tick the law ran.
     started: bool,
     bag_failure: Option<String>,
+    /// On ROS 2: `/diagnostics` and the desired poses.
+    report: Option<lf_ros2_node::Report>,
 }
 
 impl Recorders {
@@ -116,21 +118,30 @@ impl Recorders {
             bag,
             started: false,
             bag_failure: None,
+            report: None,
         })
     }
 
     /// The summary, the log and the bag finished; the log's and the bag's first failures.
     fn finish(
         self,
-        stop: Option<lf_sim::Stop>,
+        ending: &Ending,
         signal: Option<&'static str>,
     ) -> (lf_sim::Summary, Option<String>, Option<String>) {
         let Self {
             log,
             bag,
             mut bag_failure,
+            report,
             ..
         } = self;
+        if let Some(mut r) = report {
+            r.finish(ending.name(), matches!(ending, Ending::Done));
+        }
+        let stop = match ending {
+            Ending::Refused(s) => Some(s.clone()),
+            _ => None,
+        };
         let (summary, log_failure) = log.finish(stop, signal);
         if let Some(Err(e)) = bag.map(lf_ros2::RunBag::finish) {
             bag_failure.get_or_insert(e.to_string());
@@ -147,6 +158,9 @@ impl lf_drive::Observer for Recorders {
         records: &[Vec<u8>],
     ) {
         self.log.control(frame, timing, records);
+        if let Some(r) = self.report.as_mut() {
+            r.control(frame, timing, records);
+        }
         if let Some(bag) = self.bag.as_mut()
             && self.bag_failure.is_none()
         {
@@ -166,6 +180,9 @@ impl lf_drive::Observer for Recorders {
 
     fn tick(&mut self, timing: &lf_drive::TickTiming, records: &[Vec<u8>]) {
         self.log.tick(timing, records);
+        if let Some(r) = self.report.as_mut() {
+            r.tick(timing, records);
+        }
     }
 }
 
@@ -329,6 +346,21 @@ impl Poses {
         Ok(Self::Vicon(receiver))
     }
 
+    /// On ROS 2, the node's report of the robots it drives.
+    fn report(
+        &mut self,
+        scenario: &Scenario,
+        guards: &DriveOptions,
+    ) -> Result<Option<lf_ros2_node::Report>, Failure> {
+        let Self::Ros2 { graph, poses, .. } = self else {
+            return Ok(None);
+        };
+        let driven: Vec<usize> = (0..scenario.robots()).collect();
+        lf_ros2_node::Report::open(graph, "lf_drive", scenario, &driven, poses.watch(), guards.stale)
+            .map(Some)
+            .map_err(|e| Failure::Input(e.to_string()))
+    }
+
     fn source(&self) -> &dyn lf_drive::PoseSource {
         match self {
             Self::Vicon(r) => r,
@@ -486,7 +518,7 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
             eprintln!("lf: --realtime: {refused}");
         }
     }
-    let poses = Poses::start(args, &scenario, ros2)?;
+    let mut poses = Poses::start(args, &scenario, ros2)?;
     // The log (and the live view) before any link: a busy live port is bad input, refused
     // before a servo is touched.
     let mcap_name = args
@@ -496,6 +528,7 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         .unwrap_or_default();
     let log = open_log(file, live.as_ref(), &scenario, &mcap_name)?;
     let mut out = Recorders::open(&scenario, log, args.ros2_bag.as_deref())?;
+    out.report = poses.report(&scenario, &guards)?;
     let (mut robots, links) = open_sinks(args, &scenario, &paths, &poses)?;
     let report = lf_drive::run(
         &scenario,
@@ -505,11 +538,7 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         &mut out,
         &|| signals.interrupted(),
     );
-    let stop = match &report.ending {
-        Ending::Refused(s) => Some(s.clone()),
-        _ => None,
-    };
-    let (summary, failure, bag_failure) = out.finish(stop, signals.caught());
+    let (summary, failure, bag_failure) = out.finish(&report.ending, signals.caught());
     print_report(args, &scenario, &summary, &report, &poses, robots.len())?;
     if let Some(e) = failure {
         eprintln!("lf: cannot write {mcap_name}: {e}");

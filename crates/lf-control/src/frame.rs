@@ -132,3 +132,18 @@ impl std::fmt::Display for Stop {
         )
     }
 }
+
+/// Where an edge's reference wants the follower: `p_p − d* [cos φ*, sin φ*]`,
+/// `φ* = θ* − α*`, heading `θ*`, from the parent's true position.
+pub fn desired_pose(
+    parent: &lf_core::Pose<f64>,
+    reference: &lf_core::Relative<f64>,
+) -> lf_core::Pose<f64> {
+    let phi = reference.theta_f - reference.alpha;
+    let d = reference.distance;
+    lf_core::Pose::new(
+        parent.x - d * phi.cos(),
+        parent.y - d * phi.sin(),
+        reference.theta_f,
+    )
+}

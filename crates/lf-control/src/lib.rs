@@ -17,7 +17,7 @@ pub mod scenario;
 pub use control::{Controller, STILL};
 pub use error::ScenarioError;
 pub use filter::{Constraint, SafetyFrame, SafetyRecord};
-pub use frame::{Frame, Sample, Stop};
+pub use frame::{Frame, Sample, Stop, desired_pose};
 pub use observe::{Observer, TickTiming};
 pub use scenario::{
     BUILTIN, FOLLOWER_NAME, FollowerEntry, FollowerFile, FormationFile, GainsFile, LEADER_NAME,

@@ -8,6 +8,7 @@
 //!   (`twist:`, `twist_stamped:`), with `{robot}` in a topic;
 //! - [`poses`]: the mocap topics received into a [`lf_drive::PoseSource`];
 //! - [`cmd`]: a robot's `cmd_vel` as a [`lf_drive::CommandSink`];
+//! - [`report`]: `/diagnostics` once a second and each follower's `desired_pose`;
 //! - [`lab`]: the emulated ROS 2 lab of `lf plant --ros2` (bases taking `cmd_vel`, mocap
 //!   poses out).
 //!
@@ -19,10 +20,12 @@ pub mod cmd;
 pub mod graph;
 pub mod lab;
 pub mod poses;
+pub mod report;
 pub mod topics;
 
 pub use cmd::TwistSink;
 pub use graph::{Graph, Ros2Error};
 pub use lab::Ros2Lab;
-pub use poses::Ros2Poses;
+pub use poses::{PoseWatch, Ros2Poses};
+pub use report::Report;
 pub use topics::{CmdSpec, PoseSpec};

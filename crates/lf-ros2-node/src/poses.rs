@@ -183,6 +183,27 @@ impl Ros2Poses {
     pub fn topics(&self) -> &[String] {
         &self.topics
     }
+
+    /// A handle on each robot's newest pose, for a report.
+    pub fn watch(&self) -> PoseWatch {
+        PoseWatch(self.shared.clone())
+    }
+}
+
+/// Each robot's newest pose, seen from outside the loop.
+#[derive(Clone)]
+pub struct PoseWatch(Arc<Shared>);
+
+impl PoseWatch {
+    /// Each robot's newest pose's age at `now` (`None`: none yet), robot index order.
+    pub fn ages(&self, now: Instant) -> Vec<Option<Duration>> {
+        let guard = self.0.newest.lock().unwrap_or_else(PoisonError::into_inner);
+        guard
+            .0
+            .iter()
+            .map(|n| n.map(|n| now.saturating_duration_since(n.arrival)))
+            .collect()
+    }
 }
 
 impl Drop for Ros2Poses {

@@ -37,20 +37,7 @@ pub fn follower_in_leader_frame(s: &Sample) -> [f64; 2] {
     in_frame_of(&s.leader, &s.follower)
 }
 
-/// Where an edge's reference wants the follower: `p_p − d* [cos φ*, sin φ*]`,
-/// `φ* = θ* − α*`, heading `θ*`, from the parent's true position.
-pub fn desired_pose(
-    parent: &lf_core::Pose<f64>,
-    reference: &lf_core::Relative<f64>,
-) -> lf_core::Pose<f64> {
-    let phi = reference.theta_f - reference.alpha;
-    let d = reference.distance;
-    lf_core::Pose::new(
-        parent.x - d * phi.cos(),
-        parent.y - d * phi.sin(),
-        reference.theta_f,
-    )
-}
+pub use lf_control::desired_pose;
 
 /// Where the formation wants the follower of a two-robot sample ([`desired_pose`]).
 pub fn desired_follower(s: &Sample) -> lf_core::Pose<f64> {
