@@ -306,3 +306,92 @@ def test_diagnostics_every_second_and_the_followers_desired_pose_are_on_the_grap
     assert math.hypot(last.position.x - x, last.position.y - y) <= TOLERANCES["e_d"] + 0.005
     heading = 2 * math.atan2(last.orientation.z, last.orientation.w)
     assert abs(math.remainder(heading - theta, math.tau)) <= TOLERANCES["e_theta"]
+
+
+# A chain of three, each edge the pair's (rigid body at 0.35 m, k = 1/s), for one process a robot.
+CHAIN = ROOT / "crates" / "lf-cli" / "tests" / "data" / "drive_chain3.toml"
+CHAIN_STARTS = {**STARTS, "tail": (0.10, -0.45, -0.9)}
+
+
+def edge_errors(out: str) -> dict[str, dict[str, float]]:
+    """The summary's table of final errors: each follower's e_d, e_alpha, e_theta."""
+    rows = {}
+    for row in out.splitlines():
+        parts = row.split()
+        if len(parts) >= 5 and parts[0] in CHAIN_STARTS and parts[1] in CHAIN_STARTS:
+            rows[parts[0]] = dict(zip(["e_d", "e_alpha", "e_theta"], map(float, parts[2:5])))
+    return rows
+
+
+def test_one_process_a_robot_holds_the_chain_as_one_process_does():
+    domain = new_domain()
+    peer = Peer(domain)
+    lab = Lab(peer, CHAIN_STARTS)
+    lab.start()
+    try:
+        # The followers' processes first: they wait for the leader's process to say when t = 0 is.
+        procs = {r: drive(domain, "--only", r, scenario=CHAIN) for r in ["tail", "follower"]}
+        time.sleep(1.0)
+        procs["leader"] = drive(domain, "--only", "leader", scenario=CHAIN)
+        results = {r: finished(p, 12 + SLACK_S) for r, p in procs.items()}
+        time.sleep(0.2)
+    finally:
+        lab.stop()
+    for r, (code, out, err) in results.items():
+        assert code == 0, (r, out, err)
+        assert f"cmd          {r} on /{r}/cmd_vel" in out, out
+    # Each follower's process feeds forward its parent's twist as the parent's process sent it.
+    assert "ros2 feed-forward /follower/cmd_vel" in results["tail"][1]
+    assert "ros2 feed-forward /leader/cmd_vel" in results["follower"][1]
+    assert "feed-forward" not in results["leader"][1]
+    # One start for all three.
+    starts = {re.search(r"ros2 start +(\S+)", out).group(1) for _, out, _ in results.values()}
+    assert len(starts) == 1, starts
+    # Every robot was driven by its own process alone: a twist a tick (601 over 12 s at 20 ms,
+    # fewer if a process joined late), then the zero of its end.
+    for r in CHAIN_STARTS:
+        assert 500 <= len(lab.cmd.twists(r)) <= 602, (r, len(lab.cmd.twists(r)))
+    assert_zero_last(lab.cmd, CHAIN_STARTS)
+    # Each edge within the tolerances of one simulated process (the heard twist is up to a tick
+    # older than the one a single process computes: 20 ms more lag than the pair's 25 ms, which
+    # the pair's tolerances, 2× to 3× the lag's effect, still hold).
+    run = subprocess.run([str(lf_binary()), "run", str(CHAIN), "--no-noise", "--no-mcap"], capture_output=True, text=True, check=True)
+    want = edge_errors(run.stdout)
+    assert set(want) == {"follower", "tail"}, run.stdout
+    for r, (_, out, _) in results.items():
+        got = edge_errors(out)
+        for edge, errors in want.items():
+            for key, tol in TOLERANCES.items():
+                assert abs(got[edge][key] - errors[key]) <= tol, (r, edge, key, got[edge], errors)
+
+
+def test_a_follower_process_without_the_leaders_commands_nothing_and_says_why():
+    domain = new_domain()
+    peer = Peer(domain)
+    lab = Lab(peer, STARTS)
+    lab.start()
+    try:
+        start = time.monotonic()
+        code, out, err = finished(drive(domain, "--only", "follower", "--start-timeout", "1"), SLACK_S)
+        took = time.monotonic() - start
+        time.sleep(0.2)
+    finally:
+        lab.stop()
+    assert code == 1, (out, err)
+    assert "no run start on /lf/start" in err and "--only leader" in err and "nothing was commanded" in err, err
+    assert took < 1 + SLACK_S
+    assert lab.cmd.twists("follower") == [] and lab.cmd.twists("leader") == []
+
+
+def test_only_is_refused_for_a_robot_not_in_the_scenario_or_with_the_safety_filter():
+    safety = ROOT / "crates" / "lf-cli" / "tests" / "data" / "drive_cross.toml"
+    for args, scenario, says in [
+        (["--only", "nobody"], PAIR, "'nobody' is not a robot of drive_pair (leader, follower)"),
+        (["--only", "leader", "--start-timeout", "0"], PAIR, "start-timeout"),
+        (["--only", "leader"], safety, "[safety]"),
+    ]:
+        p = subprocess.run([str(lf_binary()), "drive", str(scenario), "--ros2", *args], capture_output=True, text=True, timeout=30)
+        assert p.returncode == 2, (args, p.stderr)
+        assert says in p.stderr, (args, p.stderr)
+    p = subprocess.run([str(lf_binary()), "drive", str(PAIR), "--only", "leader"], capture_output=True, text=True, timeout=30)
+    assert p.returncode == 2 and "--ros2" in p.stderr, p.stderr

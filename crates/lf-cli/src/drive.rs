@@ -39,6 +39,24 @@ pub struct DriveArgs {
     ros2: bool,
     #[command(flatten)]
     ros2_args: crate::ros2::Ros2Args,
+    /// With --ros2, drive only these robots (one process a robot, node lf_drive_ROBOT): the
+    /// law runs on every robot's poses, a follower feeds forward its parent's twist from the
+    /// parent's cmd_vel, and every process starts on the leader's process's /lf/start.
+    #[arg(
+        long,
+        value_name = "ROBOT[,ROBOT…]",
+        value_delimiter = ',',
+        requires = "ros2"
+    )]
+    only: Vec<String>,
+    /// With --only, how long a process not driving the leader waits for /lf/start, s.
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 30.0,
+        allow_negative_numbers = true
+    )]
+    start_timeout: f64,
     /// A robot's link, one for every robot: `ROBOT=PATH`, its servos straight (a U2D2, or the
     /// robot's Bluetooth serial port to its servo bus); `ROBOT=mcu:PATH`, its chip, sent the
     /// law's twist (it saturates and drives the servos); `ROBOT=mcu-edge:PATH`, its chip, sent
@@ -232,6 +250,67 @@ fn buses(
     })
 }
 
+/// The node's name: `lf_drive`, or with `--only` `lf_drive_<robot>` (each robot, `_` between).
+fn node_name(only: &[String]) -> String {
+    let mut name = String::from("lf_drive");
+    for robot in only {
+        name.push('_');
+        name.extend(
+            robot
+                .chars()
+                .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }),
+        );
+    }
+    name
+}
+
+/// Which robots this process drives: all, or `--only`'s (each a robot, with no `--bus` for
+/// another, and no `[safety]`: its filter shapes every robot's twist together).
+fn only(
+    args: &DriveArgs,
+    scenario: &Scenario,
+    paths: &[Option<String>],
+) -> Result<Vec<bool>, Failure> {
+    if args.only.is_empty() {
+        return Ok(vec![true; scenario.robots()]);
+    }
+    if scenario.safety.is_some() {
+        return Err(Failure::Input(format!(
+            "--only: {}'s [safety] filters every robot's twist in one problem; drive its robots from one process",
+            scenario.name()
+        )));
+    }
+    positive_flag("start-timeout", Some(args.start_timeout), false)?;
+    let mut driven = vec![false; scenario.robots()];
+    for robot in &args.only {
+        let i = scenario
+            .names
+            .iter()
+            .position(|n| n == robot)
+            .ok_or_else(|| {
+                Failure::Input(format!(
+                    "--only: '{robot}' is not a robot of {} ({})",
+                    scenario.name(),
+                    scenario.names.join(", ")
+                ))
+            })?;
+        driven[i] = true;
+    }
+    if let Some((name, _)) = scenario
+        .names
+        .iter()
+        .zip(paths)
+        .zip(&driven)
+        .find(|((_, p), d)| p.is_some() && !**d)
+        .map(|(np, _)| np)
+    {
+        return Err(Failure::Input(format!(
+            "--bus {name}=…: '{name}' is not driven here (--only)"
+        )));
+    }
+    Ok(driven)
+}
+
 /// The scenario as the flags configure it, and the loop's guards.
 fn configure(args: &DriveArgs) -> Result<(Scenario, DriveOptions), Failure> {
     let options = RunOptions {
@@ -304,6 +383,8 @@ enum Poses {
         graph: Box<lf_ros2_node::Graph>,
         poses: lf_ros2_node::Ros2Poses,
         flags: crate::ros2::Ros2,
+        /// With `--only` in the leader's process: the writer of `/lf/start`, alive for the run.
+        announcer: Option<lf_ros2_node::start::Announcer>,
     },
 }
 
@@ -316,7 +397,7 @@ impl Poses {
         ros2: Option<crate::ros2::Ros2>,
     ) -> Result<Self, Failure> {
         if let Some(flags) = ros2 {
-            let mut graph = Box::new(flags.join("lf_drive")?);
+            let mut graph = Box::new(flags.join(&node_name(&args.only))?);
             let poses = lf_ros2_node::Ros2Poses::start(
                 &mut graph,
                 &flags.poses,
@@ -329,6 +410,7 @@ impl Poses {
                 graph,
                 poses,
                 flags,
+                announcer: None,
             });
         }
         let vicon = vicon_options(args, scenario)?;
@@ -349,16 +431,90 @@ impl Poses {
     /// On ROS 2, the node's report of the robots it drives.
     fn report(
         &mut self,
+        args: &DriveArgs,
         scenario: &Scenario,
         guards: &DriveOptions,
+        driven: &[bool],
     ) -> Result<Option<lf_ros2_node::Report>, Failure> {
         let Self::Ros2 { graph, poses, .. } = self else {
             return Ok(None);
         };
-        let driven: Vec<usize> = (0..scenario.robots()).collect();
-        lf_ros2_node::Report::open(graph, "lf_drive", scenario, &driven, poses.watch(), guards.stale)
+        let driven: Vec<usize> = (0..scenario.robots()).filter(|&i| driven[i]).collect();
+        let node = node_name(&args.only);
+        lf_ros2_node::Report::open(graph, &node, scenario, &driven, poses.watch(), guards.stale)
             .map(Some)
             .map_err(|e| Failure::Input(e.to_string()))
+    }
+
+    /// With `--only`: the parents' twists heard, and one start for every process (announced
+    /// by the leader's, awaited by the others' up to `--start-timeout`) in `guards`.
+    fn together(
+        &mut self,
+        args: &DriveArgs,
+        scenario: &Scenario,
+        driven: &[bool],
+        guards: &mut DriveOptions,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<Option<lf_ros2_node::HeardTwists>, Failure> {
+        let Self::Ros2 {
+            graph,
+            flags,
+            announcer,
+            ..
+        } = self
+        else {
+            return Ok(None);
+        };
+        if args.only.is_empty() {
+            return Ok(None);
+        }
+        let parents: Vec<Option<usize>> =
+            (0..scenario.robots()).map(|i| scenario.parent(i)).collect();
+        let heard = lf_ros2_node::HeardTwists::open(
+            graph,
+            &flags.cmd,
+            &scenario.names,
+            &parents,
+            driven,
+            guards.stale,
+        )
+        .map_err(|e| Failure::Run(e.to_string()))?;
+        for topic in heard.topics() {
+            println!("ros2 feed-forward {topic}");
+        }
+        use lf_ros2_node::start;
+        let at = if driven.first().copied().unwrap_or(false) {
+            let at = std::time::SystemTime::now() + Duration::from_millis(200);
+            *announcer = Some(start::announce(graph, at).map_err(|e| Failure::Run(e.to_string()))?);
+            at
+        } else {
+            let within = Duration::from_secs_f64(args.start_timeout);
+            match start::await_start(graph, within, stop)
+                .map_err(|e| Failure::Run(e.to_string()))?
+            {
+                Some(at) => at,
+                None if stop() => {
+                    return Err(Failure::Run(
+                        "interrupted while waiting for /lf/start; nothing was commanded".into(),
+                    ));
+                }
+                None => {
+                    return Err(Failure::Run(format!(
+                        "no run start on {} within {within:?}: is the process driving {} running (lf drive --ros2 --only {})? nothing was commanded",
+                        start::TOPIC,
+                        scenario.names[0],
+                        scenario.names[0]
+                    )));
+                }
+            }
+        };
+        println!(
+            "ros2 start        {:?} on {}",
+            at.duration_since(std::time::UNIX_EPOCH).unwrap_or_default(),
+            start::TOPIC
+        );
+        guards.start = Some(start::instant_of(at));
+        Ok(Some(heard))
     }
 
     fn source(&self) -> &dyn lf_drive::PoseSource {
@@ -410,17 +566,26 @@ fn open_sinks(
     scenario: &Scenario,
     paths: &[Option<String>],
     poses: &Poses,
+    driven: &[bool],
 ) -> Result<(Sinks, Vec<String>), Failure> {
     let mut sinks: Sinks = Vec::with_capacity(paths.len());
     let mut links = Vec::with_capacity(paths.len());
     for (i, (name, path)) in scenario.names.iter().zip(paths).enumerate() {
+        if !driven[i] {
+            sinks.push(Box::new(lf_drive::Elsewhere));
+            links.push("another process".to_string());
+            continue;
+        }
         let opened = match (path, poses) {
             (Some(p), _) => lf_drive::open_robot(scenario, i, p, args.baud).inspect(|sink| {
                 println!("bus               {name} on {p}: {}", sink.describe());
                 links.push(p.clone());
             }),
             (None, Poses::Ros2 { graph, flags, .. }) => {
-                let topic = flags.cmd.topics(std::slice::from_ref(name)).map_err(Failure::Input)?;
+                let topic = flags
+                    .cmd
+                    .topics(std::slice::from_ref(name))
+                    .map_err(Failure::Input)?;
                 let topic = topic.into_iter().next().unwrap_or_default();
                 lf_ros2_node::TwistSink::open(graph, &flags.cmd, &topic, name)
                     .map(|sink| {
@@ -458,10 +623,13 @@ fn print_report(
         scenario.name(),
         scenario.file.description
     );
+    let robots = match scenario.robots() {
+        n if n == links => format!("{n} robots on {links} links"),
+        n => format!("{n} robots, {links} driven here (--only; the others by their own processes)"),
+    };
     println!(
-        "drive             T = {} s, {} robots on {links} links, poses from the motion capture (the only poses on a real run)",
+        "drive             T = {} s, {robots}, poses from the motion capture (the only poses on a real run)",
         scenario.period_secs,
-        scenario.robots(),
     );
     let mut text = String::new();
     summary
@@ -486,8 +654,9 @@ fn print_report(
 /// or the law's too-close stop; 2 for bad input (before anything is sent); 130 / 143 for
 /// SIGINT / SIGTERM.
 pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
-    let (scenario, guards) = configure(args)?;
+    let (scenario, mut guards) = configure(args)?;
     let paths = buses(&args.bus, &scenario, args.ros2)?;
+    let driven = only(args, &scenario, &paths)?;
     let ros2 = if args.ros2 {
         let flags = args.ros2_args.parse()?;
         // Every robot on ROS 2 a cmd_vel topic of its own, checked before the graph is joined.
@@ -495,11 +664,15 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
             .names
             .iter()
             .zip(&paths)
-            .filter(|(_, p)| p.is_none())
-            .map(|(n, _)| n.clone())
+            .zip(&driven)
+            .filter(|((_, p), d)| p.is_none() && **d)
+            .map(|((n, _), _)| n.clone())
             .collect();
         flags.cmd.topics(&on_ros2).map_err(Failure::Input)?;
-        flags.poses.topics(&scenario.vicon_names).map_err(Failure::Input)?;
+        flags
+            .poses
+            .topics(&scenario.vicon_names)
+            .map_err(Failure::Input)?;
         Some(flags)
     } else {
         None
@@ -528,18 +701,22 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         .unwrap_or_default();
     let log = open_log(file, live.as_ref(), &scenario, &mcap_name)?;
     let mut out = Recorders::open(&scenario, log, args.ros2_bag.as_deref())?;
-    out.report = poses.report(&scenario, &guards)?;
-    let (mut robots, links) = open_sinks(args, &scenario, &paths, &poses)?;
-    let report = lf_drive::run(
+    out.report = poses.report(args, &scenario, &guards, &driven)?;
+    let (mut robots, links) = open_sinks(args, &scenario, &paths, &poses, &driven)?;
+    let stop = || signals.interrupted();
+    let heard = poses.together(args, &scenario, &driven, &mut guards, &stop)?;
+    let report = lf_drive::run_with_peers(
         &scenario,
         poses.source(),
         &mut robots,
         &guards,
         &mut out,
-        &|| signals.interrupted(),
+        &stop,
+        heard.as_ref().map(|h| h as &dyn lf_drive::Peers),
     );
     let (summary, failure, bag_failure) = out.finish(&report.ending, signals.caught());
-    print_report(args, &scenario, &summary, &report, &poses, robots.len())?;
+    let driving = driven.iter().filter(|d| **d).count();
+    print_report(args, &scenario, &summary, &report, &poses, driving)?;
     if let Some(e) = failure {
         eprintln!("lf: cannot write {mcap_name}: {e}");
     }
@@ -547,7 +724,7 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         eprintln!("lf: cannot write the ROS 2 bag {e}");
     }
     let serial = paths.iter().filter(|p| p.is_some()).count();
-    let parked = match (serial, paths.len() - serial) {
+    let parked = match (serial, driving - serial) {
         (_, 0) => lf_drive::PARKED_SERVOS,
         (0, _) => "a zero twist on its cmd_vel",
         _ => "zero speed (torque off on a serial link, a zero twist on a cmd_vel)",

@@ -31,6 +31,30 @@ impl Ticks {
         }
     }
 
+    /// Tick 0 at `at`, past or future (a run's start shared by several processes).
+    pub fn start_at(at: Instant, period: Duration) -> Self {
+        let (mono, now) = (monotonic(), Instant::now());
+        let start = if at >= now {
+            mono + (at - now)
+        } else {
+            mono.saturating_sub(now - at)
+        };
+        Self {
+            start,
+            start_instant: at,
+            period,
+        }
+    }
+
+    /// The first tick not yet past at `now`: 0 before tick 0, else the next one planned.
+    pub fn first_from(&self, now: Instant) -> u64 {
+        if now <= self.start_instant {
+            0
+        } else {
+            self.next_after(now)
+        }
+    }
+
     /// The period.
     pub fn period(&self) -> Duration {
         self.period
@@ -67,5 +91,35 @@ impl Ticks {
     pub fn next_after(&self, now: Instant) -> u64 {
         let since = now.saturating_duration_since(self.start_instant);
         (since.as_nanos() / self.period.as_nanos().max(1)) as u64 + 1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PERIOD: Duration = Duration::from_millis(10);
+
+    #[test]
+    fn a_start_ahead_is_slept_to() {
+        let at = Instant::now() + Duration::from_millis(30);
+        let ticks = Ticks::start_at(at, PERIOD);
+        assert_eq!(ticks.first_from(Instant::now()), 0);
+        let woke = ticks.sleep_until(0, &|| false);
+        assert!(Instant::now() >= at && woke >= at);
+    }
+
+    #[test]
+    fn a_start_behind_skips_the_ticks_already_past() {
+        let now = Instant::now();
+        let Some(at) = now.checked_sub(Duration::from_millis(105)) else {
+            return; // a monotonic clock younger than the test's past (a fresh boot)
+        };
+        let ticks = Ticks::start_at(at, PERIOD);
+        // Ticks 0 to 10 (0 … 100 ms after the start) are past.
+        let k = ticks.first_from(now);
+        assert_eq!(k, 11);
+        ticks.sleep_until(k, &|| false);
+        assert!(Instant::now() >= at + PERIOD * 11);
     }
 }

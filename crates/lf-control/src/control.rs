@@ -106,6 +106,41 @@ impl<'a> Controller<'a> {
         result
     }
 
+    /// [`Controller::step`] where `given[i] = Some(u)` replaces robot `i`'s law's twist by `u`
+    /// (before it is saturated): a robot driven by another process, its twist as that process
+    /// sent it, which its children then feed forward. With `[safety]` (the filter's own
+    /// problems shape every twist) or an estimated parent twist (children do not feed forward
+    /// commands), `given` is not used.
+    pub fn step_given(
+        &mut self,
+        t: f64,
+        measured: &[Pose<f64>],
+        given: &[Option<Twist<f64>>],
+    ) -> Result<(), RobotError> {
+        let estimated = self.scenario.parent_twist == ParentTwistFile::Estimated;
+        if self.safety.is_some() || estimated || given.iter().all(Option::is_none) {
+            return self.step(t, measured);
+        }
+        let s = self.scenario;
+        let target = s.path.sample(t);
+        self.target = target.pose;
+        let input = SampleInput {
+            leader: &self.leader_law,
+            drive: &s.drive,
+            t,
+            target: &target,
+            measured,
+            parent_twist: ParentTwist::Commanded,
+        };
+        let output = SampleOutput {
+            commands: &mut self.commands,
+            states: &mut self.edges,
+        };
+        self.tree.step_shaped(&input, output, |robot, _, _, law| {
+            Ok(given.get(robot).copied().flatten().unwrap_or(law))
+        })
+    }
+
     /// Swaps the last sample's commands and edge states with `commands` and `edges` (resized
     /// to N and N − 1 first): the controller's are then stale until its next sample writes
     /// them whole. For handing a frame to another thread without copying it.
@@ -152,5 +187,51 @@ impl<'a> Controller<'a> {
     /// The leader's reference at the last sample.
     pub fn target(&self) -> Pose<f64> {
         self.target
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn experiment1() -> Scenario {
+        Scenario::builtin("experiment1")
+            .expect("built in")
+            .expect("valid")
+    }
+
+    #[test]
+    fn a_robot_given_its_own_command_changes_nothing_bit_for_bit() {
+        let s = experiment1();
+        let mut alone = Controller::new(&s).expect("controller");
+        alone.step(0.5, &s.starts).expect("step");
+        let own = alone.commands()[0];
+        assert!(!own.acted, "an unsaturated command saturates to itself");
+        let mut given = Controller::new(&s).expect("controller");
+        given
+            .step_given(0.5, &s.starts, &[Some(own.twist), None])
+            .expect("step");
+        assert_eq!(given.commands(), alone.commands());
+        assert_eq!(given.edges(), alone.edges());
+    }
+
+    #[test]
+    fn a_followers_feed_forward_is_the_given_twist_of_its_parent() {
+        let s = experiment1();
+        let mut alone = Controller::new(&s).expect("controller");
+        alone.step(0.5, &s.starts).expect("step");
+        let mut given = Controller::new(&s).expect("controller");
+        let still = Twist::new(0.0, 0.0, 0.0);
+        given
+            .step_given(0.5, &s.starts, &[Some(still), None])
+            .expect("step");
+        assert_eq!(given.commands()[0].twist, still);
+        // The follower's η and e are the same (same poses); the parent's twist it feeds forward
+        // is the given one: a rigid body turns with its parent, η̇*'s θ rate is the parent's ω.
+        let (g, a) = (given.edges()[0], alone.edges()[0]);
+        assert_eq!((g.relative, g.error), (a.relative, a.error));
+        assert_eq!(g.reference.eta_rate.theta_f, still.omega);
+        assert_ne!(a.reference.eta_rate.theta_f, 0.0);
+        assert_ne!(given.commands()[1].twist, alone.commands()[1].twist);
     }
 }

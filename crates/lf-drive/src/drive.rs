@@ -3,6 +3,7 @@
 //! [`CommandSink`]; the stops that keep a lab safe (docs/real-robots.md, "Safe stops").
 
 use crate::chip::{ChipLink, ChipSink, Wire};
+use crate::peers::{Heard, Peers};
 use crate::poses::{Counts, PoseSource};
 use crate::sink::{Command, CommandSink, ServoSink};
 use crate::timing::{TickTiming, Timing};
@@ -23,6 +24,9 @@ pub struct DriveOptions {
     pub stale_exit: Duration,
     /// After a stale stop, go on when fresh frames come back.
     pub resume: bool,
+    /// When tick 0 is (a start shared by several processes; a tick already past is skipped,
+    /// so the trajectory time is the clock's); `None`: once the first frame is in.
+    pub start: Option<Instant>,
 }
 
 impl DriveOptions {
@@ -32,6 +36,7 @@ impl DriveOptions {
             stale: (3 * period).max(Duration::from_millis(50)),
             stale_exit: Duration::from_secs(2),
             resume: false,
+            start: None,
         }
     }
 }
@@ -217,7 +222,26 @@ pub fn run(
     observer: &mut dyn Observer,
     stop: &dyn Fn() -> bool,
 ) -> Report {
+    run_with_peers(scenario, source, sinks, options, observer, stop, None)
+}
+
+/// [`run`] where some robots are driven by other processes: `peers` says, each tick, whose
+/// twist was heard ([`Heard`]); their sinks here send nothing of their own.
+pub fn run_with_peers(
+    scenario: &Scenario,
+    source: &dyn PoseSource,
+    sinks: &mut [Box<dyn CommandSink>],
+    options: &DriveOptions,
+    observer: &mut dyn Observer,
+    stop: &dyn Fn() -> bool,
+    peers: Option<&dyn Peers>,
+) -> Report {
+    let n = scenario.robots();
     let mut drive = Drive {
+        peers,
+        heard: vec![Heard::Here; n],
+        given: vec![None; n],
+        previous: None,
         scenario,
         source,
         records: vec![Vec::with_capacity(64); sinks.len()],
@@ -263,6 +287,12 @@ struct Drive<'a> {
     stop: &'a dyn Fn() -> bool,
     measured: Vec<Pose<f64>>,
     timing: Timing,
+    peers: Option<&'a dyn Peers>,
+    /// Each robot's source this tick, and the twists given the law (buffers reused).
+    heard: Vec<Heard>,
+    given: Vec<Option<lf_core::Twist<f64>>>,
+    /// The measured poses of the last tick the law ran, for a silent peer's estimate.
+    previous: Option<Vec<Pose<f64>>>,
 }
 
 impl Drive<'_> {
@@ -278,9 +308,12 @@ impl Drive<'_> {
             Ok(c) => c,
             Err(refusal) => return Ending::Refused(Stop::at(s, 0.0, refusal)),
         };
-        let clock = Ticks::start(period);
+        let clock = match self.options.start {
+            Some(at) => Ticks::start_at(at, period),
+            None => Ticks::start(period),
+        };
         let mut stale_since: Option<Instant> = None;
-        let mut k = 0_u64;
+        let mut k = clock.first_from(Instant::now());
         while k < count {
             let wake = clock.sleep_until(k, self.stop);
             if (self.stop)() {
@@ -300,7 +333,7 @@ impl Drive<'_> {
             let t = k as f64 * s.period_secs;
             if law {
                 stale_since = None;
-                if let Err(refusal) = self.command(&mut controller, t) {
+                if let Err(refusal) = self.command(&mut controller, t, wake) {
                     return Ending::Refused(Stop::at(s, t, refusal));
                 }
             } else {
@@ -348,8 +381,34 @@ impl Drive<'_> {
         &mut self,
         controller: &mut Controller<'_>,
         t: f64,
+        now: Instant,
     ) -> Result<(), lf_core::RobotError> {
-        controller.step(t, &self.measured)?;
+        match self.peers {
+            None => controller.step(t, &self.measured)?,
+            Some(peers) => {
+                peers.heard(now, &mut self.heard);
+                let period = self.scenario.period_secs;
+                for (i, (given, heard)) in self.given.iter_mut().zip(&self.heard).enumerate() {
+                    *given = match heard {
+                        Heard::Here => None,
+                        Heard::Twist(u) => Some(*u),
+                        Heard::Silent => Some(match (&self.previous, self.measured.get(i)) {
+                            (Some(prev), Some(now)) => {
+                                prev.get(i).map_or(lf_core::Twist::new(0.0, 0.0, 0.0), |p| {
+                                    lf_core::twist_estimate(p, now, period)
+                                })
+                            }
+                            _ => lf_core::Twist::new(0.0, 0.0, 0.0),
+                        }),
+                    };
+                }
+                let stepped = controller.step_given(t, &self.measured, &self.given);
+                self.previous
+                    .get_or_insert_with(|| Vec::with_capacity(self.measured.len()))
+                    .clone_from(&self.measured);
+                stepped?;
+            }
+        }
         for (robot, sink) in self.sinks.iter_mut().enumerate() {
             sink.command(&Command {
                 t,

@@ -7,6 +7,7 @@
 //! does, and how to wire a lab, is in `docs/real-robots.md`.
 //!
 //! - [`poses`]: poses in, the newest complete frame ([`PoseSource`], [`PoseSlot`]);
+//! - [`peers`]: robots driven by other processes, their twists heard ([`Peers`]);
 //! - [`vicon`]: Vicon Tracker's UDP Object Stream received into a slot (its restarts, its
 //!   senders);
 //! - [`sink`]: commands out, one [`CommandSink`] a robot; [`ServoSink`] its servos straight;
@@ -18,6 +19,7 @@
 pub mod chip;
 pub mod drive;
 pub mod link;
+pub mod peers;
 pub mod poses;
 pub mod sink;
 pub mod timing;
@@ -26,12 +28,14 @@ pub mod vicon;
 pub use chip::{ChipLink, ChipSink, Wire};
 pub use drive::{
     DriveOptions, EXIT_SIGINT, EXIT_SIGTERM, Ending, EndingContext, LinkPathError, PARKED_SERVOS,
-    Report, ask_realtime, exit_code_of, link_paths, open_robot, open_robots, run, some_link_paths,
+    Report, ask_realtime, exit_code_of, link_paths, open_robot, open_robots, run, run_with_peers,
+    some_link_paths,
 };
 pub use lf_clock as clock;
 pub use lf_control::Observer;
 pub use link::{BringUpError, Link, SerialLink, bring_up};
+pub use peers::{Heard, Peers};
 pub use poses::{Counts, PoseSlot, PoseSource, Used};
-pub use sink::{Command, CommandSink, ServoSink};
+pub use sink::{Command, CommandSink, Elsewhere, ServoSink};
 pub use timing::{TickTiming, Timing};
 pub use vicon::{ViconOptions, ViconReceiver};

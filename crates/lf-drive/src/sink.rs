@@ -139,3 +139,29 @@ impl CommandSink for ServoSink {
 
 /// How long the end of a run waits for a chip's answer to its last `Halt`.
 pub const PARK_ACK_WAIT: Duration = Duration::from_millis(50);
+
+/// A robot another process drives: this loop computes its law (its followers here need its
+/// twist) but sends it nothing.
+pub struct Elsewhere;
+
+impl CommandSink for Elsewhere {
+    fn command(&mut self, _command: &Command<'_>) {}
+
+    fn zero(&mut self) {}
+
+    fn send(&mut self) -> io::Result<()> {
+        Ok(())
+    }
+
+    fn park(&mut self) {}
+
+    fn release(&mut self) {}
+
+    fn record(&self, out: &mut Vec<u8>) {
+        out.clear();
+    }
+
+    fn describe(&self) -> &'static str {
+        "driven by another process"
+    }
+}

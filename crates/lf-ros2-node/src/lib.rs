@@ -9,6 +9,8 @@
 //! - [`poses`]: the mocap topics received into a [`lf_drive::PoseSource`];
 //! - [`cmd`]: a robot's `cmd_vel` as a [`lf_drive::CommandSink`];
 //! - [`report`]: `/diagnostics` once a second and each follower's `desired_pose`;
+//! - [`peers`] and [`start`]: one process a robot (`--only`): the parents' twists heard on
+//!   their cmd_vel, and one start for every process on `/lf/start`;
 //! - [`lab`]: the emulated ROS 2 lab of `lf plant --ros2` (bases taking `cmd_vel`, mocap
 //!   poses out).
 //!
@@ -19,13 +21,16 @@
 pub mod cmd;
 pub mod graph;
 pub mod lab;
+pub mod peers;
 pub mod poses;
 pub mod report;
+pub mod start;
 pub mod topics;
 
 pub use cmd::TwistSink;
 pub use graph::{Graph, Ros2Error};
 pub use lab::Ros2Lab;
+pub use peers::HeardTwists;
 pub use poses::{PoseWatch, Ros2Poses};
 pub use report::Report;
 pub use topics::{CmdSpec, PoseSpec};

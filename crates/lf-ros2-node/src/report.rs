@@ -62,7 +62,11 @@ impl Report {
         stale_after: Duration,
     ) -> Result<Self, Ros2Error> {
         let failed = |e| Ros2Error(format!("cannot publish the report: {e:?}"));
-        let t = graph.topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", &RELIABLE)?;
+        let t = graph.topic(
+            "/diagnostics",
+            "diagnostic_msgs/msg/DiagnosticArray",
+            &RELIABLE,
+        )?;
         let diagnostics = graph.node.create_publisher(&t, None).map_err(failed)?;
         let mut desired = Vec::new();
         for &robot in driven {
@@ -113,7 +117,10 @@ impl Report {
             ),
             None if w.missed > 0 || !stale.is_empty() => (
                 DiagnosticStatus::WARN,
-                format!("running; {} ticks missed their deadline this second", w.missed),
+                format!(
+                    "running; {} ticks missed their deadline this second",
+                    w.missed
+                ),
             ),
             None => (DiagnosticStatus::OK, "running".to_string()),
         };
@@ -129,7 +136,10 @@ impl Report {
             value("lateness_max_us", w.lateness.as_micros().to_string()),
             value("latency_p50_us", micros(&w.latencies, 0.5).to_string()),
             value("latency_p99_us", micros(&w.latencies, 0.99).to_string()),
-            value("pose_age_max_ms", format!("{:.1}", w.pose_age.as_secs_f64() * 1e3)),
+            value(
+                "pose_age_max_ms",
+                format!("{:.1}", w.pose_age.as_secs_f64() * 1e3),
+            ),
             value("stale_stops", self.stale_stops.to_string()),
             value("stale_robots", stale.join(",")),
         ];
