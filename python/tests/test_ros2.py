@@ -170,8 +170,8 @@ def test_lf_drive_against_lf_plant_over_dds_and_the_bag_holds_what_cyclone_recei
         assert plant.stdout is not None
         ready = plant.stdout.readline()
         assert ready.startswith(f"ros2 domain={domain} poses=pose:/vrpn_mocap/{{robot}}/pose cmd=twist:/{{robot}}/cmd_vel"), ready
-        bag = tmp_path / "bag"
-        code, out, err = finished(drive(domain, "--ros2-bag", str(bag)), 12 + SLACK_S)
+        bag, log = tmp_path / "bag", tmp_path / "drive.mcap"
+        code, out, err = finished(drive(domain, "--ros2-bag", str(bag), "--mcap", str(log)), 12 + SLACK_S)
         assert code == 0, (out, err)
     finally:
         plant.send_signal(signal.SIGINT)
@@ -192,6 +192,9 @@ def test_lf_drive_against_lf_plant_over_dds_and_the_bag_holds_what_cyclone_recei
                 bagged[connection.topic.split("/")[1]].append((t.linear.x, t.linear.y, t.angular.z))
     for r in STARTS:
         assert watch.twists(r) == bagged[r] + [(0.0, 0.0, 0.0)], r
+    # Every tick recomputed from the log, the twists it wrote on each cmd_vel bit for bit.
+    replay = subprocess.run([str(lf_binary()), "replay", str(log)], capture_output=True, text=True, timeout=60)
+    assert replay.returncode == 0 and "max_twist_diff=0e0 max_register_diff=0" in replay.stdout, replay
 
 
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
@@ -235,7 +238,7 @@ def test_a_silent_robot_stops_every_robot_and_ends_the_run():
     assert_zero_last(lab.cmd, STARTS)
 
 
-def test_twist_stamped_commands_carry_the_robots_name_and_wall_time():
+def test_twist_stamped_commands_carry_the_robots_name_and_wall_time(tmp_path):
     domain = new_domain()
     peer = Peer(domain)
     lab = Lab(peer, STARTS)
@@ -243,7 +246,10 @@ def test_twist_stamped_commands_carry_the_robots_name_and_wall_time():
     lab.start()
     try:
         before = time.time()
-        code, out, err = finished(drive(domain, "--duration", "3", "--ros2-cmd", "twist_stamped:/{robot}/cmd_vel_stamped"), SLACK_S)
+        log = tmp_path / "stamped.mcap"
+        code, out, err = finished(
+            drive(domain, "--duration", "3", "--ros2-cmd", "twist_stamped:/{robot}/cmd_vel_stamped", "--mcap", str(log)), SLACK_S
+        )
         after = time.time()
     finally:
         lab.stop()
@@ -258,6 +264,8 @@ def test_twist_stamped_commands_carry_the_robots_name_and_wall_time():
         assert stamps == sorted(stamps)
         last = msgs[-1].twist
         assert (last.linear.x, last.linear.y, last.angular.z) == (0.0, 0.0, 0.0)
+    replay = subprocess.run([str(lf_binary()), "replay", str(log)], capture_output=True, text=True, timeout=60)
+    assert replay.returncode == 0 and "max_twist_diff=0e0" in replay.stdout, replay
 
 
 def test_bad_ros2_flags_are_refused_before_anything_starts():
@@ -323,14 +331,16 @@ def edge_errors(out: str) -> dict[str, dict[str, float]]:
     return rows
 
 
-def test_one_process_a_robot_holds_the_chain_as_one_process_does():
+def test_one_process_a_robot_holds_the_chain_as_one_process_does(tmp_path):
     domain = new_domain()
     peer = Peer(domain)
     lab = Lab(peer, CHAIN_STARTS)
     lab.start()
     try:
         # The followers' processes first: they wait for the leader's process to say when t = 0 is.
-        procs = {r: drive(domain, "--only", r, scenario=CHAIN) for r in ["tail", "follower"]}
+        log = tmp_path / "tail.mcap"
+        procs = {"tail": drive(domain, "--only", "tail", "--mcap", str(log), scenario=CHAIN)}
+        procs["follower"] = drive(domain, "--only", "follower", scenario=CHAIN)
         time.sleep(1.0)
         procs["leader"] = drive(domain, "--only", "leader", scenario=CHAIN)
         results = {r: finished(p, 12 + SLACK_S) for r, p in procs.items()}
@@ -363,6 +373,9 @@ def test_one_process_a_robot_holds_the_chain_as_one_process_does():
         for edge, errors in want.items():
             for key, tol in TOLERANCES.items():
                 assert abs(got[edge][key] - errors[key]) <= tol, (r, edge, key, got[edge], errors)
+    # One process's log cannot be recomputed alone (its parents' twists were heard, not logged).
+    replay = subprocess.run([str(lf_binary()), "replay", str(log)], capture_output=True, text=True, timeout=60)
+    assert replay.returncode == 2 and "lf drive --only" in replay.stderr, replay
 
 
 def test_a_follower_process_without_the_leaders_commands_nothing_and_says_why():
