@@ -35,7 +35,7 @@ def drive(
 ) -> dict[str, Any]:
     """Runs ``scenario`` on real robots: ``mocap`` is a libmotioncapture object
     (``motioncapture.connect(...)``) whose rigid bodies are named as the robots (or as the
-    scenario's ``[vicon] names``), ``bus`` maps each robot to its serial port. Each frame it
+    scenario's ``[mocap] names``), ``bus`` maps each robot to its serial port. Each frame it
     delivers, in a thread of its own, goes to the loop of ``lf drive``: the same ticks, the
     same stops (stale poses, Ctrl-C, a failed link, the law's too-close stop), zero speed and
     torque off at the end. Returns a dict: ``ending`` (``"done"``, ``"stopped"``,
@@ -53,7 +53,7 @@ def drive(
         mcap=None if mcap is None else os.fspath(mcap),
         baud=baud,
     )
-    index = {name: i for i, name in enumerate(session.vicon_names)}
+    index = {name: i for i, name in enumerate(session.mocap_names)}
     done = threading.Event()
 
     def feed() -> None:

@@ -179,7 +179,7 @@ class DriveSession:
         ValueError for bad arguments, RuntimeError for a link or servo that fails (no wheel
         has been commanded then)."""
     @property
-    def vicon_names(self) -> list[str]:
+    def mocap_names(self) -> list[str]:
         """The motion capture's name of each robot, in robot index order."""
     def offer(self, frame: int, poses: list[tuple[int, float, float, float]]) -> bool:
         """The poses `(robot index, x, y, theta)` of frame number `frame`, just arrived;

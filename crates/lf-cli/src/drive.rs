@@ -333,7 +333,7 @@ fn configure(args: &DriveArgs) -> Result<(Scenario, DriveOptions), Failure> {
 fn vicon_options(args: &DriveArgs, scenario: &Scenario) -> Result<ViconOptions, Failure> {
     let bind = ViconOptions::parse_bind(args.vicon.as_deref().unwrap_or_default())
         .map_err(Failure::Input)?;
-    ViconOptions::check_names(&scenario.vicon_names).map_err(Failure::Input)?;
+    ViconOptions::check_names(&scenario.mocap_names).map_err(Failure::Input)?;
     let from = match &args.vicon_from {
         Some(h) => Some(
             h.parse::<IpAddr>()
@@ -344,7 +344,7 @@ fn vicon_options(args: &DriveArgs, scenario: &Scenario) -> Result<ViconOptions, 
     Ok(ViconOptions {
         bind,
         from,
-        names: scenario.vicon_names.clone(),
+        names: scenario.mocap_names.clone(),
     })
 }
 
@@ -401,7 +401,7 @@ impl Poses {
             let poses = lf_ros2_node::Ros2Poses::start(
                 &mut graph,
                 &flags.poses,
-                &scenario.vicon_names,
+                &scenario.mocap_names,
                 &flags.frame,
             )
             .map_err(|e| Failure::Input(e.to_string()))?;
@@ -530,13 +530,13 @@ impl Poses {
             Self::Vicon(_) => format!(
                 "is Tracker streaming to {}, with objects named {}?",
                 args.vicon.as_deref().unwrap_or_default(),
-                scenario.vicon_names.join(", ")
+                scenario.mocap_names.join(", ")
             ),
             Self::Ros2 { poses, flags, .. } => format!(
                 "is the motion capture publishing {} in frame {}, with bodies named {}?",
                 poses.topics().join(", "),
                 flags.frame,
-                scenario.vicon_names.join(", ")
+                scenario.mocap_names.join(", ")
             ),
         }
     }
@@ -671,7 +671,7 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         flags.cmd.topics(&on_ros2).map_err(Failure::Input)?;
         flags
             .poses
-            .topics(&scenario.vicon_names)
+            .topics(&scenario.mocap_names)
             .map_err(Failure::Input)?;
         Some(flags)
     } else {

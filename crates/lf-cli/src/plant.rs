@@ -84,7 +84,7 @@ fn ros2_plant(args: &PlantArgs, scenario: &Scenario, emulation: &Emulation) -> R
         &flags.poses,
         &flags.cmd,
         &scenario.names,
-        &scenario.vicon_names,
+        &scenario.mocap_names,
         &flags.frame,
         scenario.drive,
     )
@@ -122,6 +122,7 @@ pub fn plant(args: &PlantArgs) -> Result<u8, Failure> {
         .ok()
         .and_then(|mut a| a.next())
         .ok_or_else(|| Failure::Input(format!("--vicon-to {spoken}: expected HOST:PORT")))?;
+    lf_drive::ViconOptions::check_names(&scenario.mocap_names).map_err(Failure::Input)?;
     let mut missing = Vec::new();
     for m in &args.missing {
         let bad = || Failure::Input(format!("--missing {m}: expected ROBOT:ID with ID 0 to 253"));

@@ -21,7 +21,6 @@ pub use frame::{Frame, Sample, Stop, desired_pose};
 pub use observe::{Observer, TickTiming};
 pub use scenario::{
     BUILTIN, FOLLOWER_NAME, FollowerEntry, FollowerFile, FormationFile, GainsFile, LEADER_NAME,
-    LeaderFile, MAX_ROBOTS, MAX_SAMPLES, Noise, NoiseFile, OVERRIDES, ParentTwistFile, ProfileFile,
-    RobotFile, RunOptions, Safety, SafetyFile, Scenario, ScenarioFile, TrajectoryFile,
-    VICON_NAME_LEN, ViconFile,
+    LeaderFile, MAX_ROBOTS, MAX_SAMPLES, MocapFile, Noise, NoiseFile, OVERRIDES, ParentTwistFile,
+    ProfileFile, RobotFile, RunOptions, Safety, SafetyFile, Scenario, ScenarioFile, TrajectoryFile,
 };

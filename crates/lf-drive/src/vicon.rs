@@ -42,7 +42,7 @@ impl ViconOptions {
     pub fn check_names(names: &[String]) -> Result<(), String> {
         match names.iter().find(|n| n.is_empty() || n.len() > NAME_LEN) {
             Some(n) => Err(format!(
-                "'{n}' cannot be a Vicon object's name (1 to {} bytes): map it in the scenario's [vicon] names",
+                "'{n}' cannot be a Vicon object's name (1 to {} bytes): map it in the scenario's [mocap] names",
                 NAME_LEN
             )),
             None => Ok(()),

@@ -159,8 +159,9 @@ impl Lab for Plant<'_> {
         vicon::encode(
             &mut self.datagram,
             frame,
+            // Each body by its motion capture name, as the lab's Tracker names it.
             self.scenario
-                .names
+                .mocap_names
                 .iter()
                 .zip(measured)
                 .map(|(name, p)| (name.as_str(), p.x, p.y, p.theta)),

@@ -83,7 +83,7 @@ impl DriveSession {
                 ),
             })
         })?;
-        lf_drive::ViconOptions::check_names(&scenario.vicon_names).map_err(value_error)?;
+        lf_drive::ViconOptions::check_names(&scenario.mocap_names).map_err(value_error)?;
         let mcap = mcap.map(|p| p.display().to_string());
         let robots =
             lf_drive::open_robots(&scenario, &paths, baud).map_err(PyRuntimeError::new_err)?;
@@ -99,8 +99,8 @@ impl DriveSession {
 
     /// The motion capture's name of each robot, in robot index order.
     #[getter]
-    fn vicon_names(&self) -> Vec<String> {
-        self.scenario.vicon_names.clone()
+    fn mocap_names(&self) -> Vec<String> {
+        self.scenario.mocap_names.clone()
     }
 
     /// The poses `(robot index, x, y, theta)` (m, m, rad) of frame number `frame`, just
@@ -170,7 +170,7 @@ impl DriveSession {
         let (summary, failure) = out.finish(stop, signal);
         let awaited = format!(
             "is the motion capture streaming, with bodies named {}?",
-            scenario.vicon_names.join(", ")
+            scenario.mocap_names.join(", ")
         );
         let context = lf_drive::EndingContext {
             scenario,

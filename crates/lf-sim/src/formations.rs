@@ -127,7 +127,7 @@ pub fn from_edges(
         noise: NoiseFile::default(),
         robot: RobotFile::default(),
         followers,
-        vicon: None,
+        mocap: None,
         safety: None,
     })
 }

@@ -219,3 +219,34 @@ fn more_robots_than_supported_are_refused_with_the_limit() {
         "s.toml:2: followers: 100001 robots, more than this program supports (100000, the leader included)"
     );
 }
+
+#[test]
+fn mocap_names_map_robots_and_the_old_vicon_table_reads_the_same() {
+    let mapped = |table: &str| {
+        let source = format!("{GOOD}[{table}]\nnames = {{ follower = \"robot_B\" }}\n");
+        Scenario::from_toml(&source, "s.toml")
+            .expect("valid")
+            .mocap_names
+    };
+    assert_eq!(mapped("mocap"), ["leader", "robot_B"]);
+    assert_eq!(mapped("vicon"), mapped("mocap"));
+    let plain = Scenario::from_toml(GOOD, "s.toml").expect("valid");
+    assert_eq!(plain.mocap_names, plain.names);
+    for (names, says) in [
+        (
+            "{ nobody = \"x\" }",
+            "mocap.names.nobody: 'nobody' is not a robot of this scenario",
+        ),
+        (
+            "{ leader = \"x\", follower = \"x\" }",
+            "'x' names two robots",
+        ),
+        (
+            "{ leader = \"\" }",
+            "mocap.names.leader: '': a motion capture name is not empty",
+        ),
+    ] {
+        let e = error_of(&format!("{GOOD}[mocap]\nnames = {names}\n"));
+        assert!(e.contains(says), "{e}");
+    }
+}

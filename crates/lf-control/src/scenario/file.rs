@@ -181,8 +181,9 @@ pub struct ScenarioFile {
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub followers: Vec<FollowerEntry>,
     /// How the motion capture names the robots, for `lf drive` (default: by their names).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub vicon: Option<ViconFile>,
+    /// `[mocap]`; `[vicon]`, its name when Vicon was the only source, reads the same.
+    #[serde(default, alias = "vicon", skip_serializing_if = "Option::is_none")]
+    pub mocap: Option<MocapFile>,
     /// The safety filter between robots (docs/safety.md); none without it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub safety: Option<SafetyFile>,
@@ -211,11 +212,13 @@ pub struct SafetyFile {
     pub deadlock: Option<String>,
 }
 
-/// `[vicon]`: the Vicon object name of a robot whose object is not named as the robot.
+/// `[mocap]`: a robot's name in the motion capture where it is not the robot's own (a Vicon
+/// object's, a ROS 2 mocap topic's `{robot}`).
 #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct ViconFile {
-    /// Robot name → Vicon object name (at most 24 bytes, Tracker's name field).
+pub struct MocapFile {
+    /// Robot name → its motion capture name (a Vicon object's at most 24 bytes, Tracker's
+    /// name field).
     #[serde(default)]
     pub names: std::collections::BTreeMap<String, String>,
 }

@@ -8,7 +8,7 @@ mod validated;
 
 pub use file::{
     BUILTIN, FOLLOWER_NAME, FollowerEntry, FollowerFile, FormationFile, GainsFile, LEADER_NAME,
-    LeaderFile, MAX_ROBOTS, MAX_SAMPLES, NoiseFile, OVERRIDES, ParentTwistFile, ProfileFile,
-    RobotFile, SafetyFile, ScenarioFile, TrajectoryFile, ViconFile,
+    LeaderFile, MAX_ROBOTS, MAX_SAMPLES, MocapFile, NoiseFile, OVERRIDES, ParentTwistFile,
+    ProfileFile, RobotFile, SafetyFile, ScenarioFile, TrajectoryFile,
 };
-pub use validated::{Noise, RunOptions, Safety, Scenario, VICON_NAME_LEN};
+pub use validated::{Noise, RunOptions, Safety, Scenario};

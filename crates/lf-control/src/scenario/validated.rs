@@ -2,8 +2,8 @@
 //! real-time loop run. Every value is checked once here, so that a run fails only on state.
 
 use super::file::{
-    BUILTIN, FollowerEntry, FormationFile, LEADER_NAME, MAX_SAMPLES, NoiseFile, ParentTwistFile,
-    ProfileFile, RobotFile, SafetyFile, ScenarioFile, ViconFile,
+    BUILTIN, FollowerEntry, FormationFile, LEADER_NAME, MAX_SAMPLES, MocapFile, NoiseFile,
+    ParentTwistFile, ProfileFile, RobotFile, SafetyFile, ScenarioFile,
 };
 use super::topology::{FieldPaths, robot_order};
 use crate::error::{ScenarioError, check, field};
@@ -76,8 +76,9 @@ pub struct Scenario {
     pub noise: Noise,
     /// Wheel geometry and limit (every robot).
     pub drive: Drive<f64>,
-    /// Each robot's Vicon object name, in index order (its name unless `[vicon]` maps it).
-    pub vicon_names: Vec<String>,
+    /// Each robot's name in the motion capture (a Vicon object's, a ROS 2 mocap topic's
+    /// `{robot}`), in index order: its name unless `[mocap] names` maps it.
+    pub mocap_names: Vec<String>,
     /// The safety filter between robots, if `[safety]` asks for it.
     pub safety: Option<Safety>,
 }
@@ -212,7 +213,7 @@ impl ScenarioFile {
         } = self.tree(leader_start)?;
         let noise = noise(&self.noise)?;
         let drive = drive(&self.robot)?;
-        let vicon_names = vicon_names(self.vicon.as_ref(), &names)?;
+        let mocap_names = mocap_names(self.mocap.as_ref(), &names)?;
         let safety = safety(self.safety.as_ref(), &noise, self.period_secs, &drive)?;
         Ok(Scenario {
             file: self.clone(),
@@ -226,7 +227,7 @@ impl ScenarioFile {
             parent_twist: self.parent_twist,
             noise,
             drive,
-            vicon_names,
+            mocap_names,
             safety,
         })
     }
@@ -389,21 +390,19 @@ fn noise(n: &NoiseFile) -> Result<Noise, ScenarioError> {
     })
 }
 
-/// Tracker's name field: at most 24 bytes.
-pub const VICON_NAME_LEN: usize = 24;
-
-/// Each robot's Vicon object name: its own, or `[vicon] names`'; each names one robot, fits
-/// Tracker's 24 bytes and is used once.
-fn vicon_names(vicon: Option<&ViconFile>, robots: &[String]) -> Result<Vec<String>, ScenarioError> {
-    let Some(map) = vicon.map(|v| &v.names).filter(|m| !m.is_empty()) else {
-        // Each robot by its own name: already checked unique and plain (at most 24 bytes is
-        // checked where a name is used as a Vicon object's, in lf drive).
+/// Each robot's motion capture name: its own, or `[mocap] names`' (`[vicon]` reads too, its
+/// name before ROS 2's sources); each names one robot, is not empty and is used once. What a
+/// source allows beyond that is checked where it is used (Tracker's 24 bytes by the Vicon
+/// receiver, a ROS name by a topic's `{robot}`).
+fn mocap_names(mocap: Option<&MocapFile>, robots: &[String]) -> Result<Vec<String>, ScenarioError> {
+    let Some(map) = mocap.map(|v| &v.names).filter(|m| !m.is_empty()) else {
+        // Each robot by its own name: already checked unique and plain.
         return Ok(robots.to_vec());
     };
     let known: std::collections::HashSet<&str> = robots.iter().map(String::as_str).collect();
     for robot in map.keys() {
         check(
-            &format!("vicon.names.{robot}"),
+            &format!("mocap.names.{robot}"),
             known.contains(robot.as_str()),
             format!("'{robot}' is not a robot of this scenario"),
         )?;
@@ -414,11 +413,11 @@ fn vicon_names(vicon: Option<&ViconFile>, robots: &[String]) -> Result<Vec<Strin
         .collect();
     let mut seen = std::collections::HashSet::with_capacity(names.len());
     for (robot, name) in robots.iter().zip(&names) {
-        let path = format!("vicon.names.{robot}");
+        let path = format!("mocap.names.{robot}");
         check(
             &path,
-            !name.is_empty() && name.len() <= VICON_NAME_LEN && !name.contains('\0'),
-            format!("'{name}': a Vicon object name is 1 to {VICON_NAME_LEN} bytes"),
+            !name.is_empty() && !name.contains('\0'),
+            format!("'{name}': a motion capture name is not empty and holds no NUL"),
         )?;
         check(
             &path,
