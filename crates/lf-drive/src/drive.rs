@@ -308,12 +308,16 @@ impl Drive<'_> {
             Ok(c) => c,
             Err(refusal) => return Ending::Refused(Stop::at(s, 0.0, refusal)),
         };
-        let clock = match self.options.start {
-            Some(at) => Ticks::start_at(at, period),
-            None => Ticks::start(period),
+        // Tick 0 now, or at a start shared with other processes (the ticks already past of
+        // it skipped, so that trajectory time is every process's).
+        let (clock, mut k) = match self.options.start {
+            Some(at) => {
+                let clock = Ticks::start_at(at, period);
+                (clock, clock.first_from(Instant::now()))
+            }
+            None => (Ticks::start(period), 0),
         };
         let mut stale_since: Option<Instant> = None;
-        let mut k = clock.first_from(Instant::now());
         while k < count {
             let wake = clock.sleep_until(k, self.stop);
             if (self.stop)() {
