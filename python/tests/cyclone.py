@@ -268,6 +268,7 @@ class Lab(threading.Thread):
         self.source, self.rate, self.frame = source, rate, frame
         self.silent, self.silent_after = silent, silent_after
         self.frames = 0
+        self.error: BaseException | None = None
         self._halt = threading.Event()
         if source == "pose":
             self.writers = {r: peer.writer(f"/vrpn_mocap/{r}/pose", PoseStamped, writer_qos) for r in starts}
@@ -297,6 +298,13 @@ class Lab(threading.Thread):
         self.frames += 1
 
     def run(self) -> None:
+        try:
+            self._run()
+        except BaseException as e:  # kept for stop() to raise: a lab that died must fail its test
+            self.error = e
+            raise
+
+    def _run(self) -> None:
         period = 1.0 / self.rate
         start = last = time.monotonic()
         k = 0
@@ -314,3 +322,5 @@ class Lab(threading.Thread):
     def stop(self) -> None:
         self._halt.set()
         self.join(timeout=5)
+        if self.error is not None:
+            raise RuntimeError("the Cyclone lab's thread failed") from self.error

@@ -106,7 +106,7 @@ def test_lf_drive_holds_the_formation_of_a_cyclone_lab(source):
         code, out, err = finished(p, 12 + SLACK_S)
     finally:
         lab.stop()
-    assert code == 0, (out, err)
+    assert code == 0, f"exit {code}\n{out}\n{err}"
     assert "ros2 domain=" in out and f"poses={flag}" in out
     counts = ros2_counts(out)
     # Every pose the lab published reached the law's source (best effort on loopback may lose
@@ -142,7 +142,7 @@ def test_poses_in_another_frame_or_not_newer_are_dropped_and_counted():
         code, out, err = finished(p, 10)
     finally:
         lab.stop()
-    assert code == 0, (out, err)
+    assert code == 0, f"exit {code}\n{out}\n{err}"
     counts = ros2_counts(out)
     # Sent before the drive was up are not counted; most of them reached it.
     assert 0.5 * sent_map <= counts["foreign"] <= sent_map, (counts, sent_map)
@@ -172,7 +172,7 @@ def test_lf_drive_against_lf_plant_over_dds_and_the_bag_holds_what_cyclone_recei
         assert ready.startswith(f"ros2 domain={domain} poses=pose:/vrpn_mocap/{{robot}}/pose cmd=twist:/{{robot}}/cmd_vel"), ready
         bag, log = tmp_path / "bag", tmp_path / "drive.mcap"
         code, out, err = finished(drive(domain, "--ros2-bag", str(bag), "--mcap", str(log)), 12 + SLACK_S)
-        assert code == 0, (out, err)
+        assert code == 0, f"exit {code}\n{out}\n{err}"
     finally:
         plant.send_signal(signal.SIGINT)
         rest, perr = plant.communicate(timeout=10)
@@ -253,7 +253,7 @@ def test_twist_stamped_commands_carry_the_robots_name_and_wall_time(tmp_path):
         after = time.time()
     finally:
         lab.stop()
-    assert code == 0, (out, err)
+    assert code == 0, f"exit {code}\n{out}\n{err}"
     stamped.poll()
     for r in STARTS:
         msgs = stamped.got[r]
@@ -292,7 +292,7 @@ def test_diagnostics_every_second_and_the_followers_desired_pose_are_on_the_grap
         time.sleep(0.3)
     finally:
         lab.stop()
-    assert code == 0, (out, err)
+    assert code == 0, f"exit {code}\n{out}\n{err}"
     reports = [s for m in valid(diagnostics.take(N=100)) for s in m.status]
     assert {s.name for s in reports} == {"lf_drive: loop"}
     # One a second over 8 s, then the ending's.

@@ -264,12 +264,11 @@ impl Receiving {
             if poll.poll(&mut events, Some(WAKE)).is_err() {
                 std::thread::sleep(WAKE);
             }
-            // Readiness is edge-triggered: take everything from every reader that woke.
-            for event in &events {
-                if let Some(reader) = readers.get(event.token().0) {
-                    self.drain(reader);
-                }
-            }
+            // Readiness is edge-triggered: at every wake (a reader's event, or WAKE), take
+            // everything from every reader, so that a readiness missed (a sample that came
+            // between a reader's last take and its re-arming) costs at most one wake, never
+            // the rest of the run. A take of an empty reader is a lock and a look.
+            readers.iter().for_each(|r| self.drain(r));
         }
     }
 
