@@ -70,7 +70,7 @@ fn row(path: &str, report: &lf_drive::Report, mut d: Delays) {
 }
 
 fn vicon(scenario: &Scenario, secs: f64) -> Result<(), Box<dyn std::error::Error>> {
-    let slot = Arc::new(PoseSlot::new(scenario.robots()));
+    let slot = Arc::new(PoseSlot::new(scenario.robots()).with_motion(scenario.motion));
     let receiver = ViconReceiver::start(
         &ViconOptions {
             bind: "127.0.0.1:0".parse()?,
@@ -146,7 +146,13 @@ fn ros2(scenario: &Scenario, secs: f64) -> Result<(), Box<dyn std::error::Error>
             .map_err(|e| e.to_string())
         });
         let mut graph = Graph::join("lf_drive", domain, true)?;
-        let source = Ros2Poses::start(&mut graph, &poses, &scenario.mocap_names, "world")?;
+        let source = Ros2Poses::start(
+            &mut graph,
+            &poses,
+            &scenario.mocap_names,
+            "world",
+            Some(scenario.motion),
+        )?;
         let mut robots: Vec<Box<dyn CommandSink>> = Vec::new();
         for (name, topic) in scenario.names.iter().zip(cmd.topics(&scenario.names)?) {
             robots.push(Box::new(TwistSink::open(&graph, &cmd, &topic, name)?));

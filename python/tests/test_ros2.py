@@ -70,10 +70,13 @@ def simulated_final_error(key: str) -> float:
 def ros2_counts(out: str) -> dict[str, int]:
     """The summary's counts of the poses received."""
     m = re.search(
-        r"ros2 poses +(\d+) received, (\d+) taken; dropped: (\d+) malformed, (\d+) in another frame, (\d+) not newer", out
+        r"ros2 poses +(\d+) received, (\d+) taken; dropped: (\d+) malformed, (\d+) in another frame, (\d+) not newer"
+        r" than the robot's newest, (\d+) stamped ahead of this clock, (\d+) too far from the robot's newest",
+        out,
     )
     assert m, out
-    return dict(zip(["received", "taken", "malformed", "foreign", "old"], map(int, m.groups())))
+    keys = ["received", "taken", "malformed", "foreign", "old", "future", "implausible"]
+    return dict(zip(keys, map(int, m.groups())))
 
 
 def assert_zero_last(cmd: CmdVel, robots) -> None:
@@ -120,7 +123,7 @@ def test_lf_drive_holds_the_formation_of_a_cyclone_lab(source):
     assert_zero_last(lab.cmd, STARTS)
 
 
-def test_poses_in_another_frame_or_not_newer_are_dropped_and_counted():
+def test_poses_in_another_frame_not_newer_ahead_or_out_of_reach_are_dropped_and_counted():
     domain = new_domain()
     peer = Peer(domain)
     lab = Lab(peer, STARTS)
@@ -128,25 +131,37 @@ def test_poses_in_another_frame_or_not_newer_are_dropped_and_counted():
     lab.start()
     try:
         p = drive(domain, "--duration", "4")
-        # Once the drive is up and the lab's poses flow: a pose in the map frame, and one
-        # stamped in 2001, each 20 times a second. Neither may move the follower (it would jump
-        # to the origin, next to nothing).
+        # Once the drive is up and the lab's poses flow, 20 times a second each: a pose in the
+        # map frame, one stamped in 2001, one stamped an hour ahead, and one stamped now in the
+        # world frame 3 m away (a swapped body). None may move the follower (it would jump to
+        # the origin, next to nothing, or be driven 3 m off).
         time.sleep(1.0)
-        sent_map = sent_old = 0
+        sent = 0
         while p.poll() is None:
             stray.write(PoseStamped(Header(now_stamp(), "map"), pose(0.0, 0.0, 0.0)))
             stray.write(PoseStamped(Header(Time(1_000_000_000, 0), "world"), pose(0.0, 0.0, 0.0)))
-            sent_map += 1
-            sent_old += 1
+            ahead = now_stamp()
+            stray.write(PoseStamped(Header(Time(ahead.sec + 3600, ahead.nanosec), "world"), pose(0.0, 0.0, 0.0)))
+            x, y, theta = lab.truth["follower"]
+            stray.write(PoseStamped(Header(now_stamp(), "world"), pose(x + 3.0, y, theta)))
+            sent += 1
             time.sleep(0.05)
         code, out, err = finished(p, 10)
     finally:
         lab.stop()
+    sent_map = sent_old = sent_future = sent_far = sent
     assert code == 0, f"exit {code}\n{out}\n{err}"
     counts = ros2_counts(out)
     # Sent before the drive was up are not counted; most of them reached it.
     assert 0.5 * sent_map <= counts["foreign"] <= sent_map, (counts, sent_map)
-    assert 0.5 * sent_old <= counts["old"] <= sent_old, (counts, sent_old)
+    # A far pose is out of reach, or "not newer" when the lab's next pose overtook it on the
+    # way (its stamp was taken first): dropped either way, counted as one or the other.
+    assert 0.5 * sent_old <= counts["old"] <= sent_old + sent_far, (counts, sent_old)
+    assert 0.5 * sent_future <= counts["future"] <= sent_future, (counts, sent_future)
+    assert 0.5 * sent_far <= counts["implausible"] <= sent_far, (counts, sent_far)
+    # The follower held its place in the formation (a far pose taken would have thrown e_d
+    # by metres).
+    assert abs(summary_value(out, "final error", "e_d")) <= 0.01, out
     # The follower never jumped to the origin: the robots never came closer than they start.
     closest = float(next(r for r in out.splitlines() if r.startswith("closest approach")).split()[2])
     assert closest >= 0.29, out

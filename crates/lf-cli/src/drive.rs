@@ -403,6 +403,7 @@ impl Poses {
                 &flags.poses,
                 &scenario.mocap_names,
                 &flags.frame,
+                Some(scenario.motion),
             )
             .map_err(|e| Failure::Input(e.to_string()))?;
             println!("{}", flags.line(&graph));
@@ -415,7 +416,7 @@ impl Poses {
         }
         let vicon = vicon_options(args, scenario)?;
         let spoken = args.vicon.as_deref().unwrap_or_default();
-        let slot = Arc::new(PoseSlot::new(scenario.robots()));
+        let slot = Arc::new(PoseSlot::new(scenario.robots()).with_motion(scenario.motion));
         let receiver = ViconReceiver::start(&vicon, slot)
             .map_err(|e| Failure::Input(format!("--vicon {spoken}: cannot listen there: {e}")))?;
         println!("vicon             listening on {}", receiver.local_addr());
@@ -545,12 +546,19 @@ impl Poses {
     fn line(&self, c: &lf_drive::Counts) -> String {
         match self {
             Self::Vicon(_) => format!(
-                "vicon             {} datagrams, {} complete frames; dropped: {} malformed, {} from other sources, {} old, {} incomplete; {} Tracker restarts",
-                c.received, c.complete, c.malformed, c.foreign, c.old, c.incomplete, c.restarts
+                "vicon             {} datagrams, {} complete frames; dropped: {} malformed, {} from other sources, {} old, {} incomplete, {} poses too far from their robot's last; {} Tracker restarts",
+                c.received,
+                c.complete,
+                c.malformed,
+                c.foreign,
+                c.old,
+                c.incomplete,
+                c.implausible,
+                c.restarts
             ),
             Self::Ros2 { .. } => format!(
-                "ros2 poses        {} received, {} taken; dropped: {} malformed, {} in another frame, {} not newer than the robot's newest",
-                c.received, c.complete, c.malformed, c.foreign, c.old
+                "ros2 poses        {} received, {} taken; dropped: {} malformed, {} in another frame, {} not newer than the robot's newest, {} stamped ahead of this clock, {} too far from the robot's newest",
+                c.received, c.complete, c.malformed, c.foreign, c.old, c.future, c.implausible
             ),
         }
     }

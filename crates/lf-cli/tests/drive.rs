@@ -712,6 +712,64 @@ fn a_stray_old_frame_sent_again_and_again_never_reaches_the_law() {
 }
 
 #[test]
+fn a_stray_next_frame_with_the_leader_metres_off_never_reaches_the_law() {
+    // Tracker's stream from frame 20,000 on and, from its 21st frame, right after each of its
+    // frames a stray datagram of the next frame's number with the leader 5 m away: newer than
+    // the newest used, so only the leader's motion limits can tell it is no robot's pose. (A
+    // robot's first pose is taken as it comes: the stray never comes first.)
+    let (port, nobody) = (free_port(), free_port());
+    let plant = Plant::start(&pair(), nobody, &[]);
+    let d = dir("teleport");
+    let mcap = d.join("teleport.mcap");
+    let sender = std::thread::spawn(move || {
+        let s = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let start = Instant::now();
+        let mut f = 20_000;
+        while start.elapsed() < Duration::from_millis(1500) {
+            let _ = s.send_to(&datagram(f, 0.46), ("127.0.0.1", port));
+            if f >= 20_020 {
+                let _ = s.send_to(&datagram(f + 1, 5.0), ("127.0.0.1", port));
+            }
+            f += 1;
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    });
+    let out = drive(
+        &pair(),
+        port,
+        &plant.bus_flags(),
+        &["--duration", "1.0", "--mcap", mcap.to_str().unwrap()],
+    )
+    .output()
+    .unwrap();
+    sender.join().unwrap();
+    let (stdout, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
+    let counts = vicon_line(&stdout);
+    let far: u64 = counts
+        .split(", ")
+        .find_map(|p| p.strip_suffix(" poses too far from their robot's last; 0 Tracker restarts"))
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0);
+    // One a frame: ~100 in the drive's second.
+    assert!(far >= 50, "{counts}");
+    use prost::Message as _;
+    let log = std::fs::read(&mcap).unwrap();
+    let leader_x: Vec<f64> = mcap::MessageStream::new(&log)
+        .unwrap()
+        .map(Result::unwrap)
+        .filter(|m| m.channel.topic == "/drive/control")
+        .map(|m| {
+            lf_foxglove::DriveControl::decode(&*m.data)
+                .unwrap()
+                .measured[0]
+        })
+        .collect();
+    assert!(leader_x.len() > 10, "{} ticks the law ran", leader_x.len());
+    assert!(leader_x.iter().all(|&x| x == 0.46), "{leader_x:?}");
+}
+
+#[test]
 fn datagrams_from_another_source_are_dropped_with_vicon_from() {
     let (port, nobody) = (free_port(), free_port());
     let plant = Plant::start(&pair(), nobody, &[]);

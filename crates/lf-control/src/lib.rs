@@ -21,6 +21,7 @@ pub use frame::{Frame, Sample, Stop, desired_pose};
 pub use observe::{Observer, TickTiming};
 pub use scenario::{
     BUILTIN, FOLLOWER_NAME, FollowerEntry, FollowerFile, FormationFile, GainsFile, LEADER_NAME,
-    LeaderFile, MAX_ROBOTS, MAX_SAMPLES, MocapFile, Noise, NoiseFile, OVERRIDES, ParentTwistFile,
-    ProfileFile, RobotFile, RunOptions, Safety, SafetyFile, Scenario, ScenarioFile, TrajectoryFile,
+    LeaderFile, MAX_ROBOTS, MAX_SAMPLES, MOTION_MARGIN, MocapFile, MotionLimits, Noise, NoiseFile,
+    OVERRIDES, ParentTwistFile, ProfileFile, RobotFile, RunOptions, Safety, SafetyFile, Scenario,
+    ScenarioFile, TrajectoryFile,
 };

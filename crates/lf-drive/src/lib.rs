@@ -35,7 +35,9 @@ pub use lf_clock as clock;
 pub use lf_control::Observer;
 pub use link::{BringUpError, Link, SerialLink, bring_up};
 pub use peers::{Heard, Peers};
-pub use poses::{Counts, PoseSlot, PoseSource, Used};
+pub use poses::{
+    Counts, HEADING_SLACK_RAD, POSITION_SLACK_M, PoseSlot, PoseSource, Used, plausible,
+};
 pub use sink::{Command, CommandSink, Elsewhere, ServoSink};
 pub use timing::{TickTiming, Timing};
 pub use vicon::{ViconOptions, ViconReceiver};

@@ -6,13 +6,35 @@
 //! A frame is keyed by a `u64` stamp that grows with time (Vicon's frame numbers, with its
 //! restarts counted in the high bits by the receiver; a pushed frame's count). Frames are
 //! complete or not used: a robot missing from a frame leaves the frame unused, so a blind
-//! robot shows as a stale pose. A stamp not newer than the newest used is dropped. What a
-//! source's own wire may do (Vicon's restarts and foreign senders) its receiver handles.
+//! robot shows as a stale pose. A stamp not newer than the newest used is dropped, and so is
+//! a pose its robot could not have reached since its last accepted one ([`plausible`]): a
+//! robot whose poses are all dropped goes stale, and the stale stop acts. What a source's own
+//! wire may do (Vicon's restarts and foreign senders) its receiver handles.
 
+use lf_control::MotionLimits;
 use lf_core::Pose;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Mutex, PoisonError};
-use std::time::Instant;
+use std::time::{Duration, Instant};
+
+/// How far a pose may be from its robot's last accepted one beyond what the motion limits
+/// allow in the time between their arrivals, m: a pose's noise both ways (5 mm at Vicon's
+/// worst) and frames that arrive together though taken a frame apart (at 2 m/s, 25 ms is
+/// 5 cm). A stray pose metres off is dropped; one a few centimetres off, inside the slack,
+/// is not told from noise.
+pub const POSITION_SLACK_M: f64 = 0.05;
+
+/// The same for the heading, rad (about 14°).
+pub const HEADING_SLACK_RAD: f64 = 0.25;
+
+/// Whether a robot at `from` can be at `to` `since` later, within `limits` and the slacks.
+pub fn plausible(limits: &MotionLimits, from: &Pose<f64>, since: Duration, to: &Pose<f64>) -> bool {
+    let dt = since.as_secs_f64();
+    let moved = (to.x - from.x).hypot(to.y - from.y);
+    let turned = lf_core::wrap_angle(to.theta - from.theta).abs();
+    moved <= limits.max_speed * dt + POSITION_SLACK_M
+        && turned <= limits.max_turn_rate * dt + HEADING_SLACK_RAD
+}
 
 /// Where the loop reads its poses: the newest complete frame.
 pub trait PoseSource: Sync {
@@ -50,11 +72,15 @@ pub struct Counts {
     pub incomplete: u64,
     /// Tracker restarts (a large jump back in frame numbers).
     pub restarts: u64,
+    /// Poses dropped: farther from their robot's last accepted pose than it can move.
+    pub implausible: u64,
+    /// Poses dropped: stamped ahead of this machine's clock (a source with wall-time stamps).
+    pub future: u64,
 }
 
 impl Counts {
     /// Every count by its name, in the order of the fields.
-    pub fn named(&self) -> [(&'static str, u64); 7] {
+    pub fn named(&self) -> [(&'static str, u64); 9] {
         [
             ("received", self.received),
             ("complete", self.complete),
@@ -63,6 +89,8 @@ impl Counts {
             ("old", self.old),
             ("incomplete", self.incomplete),
             ("restarts", self.restarts),
+            ("implausible", self.implausible),
+            ("future", self.future),
         ]
     }
 }
@@ -98,6 +126,8 @@ struct Partial {
     stamp: Option<u64>,
     poses: Vec<Pose<f64>>,
     seen: Vec<bool>,
+    /// Each robot's last accepted pose and its arrival.
+    accepted: Vec<Option<(Pose<f64>, Instant)>>,
 }
 
 /// The newest complete frame of N robots, in robot index order, and its counts.
@@ -108,10 +138,19 @@ pub struct PoseSlot {
     complete: Counter,
     old: Counter,
     incomplete: Counter,
+    implausible: Counter,
+    /// Poses farther than this from their robot's last are dropped; `None`: none is.
+    motion: Option<MotionLimits>,
 }
 
 impl PoseSlot {
-    /// An empty slot for `robots` robots.
+    /// The slot, dropping poses its robots cannot reach in time ([`plausible`]).
+    pub fn with_motion(mut self, limits: MotionLimits) -> Self {
+        self.motion = Some(limits);
+        self
+    }
+
+    /// An empty slot for `robots` robots, taking any pose (see [`PoseSlot::with_motion`]).
     pub fn new(robots: usize) -> Self {
         Self {
             latest: Mutex::new(Latest {
@@ -123,10 +162,13 @@ impl PoseSlot {
                 stamp: None,
                 poses: vec![Pose::default(); robots],
                 seen: vec![false; robots],
+                accepted: vec![None; robots],
             }),
             complete: Counter::default(),
             old: Counter::default(),
             incomplete: Counter::default(),
+            implausible: Counter::default(),
+            motion: None,
         }
     }
 
@@ -170,10 +212,20 @@ impl PoseSlot {
             p.seen.iter_mut().for_each(|s| *s = false);
         }
         for (i, pose) in poses {
-            if let (Some(slot), Some(seen)) = (p.poses.get_mut(i), p.seen.get_mut(i)) {
-                *slot = pose;
-                *seen = true;
+            let (Some(slot), Some(seen), Some(last)) =
+                (p.poses.get_mut(i), p.seen.get_mut(i), p.accepted.get_mut(i))
+            else {
+                continue;
+            };
+            if let (Some(limits), Some((from, at))) = (&self.motion, &*last)
+                && !plausible(limits, from, arrival.saturating_duration_since(*at), &pose)
+            {
+                self.implausible.bump();
+                continue;
             }
+            *slot = pose;
+            *seen = true;
+            *last = Some((pose, arrival));
         }
         if !p.seen.iter().all(|&s| s) {
             return false;
@@ -203,6 +255,7 @@ impl PoseSource for PoseSlot {
             complete: self.complete.get(),
             old: self.old.get(),
             incomplete: self.incomplete.get(),
+            implausible: self.implausible.get(),
             ..Counts::default()
         }
     }
@@ -245,5 +298,78 @@ mod tests {
         assert_eq!(slot.counts().old, 3);
         assert_eq!(slot.newest(&mut out).map(|u| u.stamp), Some(5_000));
         assert_eq!(out[0], pose(1.0));
+    }
+}
+
+#[cfg(test)]
+mod motion_tests {
+    use super::*;
+
+    /// 2 m/s and 10 rad/s.
+    const LIMITS: MotionLimits = MotionLimits {
+        max_speed: 2.0,
+        max_turn_rate: 10.0,
+    };
+
+    #[test]
+    fn a_pose_its_robot_cannot_reach_in_time_is_dropped_and_counted() {
+        let slot = PoseSlot::new(1).with_motion(LIMITS);
+        let t0 = Instant::now();
+        let ms = |k: u64| t0 + Duration::from_millis(k);
+        let mut out = [Pose::default(); 1];
+        assert!(slot.offer(1, [(0, Pose::new(0.0, 0.0, 0.0))].into_iter(), ms(0)));
+        // 10 ms later: 3 m away (a stray), then 1 cm away and turned 0.05 rad (real).
+        assert!(!slot.offer(2, [(0, Pose::new(3.0, 0.0, 0.0))].into_iter(), ms(10)));
+        assert!(slot.offer(3, [(0, Pose::new(0.01, 0.0, 0.05))].into_iter(), ms(10)));
+        // A turn of half a turn in 10 ms is not a robot's either.
+        assert!(!slot.offer(4, [(0, Pose::new(0.01, 0.0, 3.2))].into_iter(), ms(20)));
+        assert_eq!(slot.counts().implausible, 2);
+        assert_eq!(slot.newest(&mut out).map(|u| u.stamp), Some(3));
+        assert_eq!(out[0], Pose::new(0.01, 0.0, 0.05));
+        // 1.5 s after its last accepted pose, the robot can be 3 m away (moved while unseen).
+        assert!(slot.offer(5, [(0, Pose::new(3.0, 0.0, 0.05))].into_iter(), ms(1_510)));
+    }
+
+    #[test]
+    fn the_limits_hold_exactly_at_their_bound_and_not_past_it() {
+        let from = Pose::new(0.0, 0.0, 3.1);
+        let since = Duration::from_millis(100);
+        // 2 m/s · 0.1 s + 5 cm = 0.25 m; 10 rad/s · 0.1 s + 0.25 rad = 1.25 rad, across ±π.
+        let reach = 0.25 - 1e-9;
+        assert!(plausible(
+            &LIMITS,
+            &from,
+            since,
+            &Pose::new(0.6 * reach, 0.8 * reach, 3.1)
+        ));
+        assert!(!plausible(
+            &LIMITS,
+            &from,
+            since,
+            &Pose::new(0.26, 0.0, 3.1)
+        ));
+        let turned = lf_core::wrap_angle(3.1 + 1.2);
+        assert!(plausible(
+            &LIMITS,
+            &from,
+            since,
+            &Pose::new(0.0, 0.0, turned)
+        ));
+        let too_far = lf_core::wrap_angle(3.1 + 1.3);
+        assert!(!plausible(
+            &LIMITS,
+            &from,
+            since,
+            &Pose::new(0.0, 0.0, too_far)
+        ));
+    }
+
+    #[test]
+    fn a_slot_without_limits_takes_any_pose() {
+        let slot = PoseSlot::new(1);
+        let now = Instant::now();
+        assert!(slot.offer(1, [(0, Pose::new(0.0, 0.0, 0.0))].into_iter(), now));
+        assert!(slot.offer(2, [(0, Pose::new(100.0, 0.0, 3.0))].into_iter(), now));
+        assert_eq!(slot.counts().implausible, 0);
     }
 }

@@ -88,7 +88,7 @@ impl DriveSession {
         let robots =
             lf_drive::open_robots(&scenario, &paths, baud).map_err(PyRuntimeError::new_err)?;
         Ok(Self {
-            slot: Arc::new(PoseSlot::new(scenario.robots())),
+            slot: Arc::new(PoseSlot::new(scenario.robots()).with_motion(scenario.motion)),
             scenario,
             robots: std::sync::Mutex::new(Some(robots)),
             guards,

@@ -6,11 +6,14 @@
 //! robot's newest pose once each has one, its arrival the *oldest* of theirs: a robot whose
 //! poses stop makes the frame stale, and the loop's stale stop acts on it as on a silent
 //! Vicon. A pose is dropped (and counted) if it is not newer than the newest taken for its
-//! robot (by its header's stamp), not finite, or in another frame than the world frame asked
-//! for; nothing a topic carries is fatal.
+//! robot (by its header's stamp), stamped ahead of this machine's clock beyond
+//! [`FUTURE_TOLERANCE`], not finite, in another frame than the world frame asked for, or
+//! farther from its robot's newest than the robot can move in between
+//! ([`lf_drive::plausible`]); nothing a topic carries is fatal.
 
 use crate::graph::{Graph, Ros2Error, SENSOR};
 use crate::topics::{PoseKind, PoseSpec};
+use lf_control::MotionLimits;
 use lf_drive::poses::Counter;
 use lf_drive::{Counts, PoseSource, Used};
 use lf_ros2::msg::{self, NamedPoseArray, PoseStamped, TFMessage};
@@ -19,7 +22,7 @@ use ros2_client::Subscription;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 /// How often the receiving thread looks whether it should end.
 const WAKE: Duration = Duration::from_millis(50);
@@ -33,6 +36,12 @@ struct Newest {
     arrival: Instant,
 }
 
+/// How far ahead of this machine's clock a pose's stamp may be, for the mocap computer's
+/// clock to differ from this one's (NTP keeps them within milliseconds). A pose stamped
+/// later is dropped: kept, it would make every real pose after it "not newer" until the
+/// clock caught up with it.
+pub const FUTURE_TOLERANCE: Duration = Duration::from_millis(500);
+
 /// What the thread and the loop share.
 #[derive(Debug)]
 struct Shared {
@@ -42,9 +51,27 @@ struct Shared {
     malformed: Counter,
     foreign: Counter,
     old: Counter,
+    implausible: Counter,
+    future: Counter,
+    /// A pose its robot cannot have reached since its newest is dropped; `None`: none is.
+    motion: Option<MotionLimits>,
 }
 
 impl Shared {
+    fn new(robots: usize, motion: Option<MotionLimits>) -> Self {
+        Self {
+            newest: Mutex::new((vec![None; robots], 0)),
+            received: Counter::default(),
+            taken: Counter::default(),
+            malformed: Counter::default(),
+            foreign: Counter::default(),
+            old: Counter::default(),
+            implausible: Counter::default(),
+            future: Counter::default(),
+            motion,
+        }
+    }
+
     /// Takes robot `robot`'s pose `pose` stamped `stamp` in frame `frame`, arrived `now`.
     fn offer(
         &self,
@@ -64,6 +91,14 @@ impl Shared {
             return;
         };
         let stamp = i64::from(stamp.sec) * 1_000_000_000 + i64::from(stamp.nanosec);
+        let wall = SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX));
+        let ahead = i64::try_from(FUTURE_TOLERANCE.as_nanos()).unwrap_or(i64::MAX);
+        if stamp > wall.saturating_add(ahead) {
+            self.future.bump();
+            return;
+        }
         let mut guard = self.newest.lock().unwrap_or_else(PoisonError::into_inner);
         let (robots, sequence) = &mut *guard;
         let Some(slot) = robots.get_mut(robot) else {
@@ -71,6 +106,17 @@ impl Shared {
         };
         if slot.is_some_and(|n| stamp <= n.stamp) {
             self.old.bump();
+            return;
+        }
+        if let (Some(limits), Some(n)) = (&self.motion, &*slot)
+            && !lf_drive::plausible(
+                limits,
+                &n.pose,
+                now.saturating_duration_since(n.arrival),
+                &planar,
+            )
+        {
+            self.implausible.bump();
             return;
         }
         *slot = Some(Newest {
@@ -124,6 +170,7 @@ impl Ros2Poses {
         spec: &PoseSpec,
         names: &[String],
         frame: &str,
+        motion: Option<MotionLimits>,
     ) -> Result<Self, Ros2Error> {
         let topics = spec.topics(names).map_err(Ros2Error)?;
         let mut readers = Vec::with_capacity(topics.len());
@@ -141,14 +188,7 @@ impl Ros2Poses {
                 }
             });
         }
-        let shared = Arc::new(Shared {
-            newest: Mutex::new((vec![None; names.len()], 0)),
-            received: Counter::default(),
-            taken: Counter::default(),
-            malformed: Counter::default(),
-            foreign: Counter::default(),
-            old: Counter::default(),
-        });
+        let shared = Arc::new(Shared::new(names.len(), motion));
         let stop = Arc::new(AtomicBool::new(false));
         let poll = Poll::new().map_err(|e| Ros2Error(format!("cannot poll the readers: {e}")))?;
         for (k, reader) in readers.iter_mut().enumerate() {
@@ -243,6 +283,8 @@ impl PoseSource for Ros2Poses {
             malformed: s.malformed.get(),
             foreign: s.foreign.get(),
             old: s.old.get(),
+            implausible: s.implausible.get(),
+            future: s.future.get(),
             ..Counts::default()
         }
     }
@@ -338,14 +380,7 @@ mod tests {
     use super::*;
 
     fn shared(n: usize) -> Shared {
-        Shared {
-            newest: Mutex::new((vec![None; n], 0)),
-            received: Counter::default(),
-            taken: Counter::default(),
-            malformed: Counter::default(),
-            foreign: Counter::default(),
-            old: Counter::default(),
-        }
+        Shared::new(n, None)
     }
 
     fn at(x: f64, theta: f64) -> msg::Pose {
@@ -400,5 +435,44 @@ mod tests {
         let used = source.newest(&mut out).unwrap();
         assert_eq!((used.stamp, used.arrival), (3, early));
         assert_eq!((out[0].x, out[1].x), (1.0, 3.0));
+    }
+
+    #[test]
+    fn poses_stamped_ahead_of_this_clock_or_out_of_reach_are_dropped_and_counted() {
+        let s = Shared::new(
+            1,
+            Some(MotionLimits {
+                max_speed: 2.0,
+                max_turn_rate: 10.0,
+            }),
+        );
+        let wall = |ahead: Duration| {
+            let t = SystemTime::now().duration_since(UNIX_EPOCH).unwrap() + ahead;
+            msg::Time::from_nanos(t.as_nanos() as u64)
+        };
+        let now = Instant::now();
+        s.offer(0, wall(Duration::ZERO), &at(1.0, 0.0), true, now);
+        // Stamped an hour ahead: kept, it would make every real pose after it "not newer".
+        s.offer(0, wall(Duration::from_secs(3600)), &at(1.0, 0.0), true, now);
+        // 10 ms later, 3 m away: no robot of these limits; then 1 cm away: taken.
+        let later = now + Duration::from_millis(10);
+        s.offer(
+            0,
+            wall(Duration::from_millis(10)),
+            &at(4.0, 0.0),
+            true,
+            later,
+        );
+        s.offer(
+            0,
+            wall(Duration::from_millis(11)),
+            &at(1.01, 0.0),
+            true,
+            later,
+        );
+        let (robots, _) = &*s.newest.lock().unwrap();
+        assert_eq!(robots[0].unwrap().pose.x, 1.01);
+        let counts = [&s.taken, &s.future, &s.implausible].map(Counter::get);
+        assert_eq!(counts, [2, 1, 1]);
     }
 }

@@ -18,8 +18,9 @@ pub use crate::csv::{COLUMNS, CsvWriter, LONG_COLUMNS, LongCsvWriter, row, write
 pub use closest::Closest;
 pub use lf_control::{
     BUILTIN, FOLLOWER_NAME, FollowerEntry, FollowerFile, FormationFile, GainsFile, LEADER_NAME,
-    LeaderFile, MAX_ROBOTS, MAX_SAMPLES, MocapFile, Noise, NoiseFile, OVERRIDES, ParentTwistFile,
-    ProfileFile, RobotFile, RunOptions, Safety, SafetyFile, Scenario, ScenarioFile, TrajectoryFile,
+    LeaderFile, MAX_ROBOTS, MAX_SAMPLES, MOTION_MARGIN, MocapFile, MotionLimits, Noise, NoiseFile,
+    OVERRIDES, ParentTwistFile, ProfileFile, RobotFile, RunOptions, Safety, SafetyFile, Scenario,
+    ScenarioFile, TrajectoryFile,
 };
 pub use lf_control::{
     Constraint, Controller, Frame, STILL, SafetyFrame, SafetyRecord, Sample, ScenarioError, Stop,

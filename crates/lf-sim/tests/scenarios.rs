@@ -250,3 +250,24 @@ fn mocap_names_map_robots_and_the_old_vicon_table_reads_the_same() {
         assert!(e.contains(says), "{e}");
     }
 }
+
+#[test]
+fn motion_limits_default_to_the_wheels_top_speed_and_are_checked() {
+    let plain = Scenario::from_toml(GOOD, "s.toml").expect("valid");
+    // 1.5 · r · ω_max and that over L + l: the paper's robots, r = 0.0275 m, ω_max = 470
+    // rev/min (the AX-12W's no-load speed), L + l = 0.15 m: 2.03 m/s and 13.5 rad/s.
+    let top = 1.5 * 0.0275 * lf_core::AX12W_NO_LOAD_SPEED;
+    assert!((plain.motion.max_speed - top).abs() < 1e-12);
+    assert!((plain.motion.max_turn_rate - top / 0.15).abs() < 1e-12);
+    let set = Scenario::from_toml(
+        &format!("{GOOD}[mocap]\nmax_speed = 1.0\nmax_turn_rate = 4.0\n"),
+        "s.toml",
+    )
+    .expect("valid");
+    assert_eq!((set.motion.max_speed, set.motion.max_turn_rate), (1.0, 4.0));
+    let e = error_of(&format!("{GOOD}[mocap]\nmax_speed = -1.0\n"));
+    assert!(
+        e.contains("mocap.max_speed: must be positive and finite (got -1)"),
+        "{e}"
+    );
+}

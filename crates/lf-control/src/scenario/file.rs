@@ -214,13 +214,20 @@ pub struct SafetyFile {
 
 /// `[mocap]`: a robot's name in the motion capture where it is not the robot's own (a Vicon
 /// object's, a ROS 2 mocap topic's `{robot}`).
-#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MocapFile {
     /// Robot name → its motion capture name (a Vicon object's at most 24 bytes, Tracker's
     /// name field).
     #[serde(default)]
     pub names: std::collections::BTreeMap<String, String>,
+    /// The fastest a robot can be seen to move, m/s: a pose farther from its robot's last
+    /// accepted one is dropped (default: the wheels' top speed, with a margin).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_speed: Option<f64>,
+    /// The fastest a robot can be seen to turn, rad/s (default as `max_speed`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_turn_rate: Option<f64>,
 }
 
 /// `parent_twist`: which twist of its parent each follower feeds forward in eq. (6).

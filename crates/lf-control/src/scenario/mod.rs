@@ -11,4 +11,4 @@ pub use file::{
     LeaderFile, MAX_ROBOTS, MAX_SAMPLES, MocapFile, NoiseFile, OVERRIDES, ParentTwistFile,
     ProfileFile, RobotFile, SafetyFile, ScenarioFile, TrajectoryFile,
 };
-pub use validated::{Noise, RunOptions, Safety, Scenario};
+pub use validated::{MOTION_MARGIN, MotionLimits, Noise, RunOptions, Safety, Scenario};

@@ -33,6 +33,22 @@ impl Default for RunOptions {
     }
 }
 
+/// How fast a robot can be seen to move between two of its poses: a motion capture pose
+/// that would mean faster is not the robot's (a stray datagram, a swapped body).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionLimits {
+    /// m/s.
+    pub max_speed: f64,
+    /// rad/s.
+    pub max_turn_rate: f64,
+}
+
+/// The defaults' margin over the wheels' top speed: `[mocap] max_speed` is
+/// `MOTION_MARGIN · r · ω_max` (every wheel at its no-load speed `ω_max`, eq. (14) with the
+/// twist along x), `max_turn_rate` `MOTION_MARGIN · r · ω_max / (L + l)`. A base cannot go
+/// faster than its wheels; the margin covers slip and a pose's noise over one frame.
+pub const MOTION_MARGIN: f64 = 1.5;
+
 /// The measurement model, validated.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Noise {
@@ -79,6 +95,8 @@ pub struct Scenario {
     /// Each robot's name in the motion capture (a Vicon object's, a ROS 2 mocap topic's
     /// `{robot}`), in index order: its name unless `[mocap] names` maps it.
     pub mocap_names: Vec<String>,
+    /// How fast a robot can be seen to move (`[mocap] max_speed`, `max_turn_rate`).
+    pub motion: MotionLimits,
     /// The safety filter between robots, if `[safety]` asks for it.
     pub safety: Option<Safety>,
 }
@@ -214,6 +232,7 @@ impl ScenarioFile {
         let noise = noise(&self.noise)?;
         let drive = drive(&self.robot)?;
         let mocap_names = mocap_names(self.mocap.as_ref(), &names)?;
+        let motion = motion(self.mocap.as_ref(), &self.robot)?;
         let safety = safety(self.safety.as_ref(), &noise, self.period_secs, &drive)?;
         Ok(Scenario {
             file: self.clone(),
@@ -228,6 +247,7 @@ impl ScenarioFile {
             noise,
             drive,
             mocap_names,
+            motion,
             safety,
         })
     }
@@ -426,6 +446,19 @@ fn mocap_names(mocap: Option<&MocapFile>, robots: &[String]) -> Result<Vec<Strin
         )?;
     }
     Ok(names)
+}
+
+/// `[mocap] max_speed` and `max_turn_rate`, or their defaults from the wheels (checked).
+fn motion(mocap: Option<&MocapFile>, r: &RobotFile) -> Result<MotionLimits, ScenarioError> {
+    let top = MOTION_MARGIN * r.wheel_radius * r.wheel_speed_limit;
+    let (speed, turn) = mocap.map_or((None, None), |m| (m.max_speed, m.max_turn_rate));
+    let limits = MotionLimits {
+        max_speed: speed.unwrap_or(top),
+        max_turn_rate: turn.unwrap_or(top / (r.half_length + r.half_width)),
+    };
+    positive_field("mocap.max_speed", limits.max_speed)?;
+    positive_field("mocap.max_turn_rate", limits.max_turn_rate)?;
+    Ok(limits)
 }
 
 /// The wheel geometry of eq. (14) and the wheel-speed limit.
