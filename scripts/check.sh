@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The one test command: installs what a fresh machine lacks, then runs every check.
 # Format, lints with -D warnings, all Rust tests (release) with the firmware run on an
-# emulated Cortex-M3 (QEMU), the no_std crates built for thumbv7m-none-eabi, then the Python
+# emulated Cortex-M3 (QEMU), a 2-minute soak of lf drive against lf plant, the no_std crates
+# built for thumbv7m-none-eabi, then the Python
 # package built and installed into .venv, its type stubs checked against it (mypy's stubtest)
 # and its pytest suite (against ROBOTIS's SDK too, and every command and snippet of the docs).
 set -euo pipefail
@@ -34,6 +35,9 @@ cargo clippy --workspace --all-targets --release -- -D warnings
 
 step "cargo test (release; tests/firmware.rs runs the firmware in QEMU and must not skip)"
 LF_REQUIRE_QEMU=1 cargo test --workspace --release
+
+step "soak: lf drive against lf plant for 2 minutes, 10 robots at 100 Hz, its memory flat and its log replayed (scripts/soak.sh)"
+bash scripts/soak.sh --minutes 2
 
 step "fuzz smoke: every target 10 s on a copy of its committed corpus (scripts/fuzz.sh installs nightly and cargo-fuzz)"
 bash scripts/fuzz.sh 10 --smoke
