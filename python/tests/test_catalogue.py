@@ -46,6 +46,7 @@ CLI = [
     ("CLI flags", "a link for a robot that is not there", ["drive", "experiment1", "--vicon", "127.0.0.1:0", "--bus", "left1=/dev/null"], "lf: --bus left1=/dev/null: 'left1' is not a robot of experiment1 (leader, follower)"),
     ("CLI flags", "a Vicon address that is not one", ["drive", "experiment1", "--vicon", "tracker:51001", "--bus", "leader=/dev/null", "--bus", "follower=/dev/null"], "lf: --vicon tracker:51001: expected [HOST:]PORT with HOST an IP address (Tracker's port is 51001)"),
     ("CLI flags", "a stale limit of zero", ["drive", "experiment1", "--vicon", "127.0.0.1:0", "--stale", "0", "--bus", "leader=/dev/null", "--bus", "follower=/dev/null"], "lf: --stale must be positive and finite (got 0)"),
+    ("CLI flags", "a stale limit no clock holds", ["drive", "experiment1", "--vicon", "127.0.0.1:0", "--stale", "1e308", "--bus", "leader=/dev/null", "--bus", "follower=/dev/null"], "lf: --stale 1e308 s: too long for the real-time loop (at most 4294967296 s)"),
     ("CLI flags", "a live speed of zero", ["run", "experiment1", "--no-mcap", "--live", "127.0.0.1:0", "--speed", "0"], "lf: speed: a positive number of simulated seconds per second, or max (got 0)"),
 ]
 

@@ -2,7 +2,7 @@
 //! each robot's servo link (docs/real-robots.md). Everything that can be checked is checked
 //! before a byte is sent: the scenario, the flags, one link per robot, every servo's PING.
 
-use crate::session::{Failure, Signals, create, positive_flag};
+use crate::session::{Failure, Signals, create, positive_flag, span};
 use lf_drive::CommandSink as _;
 use lf_drive::{
     DriveOptions, Ending, EndingContext, LinkPathError, PoseSlot, ViconOptions, ViconReceiver,
@@ -319,12 +319,12 @@ fn configure(args: &DriveArgs) -> Result<(Scenario, DriveOptions), Failure> {
         ..RunOptions::default()
     };
     let scenario = Scenario::load(&args.scenario)?.configured(&options)?;
-    let mut guards = DriveOptions::for_period(Duration::from_secs_f64(scenario.period_secs));
+    let mut guards = DriveOptions::for_period(span("period_secs", scenario.period_secs)?);
     if let Some(s) = positive_flag("stale", args.stale, false)? {
-        guards.stale = Duration::from_secs_f64(s);
+        guards.stale = span("--stale", s)?;
     }
     let exit = positive_flag("stale-exit", Some(args.stale_exit), false)?.unwrap_or(2.0);
-    guards.stale_exit = Duration::from_secs_f64(exit);
+    guards.stale_exit = span("--stale-exit", exit)?;
     guards.resume = args.resume;
     Ok((scenario, guards))
 }
@@ -489,7 +489,7 @@ impl Poses {
             *announcer = Some(start::announce(graph, at).map_err(|e| Failure::Run(e.to_string()))?);
             at
         } else {
-            let within = Duration::from_secs_f64(args.start_timeout);
+            let within = span("--start-timeout", args.start_timeout)?;
             match start::await_start(graph, within, stop)
                 .map_err(|e| Failure::Run(e.to_string()))?
             {

@@ -2,13 +2,12 @@
 //! "A dry run"): the scenario's robots moving in wall-clock time by their emulated servos,
 //! each robot's servos on a pseudo-terminal, the measured poses sent as Vicon datagrams.
 
-use crate::session::{Failure, Signals, positive_flag};
+use crate::session::{Failure, Signals, positive_flag, span};
 use lf_plant::{Emulation, Plant, PlantOptions};
 use lf_sim::Scenario;
 use std::io::Write;
 use std::net::{SocketAddr, ToSocketAddrs};
 use std::path::PathBuf;
-use std::time::Duration;
 
 #[derive(clap::Args)]
 pub struct PlantArgs {
@@ -105,7 +104,10 @@ fn ros2_plant(args: &PlantArgs, scenario: &Scenario, emulation: &Emulation) -> R
 pub fn plant(args: &PlantArgs) -> Result<u8, Failure> {
     let scenario = Scenario::load(&args.scenario)?;
     let rate = positive_flag("rate", Some(args.rate), false)?.unwrap_or(100.0);
-    let duration = positive_flag("duration", args.duration, false)?.map(Duration::from_secs_f64);
+    let duration = match positive_flag("duration", args.duration, false)? {
+        Some(d) => Some(span("--duration", d)?),
+        None => None,
+    };
     if args.ros2 {
         let emulation = Emulation {
             rate_hz: rate,
@@ -141,7 +143,7 @@ pub fn plant(args: &PlantArgs) -> Result<u8, Failure> {
             .ok_or_else(bad)?;
         cut.push((
             robot_index(&scenario, robot, "--cut")?,
-            Duration::from_secs_f64(after),
+            span(&format!("--cut {robot}="), after)?,
         ));
     }
     if let Some(dir) = &args.capture {

@@ -14,6 +14,7 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Duration;
 
 /// Why a command failed: bad input, including an output path that cannot be created (exit 2),
 /// or a failure while running or writing (exit 1).
@@ -51,6 +52,22 @@ pub fn positive_flag(name: &str, v: Option<f64>, allow_zero: bool) -> Result<Opt
         }
         other => Ok(other),
     }
+}
+
+/// The longest span the real-time loop's clocks take, s (136 years: any longer is a typo).
+pub const MAX_SPAN_SECS: u64 = 1 << 32;
+
+/// `secs` (already checked finite and not negative) as a span of the real-time loop; `what`
+/// names it in the refusal (a flag, `--stale`, or a scenario field).
+pub fn span(what: &str, secs: f64) -> Result<Duration, Failure> {
+    Duration::try_from_secs_f64(secs)
+        .ok()
+        .filter(|d| d.as_secs() <= MAX_SPAN_SECS)
+        .ok_or_else(|| {
+            Failure::Input(format!(
+                "{what} {secs:e} s: too long for the real-time loop (at most {MAX_SPAN_SECS} s)"
+            ))
+        })
 }
 
 /// Creates an output file; a path that cannot be created is bad input.

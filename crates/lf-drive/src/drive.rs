@@ -299,7 +299,10 @@ impl Drive<'_> {
     /// Every tick until the duration ends or a stop.
     fn ticks(&mut self) -> Ending {
         let s = self.scenario;
-        let period = Duration::from_secs_f64(s.period_secs);
+        // A period no clock holds (the CLI and Python refuse one over 2³² s first).
+        let period = Duration::try_from_secs_f64(s.period_secs)
+            .unwrap_or(Duration::from_secs(1 << 32))
+            .min(Duration::from_secs(1 << 32));
         let count = s.sample_count() as u64;
         // Wake at the deadline, not up to the default 50 µs of timer slack after it (Linux
         // coalesces the sleeps of normal threads); refused only outside Linux, where it is moot.

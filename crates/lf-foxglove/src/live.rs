@@ -193,7 +193,10 @@ impl Live {
         let Some(speed) = self.speed else {
             return true;
         };
-        let offset = Duration::from_secs_f64((t / speed).max(0.0));
+        // A pace no clock can wait for (a speed of 1e-300) is waited for 136 years at most.
+        let offset = Duration::try_from_secs_f64((t / speed).max(0.0))
+            .unwrap_or(Duration::from_secs(1 << 32))
+            .min(Duration::from_secs(1 << 32));
         let start = {
             let Ok(mut start) = self.start.lock() else {
                 return true;

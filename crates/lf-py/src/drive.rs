@@ -52,16 +52,14 @@ impl DriveSession {
     ) -> PyResult<Self> {
         let base = base_scenario(scenario)?;
         let scenario = crate::runs::configure(&base, true, duration, period, None, false)?;
-        let positive = |name: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(Duration::from_secs_f64(v))
-            } else {
-                Err(value_error(format!(
-                    "{name} must be positive and finite (got {v})"
-                )))
-            }
+        // A span the loop's clocks take: positive, finite, at most 2³² s (136 years).
+        let positive = |name: &str, v: f64| match Duration::try_from_secs_f64(v) {
+            Ok(d) if v > 0.0 && d.as_secs() <= 1 << 32 => Ok(d),
+            _ => Err(value_error(format!(
+                "{name} must be positive, finite and at most 2**32 s (got {v})"
+            ))),
         };
-        let mut guards = DriveOptions::for_period(Duration::from_secs_f64(scenario.period_secs));
+        let mut guards = DriveOptions::for_period(positive("period", scenario.period_secs)?);
         if let Some(s) = stale {
             guards.stale = positive("stale", s)?;
         }
