@@ -165,7 +165,9 @@ def read_mcap(path: str | os.PathLike[str]) -> "Run | FormationRun":
     (protobuf through the Foxglove SDK; the JSON logs of earlier versions too): for a pair a
     ``Run`` with the same arrays as ``simulate`` for the same arguments; for a formation a
     ``FormationRun`` (see ``_read_formation`` for what a large log leaves out). Raises
-    ``ValueError`` for a file that is not such a log."""
+    ``ValueError`` for a file that is not such a log, ``TypeError`` for a path that is not one
+    (an integer would be taken by ``open`` as a file descriptor, and closed)."""
+    path = os.fspath(path)
     meta, topics = _read_log(path)
     if "scenario" not in meta:
         raise ValueError(f"{os.fspath(path)}: no scenario metadata; was it written by lf run?")

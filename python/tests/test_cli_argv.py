@@ -32,17 +32,20 @@ SKIPPED = {"live", "help", "version", "duration", "stale-exit", "start-timeout"}
 VALUES = [
     "0", "-1", "1", "0.5", "-0.0", "nan", "NaN", "inf", "-inf", "1e308", "-1e308", "1e-308", "5e-324",
     "18446744073709551616", "4294967296", "", " ", "abc", "1,2", ",", "0..3", "3..0", "0..", "..",
-    "k_d=0.1,0.2", "k_d=", "=1", "nope=1", "leader=/nonexistent", "leader", "127.0.0.1:0", ":", "[::1]:0",
-    "/nonexistent/x.mcap", "out.csv", "wide", "long", "estimated", "max", "twist:/{robot}/cmd_vel", "tf:/tf",
+    "k_d=0.1,0.2", "k_d=", "=1", "nope=1", "leader=missing-port", "leader", "127.0.0.1:0", ":", "[::1]:0",
+    "missing/x.mcap", "out.csv", "wide", "long", "estimated", "max", "twist:/{robot}/cmd_vel", "tf:/tf",
     "pose:", "named:/poses", "world", "\u00e9\u00e9", "-", "--",
 ]
-SCENARIOS = ["experiment1", "wedge5", "nope", "", str(ROOT / "scenarios" / "chain10.toml"), "/nonexistent.toml"]
+SCENARIOS = ["experiment1", "wedge5", "nope", "", str(ROOT / "scenarios" / "chain10.toml"), "missing.toml"]
 
 
 # Values of the kind a flag's placeholder names, to get past the parser to the checks.
 NUMBERS = ["0", "-1", "1", "0.5", "2", "-0.0", "nan", "inf", "-inf", "1e308", "1e-308", "5e-324", "1e9"]
 INTEGERS = ["0", "1", "7", "-1", "4294967296", "18446744073709551616"]
-PATHS = ["out.csv", "out.mcap", "bag", "/nonexistent/x", "", "."]
+# Relative only: each case runs in a folder of its own, and as root a flag like --capture would
+# create an absolute path's folders (a run here once made /nonexistent/x.mcap, which broke the
+# catalogue's "cannot be created" row for the next run on the machine).
+PATHS = ["out.csv", "out.mcap", "bag", "missing/x", "", "."]
 TYPED = {"S": NUMBERS, "X": NUMBERS, "HZ": NUMBERS, "N": INTEGERS, "PATH": PATHS, "DIR": PATHS, "FILE.csv": PATHS}
 
 
@@ -71,7 +74,7 @@ def argv(draw) -> list[str]:
     if command == "list":
         return args + draw(st.lists(st.sampled_from(VALUES), max_size=2))
     if command != "replay" or draw(st.booleans()):
-        args.append(draw(st.sampled_from(SCENARIOS if command != "replay" else ["/nonexistent.mcap", "", "x"])))
+        args.append(draw(st.sampled_from(SCENARIOS if command != "replay" else ["missing.mcap", "", "x"])))
     known = flags(command)
     chosen = draw(st.lists(st.sampled_from(known), max_size=5, unique_by=lambda f: f[0])) if known else []
     given_names = {name for name, _ in chosen}
