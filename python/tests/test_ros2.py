@@ -17,6 +17,7 @@ import pytest
 pytest.importorskip("cyclonedds")
 
 from cyclone import (  # noqa: E402
+    LATCHED,
     CmdVel,
     DiagnosticArray,
     Header,
@@ -423,3 +424,28 @@ def test_only_is_refused_for_a_robot_not_in_the_scenario_or_with_the_safety_filt
         assert says in p.stderr, (args, p.stderr)
     p = subprocess.run([str(lf_binary()), "drive", str(PAIR), "--only", "leader"], capture_output=True, text=True, timeout=30)
     assert p.returncode == 2 and "--ros2" in p.stderr, p.stderr
+
+
+def test_a_follower_whose_parent_is_silent_feeds_forward_the_twist_of_its_poses_and_says_so_once():
+    domain = new_domain()
+    peer = Peer(domain)
+    lab = Lab(peer, STARTS)
+    # The run's start as the leader's process would publish it; no leader process runs, so
+    # nothing commands the leader, which stays where it is.
+    start = peer.writer("/lf/start", Time, LATCHED)
+    lab.start()
+    try:
+        ns = time.time_ns() + 1_000_000_000
+        start.write(Time(ns // 1_000_000_000, ns % 1_000_000_000))
+        code, out, err = finished(drive(domain, "--only", "follower", "--duration", "6"), 6 + SLACK_S)
+        time.sleep(0.2)
+    finally:
+        lab.stop()
+    assert code == 0, f"exit {code}\n{out}\n{err}"
+    assert err.count("nothing heard on /leader/cmd_vel") == 1, err
+    assert lab.cmd.twists("leader") == []
+    assert_zero_last(lab.cmd, ["follower"])
+    # Fed forward the leader's law's twist (the circle), the follower would chase a leader
+    # that is not moving; fed forward the twist of the leader's poses (zero), it holds its
+    # place: e_d 0.058 m at the start, e^-6 of that after 6 s at k_d = 1.
+    assert abs(summary_value(out, "final error", "e_d")) <= 0.005, out

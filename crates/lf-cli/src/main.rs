@@ -34,9 +34,11 @@ enum Command {
     Run(run::RunArgs),
     /// Run a scenario over a grid of parameters × seeds; one CSV row of metrics per run.
     Sweep(sweep::SweepArgs),
-    /// Drive real robots in real time: Vicon frames in, each robot's servo link out.
+    /// Drive real robots in real time: Vicon frames or ROS 2 mocap topics in, each robot's
+    /// servo link, chip or cmd_vel out.
     Drive(drive::DriveArgs),
-    /// The emulated lab: the robots of a scenario on emulated servos, seen by an emulated Vicon.
+    /// The emulated lab: the robots of a scenario on emulated servos, seen by an emulated Vicon
+    /// (or, with --ros2, bases on cmd_vel and mocap topics).
     Plant(plant::PlantArgs),
     /// Recompute every tick of an `lf drive` log and print the largest differences.
     Replay(replay::ReplayArgs),
