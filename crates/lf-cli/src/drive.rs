@@ -358,13 +358,17 @@ fn open_log(
     if file.is_none() && live.is_none() {
         return Ok(None);
     }
-    let log = McapLog::new(file, live, scenario, 0).map_err(|e| {
-        if e.is_input() {
-            Failure::Input(e.to_string())
-        } else {
-            Failure::Run(format!("cannot write {mcap_name}: {e}"))
-        }
-    })?;
+    // A drive may run for hours: chunks closed every 10 s, not every MiB, keep the memory
+    // of their index (until the summary at the end) to a few kB a minute.
+    let log = McapLog::with_chunks(file, live, scenario, 0, lf_foxglove::Chunks::ByTime).map_err(
+        |e| {
+            if e.is_input() {
+                Failure::Input(e.to_string())
+            } else {
+                Failure::Run(format!("cannot write {mcap_name}: {e}"))
+            }
+        },
+    )?;
     if let Some(server) = log.live() {
         println!(
             "live              {} (Foxglove: Open connection > Foxglove WebSocket)",

@@ -21,8 +21,8 @@ pub use drive::DriveLog;
 pub use error::LogError;
 pub use live::{Live, LiveOptions};
 pub use log::{
-    Extra, FLUSH_INTERVAL_SECS, McapLog, chunk_size, expected_message_count, flush_stride,
-    scene_stride, write_mcap,
+    Chunks, Extra, FLUSH_INTERVAL_SECS, McapLog, REAL_TIME_CHUNK_SIZE, chunk_size,
+    expected_message_count, flush_stride, scene_stride, write_mcap,
 };
 pub use messages::{
     CHANNELS, DriveControl, DriveLinks, DriveTiming, Eta, EtaError, FollowerFormation,

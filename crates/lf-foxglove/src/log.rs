@@ -99,14 +99,19 @@ fn open_mcap<W: Write + Seek + Send + 'static>(
     failed: Arc<OnceLock<String>>,
     scenario: &Scenario,
     seed: u64,
+    chunks: Chunks,
 ) -> Result<McapWriterHandle<Checked<W>>, LogError> {
     let channels =
         4 + usize::from(scenario.safety.is_some()) + 6 * scenario.robots().min(PLOT_CHANNEL_ROBOTS);
+    let chunk = match chunks {
+        Chunks::BySize => chunk_size(channels),
+        Chunks::ByTime => REAL_TIME_CHUNK_SIZE,
+    };
     let options = mcap::WriteOptions::new()
         // zstd level 1 on the calling thread: the default level and worker threads cost more
         // than the encoding itself (BENCHMARKS.md).
         .compression(Some(mcap::Compression::Zstd))
-        .chunk_size(Some(chunk_size(channels)))
+        .chunk_size(Some(chunk))
         .compression_threads(0)
         .compression_level(1);
     let handle = McapWriter::with_options(options)
@@ -236,6 +241,23 @@ pub fn chunk_size(channels: usize) -> u64 {
     mcap::WriteOptions::DEFAULT_CHUNK_SIZE.max(16 * 1024 * channels as u64)
 }
 
+/// When the log closes a chunk.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Chunks {
+    /// At [`chunk_size`] uncompressed bytes, or every [`FLUSH_INTERVAL_SECS`] of run time:
+    /// a simulation's log.
+    BySize,
+    /// Every [`FLUSH_INTERVAL_SECS`] of run time (or at [`REAL_TIME_CHUNK_SIZE`]): a real-time
+    /// run's log, which may run for hours. The writer keeps each chunk's index (an offset per
+    /// channel in it) until the summary at the end: at a chunk a second its memory would grow
+    /// by some 100 kB a minute for ten robots; at one per 10 s, by a tenth of that.
+    ByTime,
+}
+
+/// A real-time log's largest chunk, uncompressed bytes: well past 10 s of any run's messages
+/// at 100 Hz for ten robots (about 12 MB), so its chunks close on time.
+pub const REAL_TIME_CHUNK_SIZE: u64 = 64 << 20;
+
 /// A channel of `T` (one of the SDK's messages or a derived one) with the SDK's schema and
 /// encoding, which encodes into the log's buffer. The SDK's own `Channel<T>` encodes each
 /// message into a fresh 256 KiB `SmallVec` that checks its capacity byte by byte: 14 % of
@@ -294,10 +316,28 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
         scenario: &Scenario,
         seed: u64,
     ) -> Result<Self, LogError> {
+        Self::with_chunks(mcap, live, scenario, seed, Chunks::BySize)
+    }
+
+    /// [`McapLog::new`] whose chunks close as `chunks` says.
+    pub fn with_chunks(
+        mcap: Option<W>,
+        live: Option<&LiveOptions>,
+        scenario: &Scenario,
+        seed: u64,
+        chunks: Chunks,
+    ) -> Result<Self, LogError> {
         let ctx = Context::new();
         let failed = Arc::new(OnceLock::new());
         let mcap = match mcap {
-            Some(sink) => Some(open_mcap(&ctx, sink, Arc::clone(&failed), scenario, seed)?),
+            Some(sink) => Some(open_mcap(
+                &ctx,
+                sink,
+                Arc::clone(&failed),
+                scenario,
+                seed,
+                chunks,
+            )?),
             None => None,
         };
         let tf = channel(&ctx, "/tf");

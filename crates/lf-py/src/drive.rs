@@ -132,8 +132,14 @@ impl DriveSession {
         };
         let log = match file {
             Some(f) => Some(
-                McapLog::new(Some(f), None, &self.scenario, 0)
-                    .map_err(|e| PyRuntimeError::new_err(e.to_string()))?,
+                McapLog::with_chunks(
+                    Some(f),
+                    None,
+                    &self.scenario,
+                    0,
+                    lf_foxglove::Chunks::ByTime,
+                )
+                .map_err(|e| PyRuntimeError::new_err(e.to_string()))?,
             ),
             None => None,
         };
