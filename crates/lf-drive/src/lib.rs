@@ -40,4 +40,4 @@ pub use poses::{
 };
 pub use sink::{Command, CommandSink, Elsewhere, ServoSink};
 pub use timing::{TickTiming, Timing};
-pub use vicon::{ViconOptions, ViconReceiver};
+pub use vicon::{ViconOptions, ViconReceiver, ViconStream};

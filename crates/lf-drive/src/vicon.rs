@@ -5,9 +5,9 @@
 //!
 //! A jump back of more than [`RESTART_JUMP`] frames may be Tracker restarting (its frame
 //! numbers start again): the new numbering is followed, and the restart counted, once
-//! [`RESTART_CONFIRM`] of its frames came in a row; until then the old numbering's frames go
-//! on being used and the new one's are dropped (counted as old). A smaller jump back is an old
-//! frame, which the slot drops.
+//! [`RESTART_CONFIRM`] of its frames came in a row, with no newer frame of the old numbering
+//! among them; until then the old numbering's frames go on being used and the new one's are
+//! dropped (counted as old). A smaller jump back is an old frame, which the slot drops.
 
 pub use lf_vicon::*;
 
@@ -129,6 +129,11 @@ impl Numbering {
             .map(|n| n as u32);
         let jump_back = current.is_some_and(|n| frame <= n && n - frame > RESTART_JUMP);
         if !jump_back {
+            // A frame newer than the newest of the numbering followed: Tracker has not
+            // restarted, and a new numbering's frames so far were not in a row with a restart.
+            if current.is_some_and(|n| frame > n) {
+                self.candidate = None;
+            }
             return Numbered::Stamp((self.restarts << 32) | u64::from(frame));
         }
         let in_row = match self.candidate {
@@ -145,6 +150,94 @@ impl Numbering {
     }
 }
 
+/// The receiver's rules apart from its socket: each datagram from a sender, as it arrives,
+/// into the slot (parsed whole, other senders dropped, Tracker's restarts followed once
+/// confirmed). The receiver's thread runs one; a test or a fuzz target can feed one any
+/// sequence of datagrams.
+#[derive(Debug)]
+pub struct ViconStream {
+    index: HashMap<Vec<u8>, usize>,
+    from: Option<IpAddr>,
+    numbering: Numbering,
+    counters: Arc<Counters>,
+    slot: Arc<PoseSlot>,
+}
+
+impl ViconStream {
+    /// The stream of `options`' robots (its `bind` unused) into `slot`.
+    pub fn new(options: &ViconOptions, slot: Arc<PoseSlot>) -> Self {
+        let index = options
+            .names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.as_bytes().to_vec(), i))
+            .collect();
+        Self {
+            index,
+            from: options.from,
+            numbering: Numbering::default(),
+            counters: Arc::new(Counters::default()),
+            slot,
+        }
+    }
+
+    /// One datagram `bytes` from `source`, arrived at `arrival`.
+    pub fn take(&mut self, bytes: &[u8], source: IpAddr, arrival: Instant) {
+        let (c, slot) = (&self.counters, &self.slot);
+        c.received.bump();
+        if self.from.is_some_and(|ip| ip != source) {
+            c.foreign.bump();
+            return;
+        }
+        let index = &self.index;
+        match Datagram::parse(bytes, |name| index.contains_key(name)) {
+            Ok(d) => {
+                let poses = d.objects().filter_map(|o| {
+                    index
+                        .get(o.name)
+                        .map(|&i| (i, Pose::new(o.x, o.y, o.theta)))
+                });
+                match self.numbering.stamp(d.frame, slot.newest_stamp()) {
+                    Numbered::Stamp(stamp) => {
+                        slot.offer(stamp, poses, arrival);
+                    }
+                    Numbered::Restart(stamp) => {
+                        c.restarts.bump();
+                        slot.offer(stamp, poses, arrival);
+                    }
+                    // Counted with the old frames: a numbering not followed.
+                    Numbered::Unconfirmed => c.unconfirmed.bump(),
+                }
+            }
+            Err(_) => c.malformed.bump(),
+        }
+    }
+}
+
+impl PoseSource for ViconStream {
+    fn newest(&self, out: &mut [Pose<f64>]) -> Option<Used> {
+        self.slot.newest(out)
+    }
+
+    fn counts(&self) -> Counts {
+        counts(&self.counters, &self.slot)
+    }
+}
+
+/// The receiver's counts and its slot's, together.
+fn counts(c: &Counters, slot: &PoseSlot) -> Counts {
+    let mut slot_counts = slot.counts();
+    // Frames of a numbering not followed are dropped as old frames are.
+    slot_counts.old += c.unconfirmed.get();
+    Counts {
+        received: c.received.get(),
+        malformed: c.malformed.get(),
+        foreign: c.foreign.get(),
+        restarts: c.restarts.get(),
+        ..slot_counts
+    }
+}
+
 impl ViconReceiver {
     /// Binds the socket (an error names the address) and starts receiving into `slot`.
     pub fn start(options: &ViconOptions, slot: Arc<PoseSlot>) -> io::Result<Self> {
@@ -152,19 +245,12 @@ impl ViconReceiver {
         socket.set_read_timeout(Some(Duration::from_millis(50)))?;
         let local = socket.local_addr()?;
         let stop = Arc::new(AtomicBool::new(false));
-        let index: HashMap<Vec<u8>, usize> = options
-            .names
-            .iter()
-            .enumerate()
-            .map(|(i, n)| (n.as_bytes().to_vec(), i))
-            .collect();
-        let from = options.from;
+        let stream = ViconStream::new(options, Arc::clone(&slot));
+        let counters = Arc::clone(&stream.counters);
         let flag = Arc::clone(&stop);
-        let counters = Arc::new(Counters::default());
-        let (into, counts) = (Arc::clone(&slot), Arc::clone(&counters));
         let thread = std::thread::Builder::new()
             .name("lf-vicon".into())
-            .spawn(move || receive(&socket, &into, &counts, &index, from, &flag))?;
+            .spawn(move || receive(&socket, stream, &flag))?;
         Ok(Self {
             stop,
             thread: Some(thread),
@@ -186,17 +272,7 @@ impl PoseSource for ViconReceiver {
     }
 
     fn counts(&self) -> Counts {
-        let c = &self.counters;
-        let mut slot_counts = self.slot.counts();
-        // Frames of a numbering not followed are dropped as old frames are.
-        slot_counts.old += c.unconfirmed.get();
-        Counts {
-            received: c.received.get(),
-            malformed: c.malformed.get(),
-            foreign: c.foreign.get(),
-            restarts: c.restarts.get(),
-            ..slot_counts
-        }
+        counts(&self.counters, &self.slot)
     }
 }
 
@@ -209,48 +285,14 @@ impl Drop for ViconReceiver {
     }
 }
 
-fn receive(
-    socket: &UdpSocket,
-    slot: &PoseSlot,
-    counters: &Counters,
-    index: &HashMap<Vec<u8>, usize>,
-    from: Option<IpAddr>,
-    stop: &AtomicBool,
-) {
+fn receive(socket: &UdpSocket, mut stream: ViconStream, stop: &AtomicBool) {
     let mut buf = vec![0u8; 65_536];
-    let mut numbering = Numbering::default();
     while !stop.load(Ordering::Relaxed) {
         let Ok((len, source)) = socket.recv_from(&mut buf) else {
             continue;
         };
         let arrival = Instant::now();
-        counters.received.bump();
-        if from.is_some_and(|ip| ip != source.ip()) {
-            counters.foreign.bump();
-            continue;
-        }
-        let bytes = buf.get(..len).unwrap_or_default();
-        match Datagram::parse(bytes, |name| index.contains_key(name)) {
-            Ok(d) => {
-                let poses = d.objects().filter_map(|o| {
-                    index
-                        .get(o.name)
-                        .map(|&i| (i, Pose::new(o.x, o.y, o.theta)))
-                });
-                match numbering.stamp(d.frame, slot.newest_stamp()) {
-                    Numbered::Stamp(stamp) => {
-                        slot.offer(stamp, poses, arrival);
-                    }
-                    Numbered::Restart(stamp) => {
-                        counters.restarts.bump();
-                        slot.offer(stamp, poses, arrival);
-                    }
-                    // Counted with the old frames: a numbering not followed.
-                    Numbered::Unconfirmed => counters.unconfirmed.bump(),
-                }
-            }
-            Err(_) => counters.malformed.bump(),
-        }
+        stream.take(buf.get(..len).unwrap_or_default(), source.ip(), arrival);
     }
 }
 
@@ -275,6 +317,28 @@ mod tests {
             })
             .collect();
         (slot, out)
+    }
+
+    #[test]
+    fn a_newer_frame_of_the_numbering_followed_breaks_a_new_numberings_row() {
+        // Three frames of another numbering, Tracker's next frame, two more of the other: five
+        // of them, but not in a row, so no restart.
+        let frames = [
+            (20_000, 1.0),
+            (5, 9.0),
+            (6, 9.0),
+            (7, 9.0),
+            (20_001, 1.0),
+            (8, 9.0),
+            (9, 9.0),
+        ];
+        let (slot, out) = feed(&frames);
+        assert!(
+            !out.iter().any(|n| matches!(n, Numbered::Restart(_))),
+            "{out:?}"
+        );
+        let mut p = [Pose::default(); 1];
+        assert_eq!(slot.newest(&mut p).map(|u| u.stamp), Some(20_001));
     }
 
     #[test]
