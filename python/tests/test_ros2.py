@@ -124,14 +124,15 @@ def test_lf_drive_holds_the_formation_of_a_cyclone_lab(source):
     assert_zero_last(lab.cmd, STARTS)
 
 
-def test_poses_in_another_frame_not_newer_ahead_or_out_of_reach_are_dropped_and_counted():
+def test_poses_in_another_frame_not_newer_ahead_or_out_of_reach_are_dropped_and_counted(tmp_path):
     domain = new_domain()
     peer = Peer(domain)
     lab = Lab(peer, STARTS)
     stray = peer.writer("/vrpn_mocap/follower/pose", PoseStamped)
     lab.start()
     try:
-        p = drive(domain, "--duration", "4")
+        log = tmp_path / "strays.mcap"
+        p = drive(domain, "--duration", "4", "--mcap", str(log))
         # Once the drive is up and the lab's poses flow, 20 times a second each: a pose in the
         # map frame, one stamped in 2001, one stamped an hour ahead, and one stamped now in the
         # world frame 3 m away (a swapped body). None may move the follower (it would jump to
@@ -163,6 +164,17 @@ def test_poses_in_another_frame_not_newer_ahead_or_out_of_reach_are_dropped_and_
     # The follower held its place in the formation (a far pose taken would have thrown e_d
     # by metres).
     assert abs(summary_value(out, "final error", "e_d")) <= 0.01, out
+    # /drive/timing counts every kind of drop as it happens: never less from tick to tick,
+    # and by the last tick most of the summary's (strays go on coming while the run ends:
+    # 20 a second of each kind over the end's half second or so).
+    from test_drive import decode
+
+    timing = decode(log, "/drive/timing")
+    kinds = {"foreign": "dropped_foreign", "old": "dropped_old", "future": "dropped_future", "implausible": "dropped_implausible"}
+    for kind, field in kinds.items():
+        seen = [getattr(m, field) for m in timing]
+        assert seen == sorted(seen), (kind, seen)
+        assert counts[kind] - 20 <= seen[-1] <= counts[kind], (kind, seen[-5:], counts)
     # The follower never jumped to the origin: the robots never came closer than they start.
     closest = float(next(r for r in out.splitlines() if r.startswith("closest approach")).split()[2])
     assert closest >= 0.29, out

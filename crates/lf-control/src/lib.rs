@@ -18,7 +18,7 @@ pub use control::{Controller, STILL};
 pub use error::ScenarioError;
 pub use filter::{Constraint, SafetyFrame, SafetyRecord};
 pub use frame::{Frame, Sample, Stop, desired_pose};
-pub use observe::{Observer, TickTiming};
+pub use observe::{Counts, Observer, TickTiming};
 pub use scenario::{
     BUILTIN, FOLLOWER_NAME, FollowerEntry, FollowerFile, FormationFile, GainsFile, LEADER_NAME,
     LeaderFile, MAX_ROBOTS, MAX_SAMPLES, MOTION_MARGIN, MocapFile, MotionLimits, Noise, NoiseFile,

@@ -334,6 +334,7 @@ impl Drive<'_> {
                 lateness: wake.saturating_duration_since(clock.planned(k)),
                 pose_age: age.unwrap_or_default(),
                 stamp: used.map_or(0, |u| u.stamp),
+                counts: self.source.counts(),
                 ..TickTiming::default()
             };
             let law = fresh && (stale_since.is_none() || self.options.resume);

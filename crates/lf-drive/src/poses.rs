@@ -54,46 +54,7 @@ pub struct Used {
     pub arrival: Instant,
 }
 
-/// What a source received and dropped, counted: the slot's counts (complete, old,
-/// incomplete) and its receiver's (the rest: zero for a source without a wire of its own).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct Counts {
-    /// Datagrams received.
-    pub received: u64,
-    /// Complete frames made available to the loop.
-    pub complete: u64,
-    /// Dropped whole: short, wrong sizes, non-finite values, unknown names.
-    pub malformed: u64,
-    /// Dropped: from a source other than `--vicon-from`.
-    pub foreign: u64,
-    /// Dropped: a stamp not newer than the newest used.
-    pub old: u64,
-    /// Frames left incomplete (a robot missing) when a newer frame began.
-    pub incomplete: u64,
-    /// Tracker restarts (a large jump back in frame numbers).
-    pub restarts: u64,
-    /// Poses dropped: farther from their robot's last accepted pose than it can move.
-    pub implausible: u64,
-    /// Poses dropped: stamped ahead of this machine's clock (a source with wall-time stamps).
-    pub future: u64,
-}
-
-impl Counts {
-    /// Every count by its name, in the order of the fields.
-    pub fn named(&self) -> [(&'static str, u64); 9] {
-        [
-            ("received", self.received),
-            ("complete", self.complete),
-            ("malformed", self.malformed),
-            ("foreign", self.foreign),
-            ("old", self.old),
-            ("incomplete", self.incomplete),
-            ("restarts", self.restarts),
-            ("implausible", self.implausible),
-            ("future", self.future),
-        ]
-    }
-}
+pub use lf_control::Counts;
 
 /// A relaxed counter.
 #[derive(Debug, Default)]

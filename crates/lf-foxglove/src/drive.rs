@@ -109,6 +109,12 @@ impl<W: Write + Seek + Send + 'static> Observer for DriveLog<W> {
                 pose_age_ms: us(timing.pose_age) / 1e3,
                 missed: timing.missed,
                 stale: timing.stale,
+                dropped_malformed: timing.counts.malformed,
+                dropped_foreign: timing.counts.foreign,
+                dropped_old: timing.counts.old,
+                dropped_incomplete: timing.counts.incomplete,
+                dropped_implausible: timing.counts.implausible,
+                dropped_future: timing.counts.future,
             },
             t,
         );

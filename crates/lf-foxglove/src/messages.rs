@@ -281,6 +281,20 @@ pub struct DriveTiming {
     pub missed: bool,
     /// The robots were held at zero speed (stale motion capture).
     pub stale: bool,
+    /// What the pose source had dropped by this tick, each kind so far: malformed datagrams
+    /// or poses, those of another sender (or frame), old ones (a stamp not newer), frames
+    /// left incomplete, poses out of their robot's reach, poses stamped ahead of the clock.
+    pub dropped_malformed: u64,
+    /// See `dropped_malformed`.
+    pub dropped_foreign: u64,
+    /// See `dropped_malformed`.
+    pub dropped_old: u64,
+    /// See `dropped_malformed`.
+    pub dropped_incomplete: u64,
+    /// See `dropped_malformed`.
+    pub dropped_implausible: u64,
+    /// See `dropped_malformed`.
+    pub dropped_future: u64,
 }
 
 // The drive's channels are read back (`lf replay`), so their types also decode: `prost`'s
