@@ -663,6 +663,22 @@ fn malformed_and_old_datagrams_are_counted_and_dropped_whole() {
     );
 }
 
+/// The leader's x the law was given at every tick it ran, from a drive's log.
+fn logged_leader_x(mcap: &std::path::Path) -> Vec<f64> {
+    use prost::Message as _;
+    let log = std::fs::read(mcap).unwrap();
+    mcap::MessageStream::new(&log)
+        .unwrap()
+        .map(Result::unwrap)
+        .filter(|m| m.channel.topic == "/drive/control")
+        .map(|m| {
+            lf_foxglove::DriveControl::decode(&*m.data)
+                .unwrap()
+                .measured[0]
+        })
+        .collect()
+}
+
 #[test]
 fn a_stray_old_frame_sent_again_and_again_never_reaches_the_law() {
     // Tracker's stream from frame 20,000 on and, after each of its frames, the same stray
@@ -695,18 +711,7 @@ fn a_stray_old_frame_sent_again_and_again_never_reaches_the_law() {
     assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
     let counts = vicon_line(&stdout);
     assert!(counts.ends_with("; 0 Tracker restarts"), "{counts}");
-    use prost::Message as _;
-    let log = std::fs::read(&mcap).unwrap();
-    let leader_x: Vec<f64> = mcap::MessageStream::new(&log)
-        .unwrap()
-        .map(Result::unwrap)
-        .filter(|m| m.channel.topic == "/drive/control")
-        .map(|m| {
-            lf_foxglove::DriveControl::decode(&*m.data)
-                .unwrap()
-                .measured[0]
-        })
-        .collect();
+    let leader_x = logged_leader_x(&mcap);
     assert!(leader_x.len() > 10, "{} ticks the law ran", leader_x.len());
     assert!(leader_x.iter().all(|&x| x == 0.46), "{leader_x:?}");
 }
@@ -753,18 +758,7 @@ fn a_stray_next_frame_with_the_leader_metres_off_never_reaches_the_law() {
         .unwrap_or(0);
     // One a frame: ~100 in the drive's second.
     assert!(far >= 50, "{counts}");
-    use prost::Message as _;
-    let log = std::fs::read(&mcap).unwrap();
-    let leader_x: Vec<f64> = mcap::MessageStream::new(&log)
-        .unwrap()
-        .map(Result::unwrap)
-        .filter(|m| m.channel.topic == "/drive/control")
-        .map(|m| {
-            lf_foxglove::DriveControl::decode(&*m.data)
-                .unwrap()
-                .measured[0]
-        })
-        .collect();
+    let leader_x = logged_leader_x(&mcap);
     assert!(leader_x.len() > 10, "{} ticks the law ran", leader_x.len());
     assert!(leader_x.iter().all(|&x| x == 0.46), "{leader_x:?}");
 }
