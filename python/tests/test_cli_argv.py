@@ -1,6 +1,7 @@
 """No argv crashes `lf`: hypothesis builds command lines from each command's own flags (read
 from its `--help`) with values of the right and the wrong kind (0, negative, NaN, ±inf, huge,
-tiny, empty, text, lists, ranges, paths that are not there), and every run returns 0, or 1 / 2
+tiny, empty, text, lists, ranges, paths that are not there), and every scenario field set out
+of range through `lf sweep --set` (files: the scenario_toml fuzz target), and every run returns 0, or 1 / 2
 with what went wrong on stderr; never a panic (exit 101), a signal or a hang. The flags that
 wait for a person (`--live`, which serves until Ctrl-C) or for a lab (`lf drive`'s and
 `lf plant`'s run time) are held to short runs so that every case ends."""
@@ -67,6 +68,20 @@ NEEDED = {
 }
 
 
+@cache
+def overrides() -> list[str]:
+    """Every override `lf sweep --set` takes, as its refusal of an unknown one lists them."""
+    p = subprocess.run([str(lf_binary()), "sweep", "experiment1", "--set", "nope=1"], capture_output=True, text=True)
+    listed = p.stderr.split("use one of ")[1].split(", or a dotted path")[0]
+    return [name.strip() for name in listed.split(",")] + ["noise__sigma_xy", "robot__wheel_radius", "leader__initial_pose"]
+
+
+# Field values of every kind, TOML: out of range, of the wrong type, empty, arrays of the
+# wrong length.
+FIELD_VALUES = ["0", "-1", "nan", "inf", "-inf", "1e308", "1e-308", "0.5", "true", '"x"', "[]", "[1.0]", "[0.1, 0.1, 0.02]",
+                "[nan, 0, 0]", "marching", "rigid_body", "{}", "{ k_d = -1 }", "", "1,2", "[1e308, 1e308, 1e308]"]
+
+
 @st.composite
 def argv(draw) -> list[str]:
     command = draw(st.sampled_from(COMMANDS))
@@ -91,6 +106,10 @@ def argv(draw) -> list[str]:
             args.append(f"--{name}={draw(st.sampled_from(pool))}")
     if command == "run" and "no-mcap" not in given_names and draw(st.booleans()):
         args.append("--no-mcap")
+    if command == "sweep" and "set" not in given_names:
+        # Every scenario field, set out of range: the sweep's points check each.
+        for _ in range(draw(st.integers(0, 2))):
+            args.append(f"--set={draw(st.sampled_from(overrides()))}={draw(st.sampled_from(FIELD_VALUES))}")
     return args + HELD.get(command, [])
 
 
