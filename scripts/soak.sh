@@ -34,8 +34,8 @@ while [ $# -gt 0 ]; do
   esac
 done
 number() { [[ "$2" =~ ^[0-9]+([.][0-9]+)?$ ]] || { echo "soak: --$1 $2: expected a positive number" >&2; exit 2; }; }
-number minutes "$minutes"; number rate "$rate"; number robots "$robots"
-[ "$robots" -ge 2 ] || { echo "soak: --robots $robots: a formation has at least 2 robots" >&2; exit 2; }
+number minutes "$minutes"; number rate "$rate"
+[[ "$robots" =~ ^[0-9]+$ ]] && [ "$robots" -ge 2 ] || { echo "soak: --robots $robots: a whole number, at least 2 (a formation)" >&2; exit 2; }
 awk -v m="$minutes" -v r="$rate" 'BEGIN { exit !(m > 0 && r > 0) }' || { echo "soak: --minutes and --rate must be positive" >&2; exit 2; }
 
 lf=${LF_BIN:-}

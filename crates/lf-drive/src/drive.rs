@@ -177,6 +177,21 @@ pub struct Report {
     pub counts: Counts,
 }
 
+/// Robot `i`'s twist estimated from its pose in `previous` (the last tick the law ran) and
+/// in `measured` (`lf_core::twist_estimate`, as eq. (6)'s estimated parent twist); zero
+/// before there is a previous tick.
+fn estimated(
+    previous: &[Pose<f64>],
+    measured: &[Pose<f64>],
+    i: usize,
+    period: f64,
+) -> lf_core::Twist<f64> {
+    match (previous.get(i), measured.get(i)) {
+        (Some(before), Some(now)) => lf_core::twist_estimate(before, now, period),
+        _ => lf_core::Twist::new(0.0, 0.0, 0.0),
+    }
+}
+
 /// How the wait for the first frame ended.
 enum First {
     /// A complete frame came.
@@ -241,7 +256,7 @@ pub fn run_with_peers(
         peers,
         heard: vec![Heard::Here; n],
         given: vec![None; n],
-        previous: None,
+        previous: Vec::with_capacity(n),
         scenario,
         source,
         records: vec![Vec::with_capacity(64); sinks.len()],
@@ -291,8 +306,9 @@ struct Drive<'a> {
     /// Each robot's source this tick, and the twists given the law (buffers reused).
     heard: Vec<Heard>,
     given: Vec<Option<lf_core::Twist<f64>>>,
-    /// The measured poses of the last tick the law ran, for a silent peer's estimate.
-    previous: Option<Vec<Pose<f64>>>,
+    /// The measured poses of the last tick the law ran (empty before the first), for a silent
+    /// peer's estimate.
+    previous: Vec<Pose<f64>>,
 }
 
 impl Drive<'_> {
@@ -400,20 +416,11 @@ impl Drive<'_> {
                     *given = match heard {
                         Heard::Here => None,
                         Heard::Twist(u) => Some(*u),
-                        Heard::Silent => Some(match (&self.previous, self.measured.get(i)) {
-                            (Some(prev), Some(now)) => {
-                                prev.get(i).map_or(lf_core::Twist::new(0.0, 0.0, 0.0), |p| {
-                                    lf_core::twist_estimate(p, now, period)
-                                })
-                            }
-                            _ => lf_core::Twist::new(0.0, 0.0, 0.0),
-                        }),
+                        Heard::Silent => Some(estimated(&self.previous, &self.measured, i, period)),
                     };
                 }
                 let stepped = controller.step_given(t, &self.measured, &self.given);
-                self.previous
-                    .get_or_insert_with(|| Vec::with_capacity(self.measured.len()))
-                    .clone_from(&self.measured);
+                self.previous.clone_from(&self.measured);
                 stepped?;
             }
         }
