@@ -13,7 +13,6 @@ use lf_sim::{RunOptions, Scenario};
 use std::net::IpAddr;
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::time::Duration;
 
 #[derive(clap::Args)]
 pub struct DriveArgs {
@@ -489,7 +488,7 @@ impl Poses {
         }
         use lf_ros2_node::start;
         let at = if driven.first().copied().unwrap_or(false) {
-            let at = std::time::SystemTime::now() + Duration::from_millis(200);
+            let at = std::time::SystemTime::now() + start::AHEAD;
             *announcer = Some(start::announce(graph, at).map_err(|e| Failure::Run(e.to_string()))?);
             at
         } else {

@@ -16,7 +16,7 @@ use lf_ros2::msg::{Header, Time, Twist, TwistStamped};
 use rustdds::QosPolicies;
 use rustdds::no_key::DataWriterCdr;
 use std::io;
-use std::time::{Duration, SystemTime, UNIX_EPOCH};
+use std::time::{Duration, SystemTime};
 
 /// How long the end of a run waits for the subscribers' acknowledgement of the zero twist.
 pub const PARK_ACK_WAIT: Duration = Duration::from_millis(500);
@@ -40,10 +40,7 @@ pub struct TwistSink {
 
 /// Wall time now as a ROS time.
 pub fn now() -> Time {
-    let since = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .unwrap_or_default();
-    Time::from_nanos(u64::try_from(since.as_nanos()).unwrap_or(u64::MAX))
+    crate::start::to_time(SystemTime::now())
 }
 
 impl TwistSink {

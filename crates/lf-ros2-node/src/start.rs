@@ -14,6 +14,10 @@ pub const TOPIC: &str = "/lf/start";
 /// The type of its message.
 pub const TYPE: &str = "builtin_interfaces/msg/Time";
 
+/// How far ahead of its announcement a run starts: time for the other processes, already
+/// waiting, to hear it before tick 0 (a process that hears it later skips the ticks past).
+pub const AHEAD: Duration = Duration::from_millis(200);
+
 /// Wall time as a ROS time.
 pub fn to_time(at: SystemTime) -> Time {
     let since = at.duration_since(UNIX_EPOCH).unwrap_or_default();
