@@ -679,61 +679,21 @@ fn logged_leader_x(mcap: &std::path::Path) -> Vec<f64> {
         .collect()
 }
 
-#[test]
-fn a_stray_old_frame_sent_again_and_again_never_reaches_the_law() {
-    // Tracker's stream from frame 20,000 on and, after each of its frames, the same stray
-    // datagram of frame 7 with the leader 5 m away: a jump back that never makes a restart.
+/// A 1-s drive of the pair while Tracker's stream runs from frame 20,000 on, 100 a second,
+/// the leader at x = 0.46, and after each frame `f` the datagram `stray(f)` if any; returns
+/// the summary's Vicon line and the leader's x at every tick the law ran (from the log).
+fn drive_beside_a_stray(name: &str, stray: fn(u32) -> Option<Vec<u8>>) -> (String, Vec<f64>) {
     let (port, nobody) = (free_port(), free_port());
     let plant = Plant::start(&pair(), nobody, &[]);
-    let d = dir("stray");
-    let mcap = d.join("stray.mcap");
+    let mcap = dir(name).join(format!("{name}.mcap"));
     let sender = std::thread::spawn(move || {
         let s = UdpSocket::bind("127.0.0.1:0").unwrap();
         let start = Instant::now();
         let mut f = 20_000;
         while start.elapsed() < Duration::from_millis(1500) {
             let _ = s.send_to(&datagram(f, 0.46), ("127.0.0.1", port));
-            let _ = s.send_to(&datagram(7, 5.0), ("127.0.0.1", port));
-            f += 1;
-            std::thread::sleep(Duration::from_millis(10));
-        }
-    });
-    let out = drive(
-        &pair(),
-        port,
-        &plant.bus_flags(),
-        &["--duration", "1.0", "--mcap", mcap.to_str().unwrap()],
-    )
-    .output()
-    .unwrap();
-    sender.join().unwrap();
-    let (stdout, stderr) = text(&out);
-    assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
-    let counts = vicon_line(&stdout);
-    assert!(counts.ends_with("; 0 Tracker restarts"), "{counts}");
-    let leader_x = logged_leader_x(&mcap);
-    assert!(leader_x.len() > 10, "{} ticks the law ran", leader_x.len());
-    assert!(leader_x.iter().all(|&x| x == 0.46), "{leader_x:?}");
-}
-
-#[test]
-fn a_stray_next_frame_with_the_leader_metres_off_never_reaches_the_law() {
-    // Tracker's stream from frame 20,000 on and, from its 21st frame, right after each of its
-    // frames a stray datagram of the next frame's number with the leader 5 m away: newer than
-    // the newest used, so only the leader's motion limits can tell it is no robot's pose. (A
-    // robot's first pose is taken as it comes: the stray never comes first.)
-    let (port, nobody) = (free_port(), free_port());
-    let plant = Plant::start(&pair(), nobody, &[]);
-    let d = dir("teleport");
-    let mcap = d.join("teleport.mcap");
-    let sender = std::thread::spawn(move || {
-        let s = UdpSocket::bind("127.0.0.1:0").unwrap();
-        let start = Instant::now();
-        let mut f = 20_000;
-        while start.elapsed() < Duration::from_millis(1500) {
-            let _ = s.send_to(&datagram(f, 0.46), ("127.0.0.1", port));
-            if f >= 20_020 {
-                let _ = s.send_to(&datagram(f + 1, 5.0), ("127.0.0.1", port));
+            if let Some(d) = stray(f) {
+                let _ = s.send_to(&d, ("127.0.0.1", port));
             }
             f += 1;
             std::thread::sleep(Duration::from_millis(10));
@@ -750,7 +710,28 @@ fn a_stray_next_frame_with_the_leader_metres_off_never_reaches_the_law() {
     sender.join().unwrap();
     let (stdout, stderr) = text(&out);
     assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
-    let counts = vicon_line(&stdout);
+    let leader_x = logged_leader_x(&mcap);
+    assert!(leader_x.len() > 10, "{} ticks the law ran", leader_x.len());
+    (vicon_line(&stdout).to_string(), leader_x)
+}
+
+#[test]
+fn a_stray_old_frame_sent_again_and_again_never_reaches_the_law() {
+    // After each of Tracker's frames, the same stray datagram of frame 7 with the leader 5 m
+    // away: a jump back that never makes a restart.
+    let (counts, leader_x) = drive_beside_a_stray("stray", |_| Some(datagram(7, 5.0)));
+    assert!(counts.ends_with("; 0 Tracker restarts"), "{counts}");
+    assert!(leader_x.iter().all(|&x| x == 0.46), "{leader_x:?}");
+}
+
+#[test]
+fn a_stray_next_frame_with_the_leader_metres_off_never_reaches_the_law() {
+    // From Tracker's 21st frame, right after each of its frames a stray datagram of the next
+    // frame's number with the leader 5 m away: newer than the newest used, so only the
+    // leader's motion limits can tell it is no robot's pose. (A robot's first pose is taken
+    // as it comes: the stray never comes first.)
+    let (counts, leader_x) =
+        drive_beside_a_stray("teleport", |f| (f >= 20_020).then(|| datagram(f + 1, 5.0)));
     let far: u64 = counts
         .split(", ")
         .find_map(|p| p.strip_suffix(" poses too far from their robot's last; 0 Tracker restarts"))
@@ -758,8 +739,6 @@ fn a_stray_next_frame_with_the_leader_metres_off_never_reaches_the_law() {
         .unwrap_or(0);
     // One a frame: ~100 in the drive's second.
     assert!(far >= 50, "{counts}");
-    let leader_x = logged_leader_x(&mcap);
-    assert!(leader_x.len() > 10, "{} ticks the law ran", leader_x.len());
     assert!(leader_x.iter().all(|&x| x == 0.46), "{leader_x:?}");
 }
 
