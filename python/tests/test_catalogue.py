@@ -30,7 +30,7 @@ CLI = [
     ("CLI flags", "negative duration", ["run", "experiment1", "--duration", "-1"], "lf: --duration must be non-negative and finite (got -1)"),
     ("CLI flags", "zero period", ["run", "experiment1", "--period", "0"], "lf: --period must be positive and finite (got 0)"),
     ("CLI flags", "a period longer than the duration", ["run", "experiment1", "--period", "100", "--duration", "10"], "lf: period_secs: 100 s is longer than duration_secs = 10 s: the run would hold t = 0 only"),
-    ("CLI flags", "more than 10⁹ samples", ["run", "experiment1", "--duration", "1e9", "--period", "0.001"], "lf: duration_secs: 1000000000 s at a period of 0.001 s is 1000000000001 samples, more than this program runs (1000000000)"),
+    ("CLI flags", "more than 10⁹ samples", ["run", "experiment1", "--duration", "1e9", "--period", "0.001"], "lf: duration_secs: 1000000000 s at period_secs = 0.001 s is 1000000000001 samples, more than this program runs (1000000000)"),
     ("CLI flags", "an unknown scenario", ["run", "nope"], "lf: unknown scenario 'nope': not a built-in (experiment1, experiment2, flexible, wedge5, chain10, lattice3x3, swap4, overtake) nor a .toml file"),
     ("CLI flags", "an output that cannot be created", ["run", "experiment1", "--mcap", "/nonexistent/x.mcap"], "lf: cannot create /nonexistent/x.mcap: No such file or directory (os error 2)"),
     ("CLI flags", "a ROS 2 bag's directory that exists", ["run", "experiment1", "--no-mcap", "--ros2-bag", "/tmp"], "lf: --ros2-bag: /tmp: already exists (a bag is a new directory)"),

@@ -285,7 +285,7 @@ fn a_run_too_long_to_hold_is_refused_with_the_number() {
     let err = String::from_utf8(out.stderr).unwrap();
     assert_eq!(
         err.trim(),
-        "lf: duration_secs: 1000000000 s at a period of 0.001 s is 1000000000001 samples, more than this program runs (1000000000)"
+        "lf: duration_secs: 1000000000 s at period_secs = 0.001 s is 1000000000001 samples, more than this program runs (1000000000)"
     );
 }
 

@@ -280,8 +280,9 @@ impl ScenarioFile {
             "duration_secs",
             samples <= MAX_SAMPLES as f64,
             format!(
-                "{} s at a period of {} s is {samples:.0} samples, more than this program runs ({MAX_SAMPLES})",
-                self.duration_secs, self.period_secs
+                "{} s at period_secs = {} s is {samples:.0} samples, more than this program runs ({MAX_SAMPLES})",
+                seconds(self.duration_secs),
+                seconds(self.period_secs)
             ),
         )
     }
@@ -626,5 +627,15 @@ impl Scenario {
             n += 1;
         }
         n
+    }
+}
+
+/// A time for a message: as written for everyday values, in scientific notation for the tiny
+/// and the huge (`1e-308`, not three hundred zeros).
+fn seconds(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e16).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
     }
 }
