@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from . import _native
 from ._native import Scenario
-from ._checks import seeds_of
+from ._checks import seeds_of, switch_of
 from ._progress import _Progress
 from ._run import _overrides
 from ._sweep import _frame, _keep, sweep
@@ -166,7 +166,8 @@ def simulate_many(
     ``lf.sweep`` keeps those, stacked to (S, samples, …) and NaN-padded after an early stop.
     """
     seeds = seeds_of(seeds)
-    if keep != "all":
+    progress = switch_of(progress, "progress")
+    if not (isinstance(keep, str) and keep == "all"):
         return _kept_batch(scenario, seeds, noise, duration, period, progress, keep, overrides)
     if progress is None:
         progress = len(seeds) >= 2000 and sys.stderr.isatty()

@@ -10,6 +10,7 @@ import threading
 from typing import Any
 
 from . import _native
+from ._checks import path_of
 from ._native import Scenario
 
 
@@ -50,7 +51,7 @@ def drive(
         stale=stale,
         stale_exit=stale_exit,
         resume=resume,
-        mcap=None if mcap is None else os.fspath(mcap),
+        mcap=None if mcap is None else path_of(mcap, "mcap"),
         baud=baud,
     )
     index = {name: i for i, name in enumerate(session.mocap_names)}

@@ -12,6 +12,7 @@ from typing import Any, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from ._checks import path_of, shown
 from ._native import MCAP_TOPICS, Scenario
 from ._run import ARRAYS3, FormationRun, Run
 
@@ -109,12 +110,12 @@ def _read_log(path: str | os.PathLike[str]) -> tuple[dict[str, dict[str, str]], 
     try:
         with open(path, "rb") as f:
             magic = f.read(8)
-    except OSError as e:
-        raise ValueError(f"{os.fspath(path)}: not a readable MCAP log: {e}") from e
+    except (OSError, ValueError) as e:  # ValueError: a NUL in the path
+        raise ValueError(f"{shown(os.fspath(path))}: not a readable MCAP log: {e}") from e
     if not magic:
-        raise ValueError(f"{os.fspath(path)}: an empty file, not an MCAP log")
+        raise ValueError(f"{shown(os.fspath(path))}: an empty file, not an MCAP log")
     if magic != b"\x89MCAP0\r\n":
-        raise ValueError(f"{os.fspath(path)}: not an MCAP file (it does not start with the MCAP magic)")
+        raise ValueError(f"{shown(os.fspath(path))}: not an MCAP file (it does not start with the MCAP magic)")
     decoders = _Decoders()
     try:
         with open(path, "rb") as f:
@@ -145,16 +146,16 @@ def _read_log(path: str | os.PathLike[str]) -> tuple[dict[str, dict[str, str]], 
                         data = decoders.decode(channel, schemas.get(channel.schema_id), record.data)
                         topics.setdefault(channel.topic, []).append(data)
     except OSError as e:
-        raise ValueError(f"{os.fspath(path)}: not a readable MCAP log: {e}") from e
+        raise ValueError(f"{shown(os.fspath(path))}: not a readable MCAP log: {e}") from e
     except Exception as e:  # the cut: a record or a chunk that ends early
         ended = f"a cut record ({type(e).__name__})"
     if "scenario" not in meta:
-        raise ValueError(f"{os.fspath(path)}: not a readable MCAP log (no scenario metadata before {ended})")
+        raise ValueError(f"{shown(os.fspath(path))}: not a readable MCAP log (no scenario metadata before {ended})")
     per_sample = [len(v) for k, v in topics.items()]
     n = min(per_sample) if per_sample else 0
     topics = {k: v[:n] for k, v in topics.items()}
     warnings.warn(
-        f"{os.fspath(path)}: an incomplete log (no summary section; read up to {ended}): {n} whole samples",
+        f"{shown(os.fspath(path))}: an incomplete log (no summary section; read up to {ended}): {n} whole samples",
         stacklevel=3,
     )
     return meta, topics
@@ -167,10 +168,10 @@ def read_mcap(path: str | os.PathLike[str]) -> "Run | FormationRun":
     ``FormationRun`` (see ``_read_formation`` for what a large log leaves out). Raises
     ``ValueError`` for a file that is not such a log, ``TypeError`` for a path that is not one
     (an integer would be taken by ``open`` as a file descriptor, and closed)."""
-    path = os.fspath(path)
+    path = path_of(path, "path")
     meta, topics = _read_log(path)
     if "scenario" not in meta:
-        raise ValueError(f"{os.fspath(path)}: no scenario metadata; was it written by lf run?")
+        raise ValueError(f"{shown(os.fspath(path))}: no scenario metadata; was it written by lf run?")
     scenario = meta["scenario"]
     if "summary" in meta:
         summary = json.loads(meta["summary"]["json"])

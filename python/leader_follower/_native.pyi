@@ -61,7 +61,7 @@ class Scenario:
         """Loads a built-in scenario by name (see `builtin_scenarios()`) or a `.toml` file by
         path. Raises ValueError naming the file, line and field of a bad value."""
     @staticmethod
-    def from_toml(text: str, origin: str = "<string>") -> Scenario:
+    def from_toml(text: str, origin: str = "<text>") -> Scenario:
         """Parses a scenario from TOML text; `origin` names it in error messages."""
     def to_toml(self) -> str:
         """The scenario as TOML (the file format of `scenarios/`)."""

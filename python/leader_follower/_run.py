@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _native
-from ._checks import seed_of
+from ._checks import path_of, seed_of
 from ._native import Scenario
 
 #: The pair's (N, 3) arrays of a run, by name (the native run's list).
@@ -292,17 +292,21 @@ def simulate(
     ``ValueError`` if it cannot be one (it exists, a robot's name is no ROS name).
     """
     seed = seed_of(seed)
+    mcap = None if mcap is None else path_of(mcap, "mcap")
+    ros2_bag = None if ros2_bag is None else path_of(ros2_bag, "ros2_bag")
     if mcap is None and live is False:
         d = _native.simulate(
             scenario, noise=noise, seed=int(seed), duration=duration, period=period, overrides=_overrides(overrides)
         )
         if ros2_bag is not None:
-            d.write_ros2_bag(os.fspath(ros2_bag))
+            d.write_ros2_bag(ros2_bag)
         return _run_of(d)
     if live is True:
         live = "127.0.0.1:8765"
     elif live is not False and not isinstance(live, str):
         raise ValueError(f"live: True, False or 'HOST:PORT' (got {live!r})")
+    if on_live is not None and not callable(on_live):
+        raise TypeError(f"on_live: expected a callable (ws_url, app_url) or None, got {type(on_live).__name__}")
     if isinstance(speed, bool) or not isinstance(speed, (int, float, str)):
         raise ValueError(f"speed: a positive number or 'max' (got {speed!r})")
 
@@ -316,12 +320,12 @@ def simulate(
         duration=duration,
         period=period,
         overrides=_overrides(overrides),
-        mcap=None if mcap is None else os.fspath(mcap),
+        mcap=mcap,
         live=None if live is False else live,
         speed=str(speed),
         wait=wait,
-        ready=on_live or announce,
+        ready=announce if on_live is None else on_live,
     )
     if ros2_bag is not None:
-        d.write_ros2_bag(os.fspath(ros2_bag))
+        d.write_ros2_bag(ros2_bag)
     return _run_of(d)

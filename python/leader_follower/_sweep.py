@@ -11,7 +11,7 @@ import numpy as np
 
 from . import _native
 from ._native import Scenario
-from ._checks import seeds_of
+from ._checks import seeds_of, switch_of
 from ._progress import _Progress
 
 #: Arrays a sweep can keep per run (``keep=("errors",)``); ``"all"`` keeps every one.
@@ -31,7 +31,12 @@ def _points(grid: Mapping[str, Sequence[Any]] | None, points: Iterable[Mapping[s
         keys = list(grid)
         return [dict(zip(keys, combo)) for combo in itertools.product(*(list(v) for v in grid.values()))]
     if points is not None:
-        out = [dict(p) for p in points]
+        if isinstance(points, (str, bytes, Mapping)):
+            raise TypeError(f"points: expected a list of dicts of overrides, got {type(points).__name__}")
+        try:
+            out = [dict(p) for p in points]
+        except (TypeError, ValueError):
+            raise TypeError(f"points: expected a list of dicts of overrides (got {points!r:.80})") from None
         if not out:
             raise ValueError("points: at least one point (a dict of overrides; {} for the scenario as it is)")
         return out
@@ -39,15 +44,17 @@ def _points(grid: Mapping[str, Sequence[Any]] | None, points: Iterable[Mapping[s
 
 
 def _keep(keep: str | Sequence[str]) -> list[str]:
-    if keep == "metrics":
-        return []
-    if keep == "all":
-        return list(ARRAYS)
     if isinstance(keep, str):
+        if keep == "metrics":
+            return []
+        if keep == "all":
+            return list(ARRAYS)
         keep = (keep,)
+    if not isinstance(keep, (list, tuple)):
+        raise TypeError(f"keep: 'metrics', 'all' or a tuple of array names, got {type(keep).__name__}")
     names = list(keep)
     for name in names:
-        if name not in ARRAYS:
+        if not isinstance(name, str) or name not in ARRAYS:
             raise ValueError(f"keep: unknown array {name!r} (one of {', '.join(ARRAYS)}, or 'metrics', or 'all')")
     return names
 
@@ -88,6 +95,9 @@ def sweep(
     runs or more on a terminal). ``chunk_size`` runs go to each Rust call or Dask task
     (default 4,096 locally, 256 on Dask).
     """
+    progress = switch_of(progress, "progress")
+    if chunk_size is not None and (isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1):
+        raise ValueError(f"chunk_size: a positive integer or None (got {chunk_size!r:.80})")
     point_dicts = _points(grid, points)
     seed_list = seeds_of(seeds, per_seed=len(point_dicts))
     if not seed_list:

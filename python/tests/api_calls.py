@@ -2,9 +2,10 @@
 constructor, and the methods of a `Scenario`, with generated arguments of the right and the
 wrong types (0, negative, NaN, ±inf, huge, tiny, empty, strings, None, lists, mismatched
 shapes, wrong dtypes, non-contiguous arrays) and keyword mixes. Each call returns or raises
-`ValueError`, `TypeError` or `OverflowError` (PyO3's for an integer that does not fit); a
-Rust panic surfacing as `PanicException`, any other exception, a closed standard stream, an
-abort or a segfault fails.
+`ValueError`, `TypeError` or `OverflowError` (PyO3's for an integer that does not fit) that
+names what was wrong (see `names_its_input`); a Rust panic surfacing as `PanicException`, any
+other exception, a message that names nothing, a closed standard stream, an abort or a
+segfault fails.
 
 Run as a script so that it can run under an address-space limit (python/tests/test_api_calls.py
 does, for about 30 s): `python python/tests/api_calls.py [--examples N]` (default 300; a longer
@@ -18,6 +19,7 @@ import argparse
 import inspect
 import math
 import os
+import re
 import sys
 import tempfile
 from pathlib import Path
@@ -143,6 +145,25 @@ def call(draw, targets, path_values):
     return name, f, args, bounded(name, kwargs)
 
 
+# Python's own refusal of a call's shape (too many positional arguments, an unexpected
+# keyword): it names the function and what was wrong with the call, not one argument.
+ARITY = re.compile(r"positional argument|keyword argument|takes no arguments")
+
+
+def names_its_input(e: BaseException, f, args: list, kwargs: dict) -> bool:
+    """Whether an error says which input was wrong: it names a parameter of the call (in its
+    message, or in the note PyO3 adds, "while processing 'id'"), or quotes the text that was
+    given (the unknown scenario 'nope', the path that is not a log), or is Python's refusal of
+    the call's shape."""
+    text = " ".join([str(e), *getattr(e, "__notes__", ())])
+    if ARITY.search(text):
+        return True
+    names = {p.name for p in parameters(f)} | set(kwargs)
+    if any(re.search(rf"(?<!\w){re.escape(n)}(?!\w)", text) for n in names):
+        return True
+    return any(isinstance(v, str) and (repr(v) in text or (v != "" and v in text)) for v in [*args, *kwargs.values()])
+
+
 def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--examples", type=int, default=300)
@@ -166,8 +187,10 @@ def main() -> int:
                 # A scenario's methods too, with generated overrides.
                 result.with_overrides(**{"k_d": 0.1})
                 result.to_toml()
-        except ALLOWED:
-            pass
+        except ALLOWED as e:
+            if not names_its_input(e, f, args, kwargs):
+                bad.append(f"{name}(*{args!r}, **{kwargs!r}) raised {type(e).__name__} naming no input: {e}")
+                raise AssertionError(bad[-1]) from None
         except BaseException as e:  # PanicException derives from BaseException
             bad.append(f"{name}(*{args!r}, **{kwargs!r}) raised {type(e).__name__}: {e}")
             raise
@@ -186,7 +209,7 @@ def main() -> int:
         return 1
     os.chdir(HERE)
     work.cleanup()
-    print(f"api calls: {examples} examples, every call returned or raised {', '.join(e.__name__ for e in ALLOWED)}")
+    print(f"api calls: {examples} examples, every call returned or raised {', '.join(e.__name__ for e in ALLOWED)} naming its input")
     return 0
 
 

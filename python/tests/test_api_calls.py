@@ -32,7 +32,7 @@ def test_no_call_of_the_api_crashes_the_process():
         preexec_fn=limit,
     )
     assert p.returncode == 0, (p.returncode, p.stdout[-2000:], p.stderr[-4000:])
-    assert "every call returned or raised" in p.stdout
+    assert "naming its input" in p.stdout
 
 
 def test_read_mcap_refuses_a_file_descriptor_and_leaves_it_open():

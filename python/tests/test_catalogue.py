@@ -110,13 +110,13 @@ PYTHON = [
     ("Python arguments", "a sweep of 2 points × 10⁷ seeds", lambda _: lf.sweep("experiment1", points=[{}, {"k_d": 0.5}], seeds=range(10**7)), "seeds: 2 points × 10000000 seeds is 20000000 runs, more than one call runs (10000000); split it"),
     ("numpy arrays", "a wrong shape", lambda _: lf.relative(np.zeros((3, 2)), np.zeros((3, 3))), "leader: expected shape (N, 3), got [3, 2]"),
     ("numpy arrays", "a wrong dtype", lambda _: lf.relative(np.zeros((3, 3), dtype=np.int64), np.ones((3, 3))), "leader: expected a float64 numpy array of shape (N, 3), got ndarray of dtype int64 and shape (3, 3)"),
-    ("numpy arrays", "a non-positive gain", lambda _: lf.follower_law(np.zeros((2, 3)), np.ones((2, 3)), np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3)), gains=(0.4, -1, 0.07)), "gain k_alpha must be positive"),
+    ("numpy arrays", "a non-positive gain", lambda _: lf.follower_law(np.zeros((2, 3)), np.ones((2, 3)), np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3)), gains=(0.4, -1, 0.07)), "gains: gain k_alpha must be positive"),
     ("MCAP files", "an empty file", lambda tmp: lf.read_mcap(_mcap(tmp, b"")), "FILE: an empty file, not an MCAP log"),
     ("MCAP files", "not MCAP", lambda tmp: lf.read_mcap(_mcap(tmp, b"hello, world")), "FILE: not an MCAP file (it does not start with the MCAP magic)"),
     ("MCAP files", "MCAP magic and nothing else", lambda tmp: lf.read_mcap(_mcap(tmp, b"\x89MCAP0\r\n")), "FILE: not a readable MCAP log (no scenario metadata before a cut record (EndOfFile))"),
-    ("Packets", "a servo ID out of range", lambda _: lf.dynamixel.ping(254), "servo ID 254 is out of range (0-253)"),
+    ("Packets", "a servo ID out of range", lambda _: lf.dynamixel.ping(254), "id: servo ID 254 is out of range (0-253)"),
     ("Packets", "a status packet with a bad checksum", lambda _: lf.dynamixel.parse_status(b"\xff\xff\x01\x02\x00\x00"), "bad checksum 0x00 (the bytes give 0xFC)"),
-    ("Packets", "two wheels on one servo", lambda _: lf.dynamixel.wheel_packet([0.0] * 4, ids=(1, 1, 2, 3)), "bad wheel configuration: two wheels share a servo ID"),
+    ("Packets", "two wheels on one servo", lambda _: lf.dynamixel.wheel_packet([0.0] * 4, ids=(1, 1, 2, 3)), "ids: bad wheel configuration: two wheels share a servo ID"),
 ]
 
 

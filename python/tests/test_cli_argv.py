@@ -1,8 +1,9 @@
 """No argv crashes `lf`: hypothesis builds command lines from each command's own flags (read
 from its `--help`) with values of the right and the wrong kind (0, negative, NaN, ±inf, huge,
 tiny, empty, text, lists, ranges, paths that are not there), and every scenario field set out
-of range through `lf sweep --set` (files: the scenario_toml fuzz target), and every run returns 0, or 1 / 2
-with what went wrong on stderr; never a panic (exit 101), a signal or a hang. The flags that
+of range through `lf sweep --set` (files: the scenario_toml fuzz target), and every run returns
+0; or 2, input refused, with a line that names the input (`names_its_input`); or 1, a run that
+failed, with lf's line saying why; never a panic (exit 101), a signal or a hang. The flags that
 wait for a person (`--live`, which serves until Ctrl-C) or for a lab (`lf drive`'s and
 `lf plant`'s run time) are held to short runs so that every case ends."""
 
@@ -113,6 +114,39 @@ def argv(draw) -> list[str]:
     return args + HELD.get(command, [])
 
 
+def said(stderr: str) -> str:
+    """What went wrong, as lf says it: its last `lf: ` line, or clap's `error: ` paragraph (its
+    usage errors name the argument on the line after, as in "required arguments were not
+    provided:\n  <LOG>")."""
+    lines = stderr.splitlines()
+    ours = [line for line in lines if line.startswith("lf: ")]
+    if ours:
+        return ours[-1]
+    for i, line in enumerate(lines):
+        if line.startswith("error: "):
+            block = [line]
+            for more in lines[i + 1 :]:
+                if not more.strip():
+                    break
+                block.append(more)
+            return " ".join(block)
+    return ""
+
+
+def names_its_input(command: str, args: list[str], text: str) -> bool:
+    """Whether a refusal says which input was wrong: it names a flag of the command (given or
+    missing, `--bus`), a positional (`<LOG>`), a scenario field (`k_d`, `duration_secs`: every
+    field the `--set` values name), or quotes or repeats a value that was given (clap's
+    "unexpected argument '-i'" for `-inf`, "unknown scenario 'nope'")."""
+    if any(f"--{name}" in text for name, _ in flags(command)) or re.search(r"<[A-Z_]+>", text):
+        return True
+    values = [a.partition("=")[2] if a.startswith("--") else a for a in args]
+    fields = [v.partition("=")[0] for a, v in zip(args, values) if a.startswith("--set=")]
+    if any(v and v in text for v in values + fields):
+        return True
+    return any(any(q in a for a in args) for q in re.findall(r"'([^']*)'", text))
+
+
 @settings(max_examples=400, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
 @given(args=argv())
 def test_no_command_line_crashes_lf(args, tmp_path_factory):
@@ -126,5 +160,7 @@ def test_no_command_line_crashes_lf(args, tmp_path_factory):
     assert "panicked" not in p.stderr and "RUST_BACKTRACE" not in p.stderr, (args, p.stderr[-2000:])
     if p.returncode != 0:
         # What went wrong, said: lf's own line, or clap's usage error.
-        assert p.stderr.strip(), (args, p.returncode)
-        assert re.search(r"^(lf: |error: )", p.stderr, re.M), (args, p.stderr[-2000:])
+        text = said(p.stderr)
+        assert text, (args, p.returncode, p.stderr[-2000:])
+        if p.returncode == 2:
+            assert names_its_input(args[0], args, text), (args, text)

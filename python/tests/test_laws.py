@@ -62,13 +62,13 @@ def test_saturation_keeps_direction():
         (lambda: lf.relative(np.zeros((3, 3)), np.zeros((3, 3), dtype=np.int64)), "follower: expected a float64"),
         (lambda: lf.relative(np.zeros((3, 3)), np.ones((2, 3))), "follower has 2 rows but leader has 3"),
         (lambda: lf.relative([[0.0, 0.0, 0.0]], np.ones((1, 3))), "leader: expected a float64 numpy array"),
-        (lambda: lf.relative(np.zeros((1, 3)), np.zeros((1, 3))), "row 0: robots are 0 m apart"),
-        (lambda: lf.wheel_speeds(np.zeros((2, 3)), geometry=(0.1, -0.05, 0.03)), "half width l must be positive"),
+        (lambda: lf.relative(np.zeros((1, 3)), np.zeros((1, 3))), "row 0 of leader, follower: robots are 0 m apart"),
+        (lambda: lf.wheel_speeds(np.zeros((2, 3)), geometry=(0.1, -0.05, 0.03)), "geometry: half width l must be positive"),
         (lambda: lf.saturate(np.zeros((1, 3)), limit=0.0), "wheel speed limit must be positive"),
         (lambda: lf.b_inverse(np.zeros((2, 2)), np.ones(2)), r"alpha: expected a float64 numpy array of shape \(N,\)"),
         (
             lambda: lf.follower_law(*[np.ones((1, 3))] * 5, gains=(0.4, -0.07, 0.07)),
-            "gain k_alpha must be positive",
+            "gains: gain k_alpha must be positive",
         ),
     ],
 )

@@ -8,31 +8,41 @@ use pyo3::types::{PyBytes, PyDict};
 
 type Encoded = Result<usize, dxl::Error>;
 
+/// The bytes of one packet; an error names the argument at fault: `id` for a servo ID out of
+/// range, `data` for anything else (too long, bad SYNC WRITE data, a speed that is not finite).
 fn packet<'py>(
     py: Python<'py>,
+    (id, data): (&str, &str),
     encode: impl FnOnce(&mut [u8]) -> Encoded,
 ) -> PyResult<Bound<'py, PyBytes>> {
     let mut buf = [0u8; dxl::MAX_PACKET_LEN];
-    let n = encode(&mut buf).map_err(value_error)?;
+    let n = encode(&mut buf).map_err(|e| {
+        let name = if matches!(e, dxl::Error::InvalidId(_)) {
+            id
+        } else {
+            data
+        };
+        value_error(format!("{name}: {e}"))
+    })?;
     Ok(PyBytes::new(py, buf.get(..n).unwrap_or_default()))
 }
 
 /// PING `id` (0-253): the instruction packet as bytes.
 #[pyfunction]
 fn ping(py: Python<'_>, id: u8) -> PyResult<Bound<'_, PyBytes>> {
-    packet(py, |b| dxl::ping(b, id))
+    packet(py, ("id", "id"), |b| dxl::ping(b, id))
 }
 
 /// READ `length` bytes from `address` of servo `id` (0-253).
 #[pyfunction]
 fn read(py: Python<'_>, id: u8, address: u8, length: u8) -> PyResult<Bound<'_, PyBytes>> {
-    packet(py, |b| dxl::read(b, id, address, length))
+    packet(py, ("id", "length"), |b| dxl::read(b, id, address, length))
 }
 
 /// WRITE `data` to `address` of servo `id` (0-253, or 254 to broadcast).
 #[pyfunction]
 fn write<'py>(py: Python<'py>, id: u8, address: u8, data: &[u8]) -> PyResult<Bound<'py, PyBytes>> {
-    packet(py, |b| dxl::write(b, id, address, data))
+    packet(py, ("id", "data"), |b| dxl::write(b, id, address, data))
 }
 
 /// SYNC WRITE `data_length` bytes from `address` to several servos: `entries` is a list of
@@ -55,7 +65,9 @@ fn sync_write<'py>(
         flat.push(*id);
         flat.extend_from_slice(data);
     }
-    packet(py, |b| dxl::sync_write(b, address, data_length, &flat))
+    packet(py, ("entries", "entries"), |b| {
+        dxl::sync_write(b, address, data_length, &flat)
+    })
 }
 
 fn mount(name: &str) -> PyResult<Mount> {
@@ -80,7 +92,14 @@ fn servos(
         mount(&mounts[2])?,
         mount(&mounts[3])?,
     ];
-    WheelServos::new(ids, m, scales, no_load_speed).map_err(value_error)
+    // Each argument through lf-dynamixel's own checks with the others at good values, so that
+    // the error names the argument at fault.
+    fn named(name: &'static str) -> impl Fn(dxl::Error) -> PyErr {
+        move |e| value_error(format!("{name}: {e}"))
+    }
+    WheelServos::new(ids, m, [1.0; 4], 1.0).map_err(named("ids"))?;
+    WheelServos::new([1, 2, 3, 4], m, scales, 1.0).map_err(named("scales"))?;
+    WheelServos::new(ids, m, scales, no_load_speed).map_err(named("no_load_speed"))
 }
 
 /// The Moving Speed registers for four wheel speeds (rad/s, eq. (14) order: front-left,
@@ -99,7 +118,7 @@ fn wheel_registers<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let c = servos(ids, mounts, scales, no_load_speed)?
         .command(&wheel_speeds)
-        .map_err(value_error)?;
+        .map_err(|e| value_error(format!("wheel_speeds: {e}")))?;
     let d = PyDict::new(py);
     d.set_item("registers", c.registers.to_vec())?;
     d.set_item("commanded", c.commanded.to_vec())?;
@@ -120,7 +139,9 @@ fn wheel_packet<'py>(
     no_load_speed: f64,
 ) -> PyResult<Bound<'py, PyBytes>> {
     let s = servos(ids, mounts, scales, no_load_speed)?;
-    packet(py, |b| s.sync_write(&wheel_speeds, b).map(|(n, _)| n))
+    packet(py, ("ids", "wheel_speeds"), |b| {
+        s.sync_write(&wheel_speeds, b).map(|(n, _)| n)
+    })
 }
 
 /// The setup packets of the four servos `ids`: wheel mode (both angle limits 0), then torque
@@ -128,7 +149,8 @@ fn wheel_packet<'py>(
 #[pyfunction]
 #[pyo3(signature = (ids = [1, 2, 3, 4]), text_signature = "(ids=(1, 2, 3, 4))")]
 fn setup_packets(py: Python<'_>, ids: [u8; 4]) -> PyResult<Vec<Bound<'_, PyBytes>>> {
-    let s = WheelServos::new(ids, [Mount::Direct; 4], [1.0; 4], 1.0).map_err(value_error)?;
+    let s = WheelServos::new(ids, [Mount::Direct; 4], [1.0; 4], 1.0)
+        .map_err(|e| value_error(format!("ids: {e}")))?;
     let mut buf = [0u8; 64];
     let (a, b) = s.setup(&mut buf).map_err(value_error)?;
     Ok(vec![

@@ -283,6 +283,11 @@ impl PyFormation {
         noise: Option<&Bound<'_, PyDict>>,
         name: &str,
     ) -> PyResult<PyScenario> {
+        if edges.is_empty() {
+            return Err(value_error(
+                "edges: at least one edge (name, follows, formation, gains)",
+            ));
+        }
         let specs = edges
             .iter()
             .map(|(name, follows, r, g)| {

@@ -95,8 +95,9 @@ fn pose(r: [f64; 3]) -> Pose<f64> {
     Pose::new(r[0], r[1], r[2])
 }
 
-fn row_error(i: usize, e: lf_core::Error) -> PyErr {
-    value_error(format!("row {i}: {e}"))
+/// An error of row `i`, naming the arguments whose rows it came from.
+fn row_error(i: usize, of: &str, e: lf_core::Error) -> PyErr {
+    value_error(format!("row {i} of {of}: {e}"))
 }
 
 /// Relative coordinates `eta = [d, alpha, theta_F]`, eq. (2), of leader and follower poses
@@ -119,7 +120,7 @@ pub fn relative<'py>(
         .map(|(i, (a, b))| {
             lf_core::relative(&pose(*a), &pose(*b))
                 .map(|r| r.to_array())
-                .map_err(|e| row_error(i, e))
+                .map_err(|e| row_error(i, "leader, follower", e))
         })
         .collect::<PyResult<Vec<_>>>()?;
     out3(py, rows)
@@ -174,9 +175,10 @@ pub fn follower_law<'py>(
         .collect::<PyResult<_>>()?;
     let lens: Vec<usize> = t.iter().map(Vec::len).collect();
     let n = same_length(&names, &lens)?;
-    let law = Gains::new(gains.0, gains.1, gains.2)
-        .and_then(|g| Follower::new(g, min_distance))
-        .map_err(value_error)?;
+    let g =
+        Gains::new(gains.0, gains.1, gains.2).map_err(|e| value_error(format!("gains: {e}")))?;
+    let law =
+        Follower::new(g, min_distance).map_err(|e| value_error(format!("min_distance: {e}")))?;
     let [l, f, u, r, rr] = [&t[0], &t[1], &t[2], &t[3], &t[4]];
     let rows = (0..n)
         .map(|i| {
@@ -187,7 +189,13 @@ pub fn follower_law<'py>(
             let ul = Twist::new(u[i][0], u[i][1], u[i][2]);
             law.control(&pose(l[i]), &pose(f[i]), &ul, &reference)
                 .map(|x| x.to_array())
-                .map_err(|e| row_error(i, e))
+                .map_err(|e| {
+                    let of = match e {
+                        lf_core::Error::TooClose { .. } => "leader, follower",
+                        _ => "leader, follower, u_leader, eta_ref, eta_ref_rate",
+                    };
+                    row_error(i, of, e)
+                })
         })
         .collect::<PyResult<Vec<_>>>()?;
     out3(py, rows)
@@ -211,7 +219,10 @@ pub fn leader_law<'py>(
         &["pose", "target_pose", "target_velocity"],
         &[p.len(), tp.len(), tv.len()],
     )?;
-    let law = Leader::new(LeaderGains::new(gains.0, gains.1, gains.2).map_err(value_error)?);
+    let law = Leader::new(
+        LeaderGains::new(gains.0, gains.1, gains.2)
+            .map_err(|e| value_error(format!("gains: {e}")))?,
+    );
     let rows = p
         .iter()
         .zip(&tp)
@@ -224,14 +235,15 @@ pub fn leader_law<'py>(
             };
             law.control(&self::pose(*p), &target)
                 .map(|x| x.to_array())
-                .map_err(|e| row_error(i, e))
+                .map_err(|e| row_error(i, "pose, target_pose, target_velocity", e))
         })
         .collect::<PyResult<Vec<_>>>()?;
     out3(py, rows)
 }
 
 fn base(geometry: (f64, f64, f64)) -> PyResult<Mecanum<f64>> {
-    Mecanum::new(geometry.0, geometry.1, geometry.2).map_err(value_error)
+    Mecanum::new(geometry.0, geometry.1, geometry.2)
+        .map_err(|e| value_error(format!("geometry: {e}")))
 }
 
 /// Wheel speeds (N, 4), rad/s, of body twists (N, 3), eq. (14); `geometry = (L, l, r)` in m.
@@ -275,7 +287,7 @@ pub fn saturate<'py>(
         .enumerate()
         .map(|(i, r)| {
             m.saturate(&Twist::new(r[0], r[1], r[2]), limit)
-                .map_err(|e| row_error(i, e))
+                .map_err(|e| row_error(i, "twist", e))
         })
         .collect::<PyResult<Vec<_>>>()?;
     let twists = out3(py, sat.iter().map(|s| s.twist.to_array()).collect())?;

@@ -29,10 +29,12 @@ impl PyScenario {
             .map_err(value_error)
     }
 
-    /// Parses a scenario from TOML text; `origin` names it in error messages.
+    /// Parses a scenario from TOML text; `origin` names it in error messages (`<text>` when
+    /// empty).
     #[staticmethod]
-    #[pyo3(signature = (text, origin = "<string>"))]
+    #[pyo3(signature = (text, origin = "<text>"))]
     fn from_toml(text: &str, origin: &str) -> PyResult<Self> {
+        let origin = if origin.is_empty() { "<text>" } else { origin };
         Scenario::from_toml(text, origin)
             .map(|inner| Self { inner })
             .map_err(value_error)
