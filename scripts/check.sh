@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The one test command: installs what a fresh machine lacks, then runs every check.
-# Format, lints with -D warnings, all Rust tests (release) with the firmware run on an
-# emulated Cortex-M3 (QEMU), a 2-minute soak of lf drive against lf plant, the no_std crates
+# Format, lints with -D warnings, all Rust tests (release) with the firmware run on both
+# emulated boards (QEMU: the Cortex-M3 and the Cortex-M4F), a 2-minute soak of lf drive against lf plant, the no_std crates
 # built for thumbv7m-none-eabi, then the Python
 # package built and installed into .venv, its type stubs checked against it (mypy's stubtest)
 # and its pytest suite (against ROBOTIS's SDK too, and every command and snippet of the docs).
@@ -12,12 +12,14 @@ tree_before=$(git status --porcelain 2>/dev/null || true)
 
 step() { printf '\n== %s\n' "$*"; }
 
-step "toolchain: rustfmt, clippy, thumbv7m-none-eabi"
+step "toolchain: rustfmt, clippy, thumbv7m-none-eabi (board m3), thumbv7em-none-eabihf (board m4f)"
 rustup component list --installed | grep -q '^rustfmt' || rustup component add rustfmt
 rustup component list --installed | grep -q '^clippy' || rustup component add clippy
-rustup target list --installed | grep -qx thumbv7m-none-eabi || rustup target add thumbv7m-none-eabi
+for target in thumbv7m-none-eabi thumbv7em-none-eabihf; do
+  rustup target list --installed | grep -qx "$target" || rustup target add "$target"
+done
 
-step "qemu-system-arm (the firmware's emulated Cortex-M3)"
+step "qemu-system-arm (the firmware's emulated boards: lm3s6965evb, netduinoplus2)"
 if ! command -v qemu-system-arm >/dev/null; then
   sudo_=""; [ "$(id -u)" = 0 ] || sudo_="sudo"
   $sudo_ apt-get update -qq
@@ -31,9 +33,9 @@ cargo fmt --check --manifest-path firmware/Cargo.toml
 
 step "cargo clippy -D warnings"
 cargo clippy --workspace --all-targets --release -- -D warnings
-(cd firmware && cargo clippy --release -- -D warnings)
+(cd firmware && cargo clippy --release -- -D warnings && cargo clippy --release --target thumbv7em-none-eabihf -- -D warnings)
 
-step "cargo test (release; tests/firmware.rs runs the firmware in QEMU and must not skip)"
+step "cargo test (release; tests/firmware.rs and hil.rs run the firmware on both boards in QEMU and must not skip)"
 LF_REQUIRE_QEMU=1 cargo test --workspace --release
 
 step "soak: lf drive against lf plant for 2 minutes, 10 robots at 100 Hz, its memory flat and its log replayed (scripts/soak.sh)"

@@ -1,14 +1,17 @@
 #!/usr/bin/env bash
 # Hardware in the loop, in wall-clock time: `lf plant` (every robot's emulated servos and the
-# emulated Vicon), one emulated Cortex-M3 per robot (QEMU's lm3s6965evb running the firmware's
-# `chip` binary: UART1 to `lf drive` on a pseudo-terminal, UART0 to that robot's servos in the
-# plant), and `lf drive` sending each chip its frames. Ends with exactly one line
+# emulated Vicon), one emulated chip per robot (scripts/qemu.sh: the firmware's `chip` binary
+# on the board --board names, its PC link to `lf drive` on a pseudo-terminal, its servo bus to
+# that robot's servos in the plant), and `lf drive` sending each chip its frames. Ends with
+# exactly one line
 #
-#   hil: robots=N chips=M worst_true_e_d_mm=A worst_true_e_alpha=B worst_true_e_theta=C instr_per_frame_median=D
+#   hil: board=B robots=N chips=M worst_true_e_d_mm=A worst_true_e_alpha=B worst_true_e_theta=C instr_per_frame_median=D
 #
 # (the worst absolute true errors of any edge over the last 2 s, from the plant's true poses;
 # the chips' instructions a frame, as they acknowledged them). Options:
 #
+#   --board m3|m4f   the chips' board: m3 the Cortex-M3 (lm3s6965evb, the default), m4f the
+#                    Cortex-M4F (netduinoplus2, hardware FPU)
 #   --duration S     run S seconds (default: the scenario's)
 #   --edge           the followers' chips run their own edge law (mcu-edge:), not the PC's
 #   --cut-pc S       stop lf drive with SIGKILL after S s (the PC's link gone: the chips'
@@ -22,15 +25,16 @@
 # time per instruction while it computes, the host's clock while it sleeps between frames, so
 # its watchdog keeps wall-clock periods and its SysTick counts a frame's instructions.
 #
-#     bash scripts/hil.sh SCENARIO [--duration S] [--edge] [--cut-pc S] [--keep DIR] [--no-noise]
+#     bash scripts/hil.sh SCENARIO [--board m3|m4f] [--duration S] [--edge] [--cut-pc S] [--keep DIR] [--no-noise]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-[ $# -ge 1 ] || { sed -n '2,28p' "$0" >&2; exit 2; }
+[ $# -ge 1 ] || { sed -n '2,31p' "$0" >&2; exit 2; }
 scenario=$1
 shift
-duration="" edge=0 cut="" keep="" noise=()
+board=m3 duration="" edge=0 cut="" keep="" noise=()
 while [ $# -gt 0 ]; do
   case "$1" in
+    --board) board=${2:?--board needs m3 or m4f}; shift 2 ;;
     --duration) duration=$2; shift 2 ;;
     --edge) edge=1; shift ;;
     --cut-pc) cut=$2; shift 2 ;;
@@ -39,6 +43,11 @@ while [ $# -gt 0 ]; do
     *) echo "hil: unknown option $1" >&2; exit 2 ;;
   esac
 done
+case "$board" in
+  m3) target=thumbv7m-none-eabi ;;
+  m4f) target=thumbv7em-none-eabihf ;;
+  *) echo "hil: --board '$board' is not m3 or m4f" >&2; exit 2 ;;
+esac
 command -v qemu-system-arm >/dev/null || { echo "hil: qemu-system-arm is missing (scripts/check.sh installs it)" >&2; exit 2; }
 
 lf=${LF_BIN:-}
@@ -46,8 +55,8 @@ if [ -z "$lf" ]; then
   cargo build --release --quiet -p lf-cli
   lf=target/release/lf
 fi
-(cd firmware && env -u CARGO_TARGET_DIR cargo build --release --quiet)
-chip=firmware/target/thumbv7m-none-eabi/release/chip
+(cd firmware && env -u CARGO_TARGET_DIR cargo build --release --quiet --target "$target")
+chip=firmware/target/$target/release/chip
 
 work=${keep:-$(mktemp -d)}
 mkdir -p "$work/bus"
@@ -76,9 +85,7 @@ robots=0
 while read -r _ robot path; do
   robots=$((robots + 1))
   out="$work/chip-$robot.out"
-  qemu-system-arm -cpu cortex-m3 -machine lm3s6965evb -nographic -monitor none \
-    -semihosting-config enable=on,target=native -icount shift=0 \
-    -serial "$path" -serial pty -kernel "$chip" >"$out" 2>&1 &
+  bash scripts/qemu.sh "$board" "$path" pty "$chip" >"$out" 2>&1 &
   pids+=("$!")
   wait_for "$out" 'label serial1'
   pc=$(sed -n 's/.*redirected to \(\/dev\/pts\/[0-9]*\) (label serial1).*/\1/p' "$out")
@@ -118,4 +125,4 @@ worst=$(awk '/^true error/ {
   } END { printf "worst_true_e_d_mm=%.3f worst_true_e_alpha=%.6f worst_true_e_theta=%.6f", md * 1000, ma, mt }' "$work/plant.out")
 median=$(sed -n 's/.*instructions a frame median \([0-9-]*\).*/\1/p' "$work/drive.out")
 chips=$(grep -c 'its chip answers' "$work/drive.out" || true)
-echo "hil: robots=$robots chips=$chips $worst instr_per_frame_median=${median:--}"
+echo "hil: board=$board robots=$robots chips=$chips $worst instr_per_frame_median=${median:--}"

@@ -1,9 +1,12 @@
-//! The firmware on an emulated Cortex-M3: QEMU's `lm3s6965evb` runs `firmware/` (experiment
-//! 1's 513 samples in `f32`), and every byte it put on the servo bus is decoded, checked and
-//! compared with the host's `f64` computation from the same measured poses.
+//! The firmware on the robot's chip, both boards: QEMU runs `firmware/` (experiment 1's 513
+//! samples in `f32`) on the Cortex-M3 (`lm3s6965evb`, soft float) and on the Cortex-M4F
+//! (`netduinoplus2`, hardware FPU) through `scripts/firmware.sh`, and every byte each put on
+//! the servo bus is decoded, checked and compared with the host's `f64` computation from the
+//! same measured poses; the two boards' bytes are compared with each other.
 //!
-//! Needs `qemu-system-arm` and the `thumbv7m-none-eabi` target (`scripts/check.sh` installs
-//! both and sets `LF_REQUIRE_QEMU=1`, so CI fails rather than skips without them).
+//! Needs `qemu-system-arm` and the `thumbv7m-none-eabi` and `thumbv7em-none-eabihf` targets
+//! (`scripts/check.sh` installs them and sets `LF_REQUIRE_QEMU=1`, so CI fails rather than
+//! skips without them).
 
 #[path = "../examples/firmware_poses.rs"]
 mod firmware_poses;
@@ -14,9 +17,8 @@ use leader_follower::core::{
     Trajectory, Twist,
 };
 use lf_dynamixel::{Mount, WheelServos, parse_packet};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
 
 /// Twists from the chip (`f32`) against the host (`f64`), m/s and rad/s. Derived: inputs
 /// rounded to f32 carry 6e-8 relative error (positions ≤ 1.2 m: 7e-8 m; headings up to 19 rad
@@ -140,52 +142,48 @@ fn signed(register: u16) -> i32 {
     if register & 1024 != 0 { -steps } else { steps }
 }
 
-fn run_qemu(elf: &Path, out: &Path) -> String {
-    let mut child = Command::new("qemu-system-arm")
-        .args([
-            "-cpu",
-            "cortex-m3",
-            "-machine",
-            "lm3s6965evb",
-            "-nographic",
-            "-monitor",
-            "none",
-        ])
-        .args([
-            "-semihosting-config",
-            "enable=on,target=native",
-            "-icount",
-            "shift=0",
-        ])
-        .arg("-serial")
-        .arg(format!("file:{}", out.join("uart0.bin").display()))
-        .arg("-serial")
-        .arg(format!("file:{}", out.join("uart1.bin").display()))
-        .arg("-kernel")
-        .arg(elf)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("qemu-system-arm starts");
-    let start = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if start.elapsed() > Duration::from_secs(120) {
-            let _ = child.kill();
-            panic!("the firmware did not finish in 120 s");
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    let output = child.wait_with_output().unwrap();
-    let stdout = String::from_utf8_lossy(&output.stdout).to_string();
+/// What one board's run gave: its figures (stdout), the servo bus and the telemetry.
+struct Run {
+    stdout: String,
+    bus: Vec<u8>,
+    telemetry: Vec<u8>,
+}
+
+/// `bash scripts/firmware.sh --board BOARD`: the build and the run in QEMU (the script bounds
+/// it to 120 s).
+fn run_board(board: &str) -> Option<Run> {
+    if !have("qemu-system-arm") {
+        assert!(
+            std::env::var_os("LF_REQUIRE_QEMU").is_none(),
+            "LF_REQUIRE_QEMU is set but qemu-system-arm is missing"
+        );
+        eprintln!("SKIPPED: qemu-system-arm is not installed (scripts/check.sh installs it)");
+        return None;
+    }
+    let out = std::env::temp_dir().join(format!("lf-firmware-{board}-{}", std::process::id()));
+    std::fs::create_dir_all(&out).unwrap();
+    let run = Command::new("bash")
+        .arg(root().join("scripts/firmware.sh"))
+        .args(["--board", board, "--out"])
+        .arg(&out)
+        .env_remove("CARGO_TARGET_DIR")
+        .output()
+        .expect("bash runs");
+    let stdout = String::from_utf8_lossy(&run.stdout).to_string();
     assert!(
-        status.success(),
-        "the firmware failed: {stdout}{}",
-        String::from_utf8_lossy(&output.stderr)
+        run.status.success(),
+        "the firmware failed on {board}: {stdout}{}",
+        String::from_utf8_lossy(&run.stderr)
     );
-    stdout
+    eprintln!("{stdout}");
+    let read = |name: &str| std::fs::read(out.join(name)).unwrap();
+    let run = Run {
+        stdout,
+        bus: read("uart0.bin"),
+        telemetry: read("uart1.bin"),
+    };
+    let _ = std::fs::remove_dir_all(&out);
+    Some(run)
 }
 
 fn figure(stdout: &str, prefix: &str) -> Vec<usize> {
@@ -199,45 +197,69 @@ fn figure(stdout: &str, prefix: &str) -> Vec<usize> {
         .collect()
 }
 
+/// The limits a board's run is held to: instructions per sample (median and max, counted under
+/// `-icount`, so deterministic: a regression check, not a timing), flash and stack.
+struct Limits {
+    instructions: usize,
+    flash: usize,
+    stack: usize,
+}
+
+/// The Cortex-M3: 23,324 instructions a sample in soft float (BENCHMARKS.md), held under
+/// 24,000; flash within the LPC1768-class budget of 32 KB.
+const M3: Limits = Limits {
+    instructions: 24_000,
+    flash: 32 * 1024,
+    stack: 2 * 1024,
+};
+/// The Cortex-M4F: 2,910 with the FPU at opt-level 3, held under the 4,000 aimed at.
+const M4F: Limits = Limits {
+    instructions: 4_000,
+    flash: 64 * 1024,
+    stack: 2 * 1024,
+};
+
 #[test]
 fn the_firmware_on_a_cortex_m3_sends_the_hosts_commands() {
-    if !have("qemu-system-arm") {
-        assert!(
-            std::env::var_os("LF_REQUIRE_QEMU").is_none(),
-            "LF_REQUIRE_QEMU is set but qemu-system-arm is missing"
-        );
-        eprintln!("SKIPPED: qemu-system-arm is not installed (scripts/check.sh installs it)");
-        return;
+    if let Some(run) = run_board("m3") {
+        check_against_host(&run, &M3);
     }
-    let firmware = root().join("firmware");
-    let built = Command::new(env!("CARGO"))
-        .args(["build", "--release", "--quiet"])
-        .current_dir(&firmware)
-        .env_remove("CARGO_TARGET_DIR")
-        .status()
-        .expect("cargo runs");
-    assert!(built.success(), "the firmware did not build");
-    let elf = firmware.join("target/thumbv7m-none-eabi/release/lf-firmware");
-    let out = std::env::temp_dir().join(format!("lf-firmware-{}", std::process::id()));
-    std::fs::create_dir_all(&out).unwrap();
-    let stdout = run_qemu(&elf, &out);
-    eprintln!("{stdout}");
+}
 
+#[test]
+fn the_firmware_on_a_cortex_m4f_sends_the_hosts_commands_byte_for_byte_as_the_m3() {
+    let (Some(m4f), Some(m3)) = (run_board("m4f"), run_board("m3")) else {
+        return;
+    };
+    check_against_host(&m4f, &M4F);
+    // The same control code in f32, soft float on one and the FPU on the other: IEEE single
+    // precision either way, and no fused multiply-add (Rust does not contract a * b + c), so
+    // every register and every twist is the same bit for bit.
+    assert!(m4f.bus == m3.bus, "the boards' servo buses differ");
+    assert!(m4f.telemetry == m3.telemetry, "the boards' twists differ");
+}
+
+/// One board's run against the host's f64 computation, packet by packet, within `limits`.
+fn check_against_host(run: &Run, limits: &Limits) {
+    let (stdout, bus, telemetry) = (&run.stdout, &run.bus, &run.telemetry);
     let poses = poses();
-    assert_eq!(figure(&stdout, "samples:"), [poses.len()]);
-    let instructions = figure(&stdout, "instructions per sample:");
-    let (flash, stack) = (figure(&stdout, "flash:")[0], figure(&stdout, "stack:")[0]);
-    // Reported, and within the chip's means (targets and figures: BENCHMARKS.md).
+    assert_eq!(figure(stdout, "samples:"), [poses.len()]);
+    let instructions = figure(stdout, "instructions per sample:");
+    let (flash, stack) = (figure(stdout, "flash:")[0], figure(stdout, "stack:")[0]);
+    // Reported, and within the chip's means (targets and figures: BENCHMARKS.md); a count
+    // under 1,000 would mean the count is broken.
     assert!(
-        instructions[0] > 1_000 && instructions[0] <= instructions[1],
-        "{instructions:?}"
+        instructions[0] > 1_000
+            && instructions[0] <= instructions[1]
+            && instructions[1] <= limits.instructions,
+        "{instructions:?} (at most {})",
+        limits.instructions
     );
-    assert!(flash <= 32 * 1024, "flash {flash} bytes");
-    assert!(stack <= 2 * 1024, "stack {stack} bytes");
+    assert!(flash <= limits.flash, "flash {flash} bytes");
+    assert!(stack <= limits.stack, "stack {stack} bytes");
 
     // The servo bus: 4 setup packets (wheel mode, torque on, for each robot), then one SYNC
     // WRITE of Moving Speed per robot and sample; every checksum checked by the parser.
-    let bus = std::fs::read(out.join("uart0.bin")).unwrap();
     let mut packets = Vec::new();
     let mut at = 0;
     while at < bus.len() {
@@ -255,7 +277,6 @@ fn the_firmware_on_a_cortex_m3_sends_the_hosts_commands() {
             params[0]
         );
     }
-    let telemetry = std::fs::read(out.join("uart1.bin")).unwrap();
     assert_eq!(telemetry.len(), poses.len() * 26);
 
     let host = Host::new();
@@ -292,5 +313,4 @@ fn the_firmware_on_a_cortex_m3_sends_the_hosts_commands() {
         worst_steps <= REGISTER_TOL_STEPS,
         "registers differ by {worst_steps} steps"
     );
-    let _ = std::fs::remove_dir_all(&out);
 }

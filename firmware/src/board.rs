@@ -1,57 +1,24 @@
-//! What both firmware binaries need of the LM3S6965 (QEMU's `lm3s6965evb`): its UARTs (ARM
-//! PL011) and clock, SysTick as a clock, lines to the host by semihosting, and a way to fail.
+//! What both firmware binaries need of a board: its two UARTs (the servo bus and the PC's
+//! link), SysTick as a clock, lines to the host by semihosting, and a way to fail. The part's
+//! own registers are in `board/<part>.rs`, chosen by the build target (`build.rs`):
+//! `thumbv7m-none-eabi` the LM3S6965 (Cortex-M3, QEMU's `lm3s6965evb`),
+//! `thumbv7em-none-eabihf` the STM32F405 (Cortex-M4F, QEMU's `netduinoplus2`). The control
+//! code above this layer is the same for both, word for word.
 #![allow(dead_code)] // each binary uses its own part of it
 
-use core::ptr::{read_volatile, write_volatile};
 use cortex_m::peripheral::SYST;
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_semihosting::{debug, hio};
 
-// The LM3S6965's UARTs (ARM PL011) and system control block.
-pub const UART0: usize = 0x4000_C000;
-pub const UART1: usize = 0x4000_D000;
-pub const UART_DR: usize = 0x000;
-pub const UART_FR: usize = 0x018;
-pub const UART_CR: usize = 0x030;
-pub const UART_LCRH: usize = 0x02C;
-pub const FR_RXFE: u32 = 1 << 4;
-pub const FR_TXFF: u32 = 1 << 5;
-pub const SYSCTL_RCC: usize = 0x400F_E060;
-pub const SYSCTL_RCGC1: usize = 0x400F_E104;
+#[cfg(part = "lm3s6965")]
+#[path = "board/lm3s6965.rs"]
+mod part;
+#[cfg(part = "stm32f405")]
+#[path = "board/stm32f405.rs"]
+mod part;
 
-pub fn reg(addr: usize) -> *mut u32 {
-    addr as *mut u32
-}
-
-pub fn uart_init(base: usize) {
-    // SAFETY: the PL011's line control and control registers on this part: 8 bits with the
-    // 16-byte FIFOs on; enable UART, TX and RX.
-    unsafe {
-        write_volatile(reg(base + UART_LCRH), 0x70);
-        write_volatile(reg(base + UART_CR), 0x301);
-    }
-}
-
-/// The next received byte, if one is waiting.
-pub fn uart_read(base: usize) -> Option<u8> {
-    // SAFETY: the PL011's flag and data registers on this part.
-    unsafe {
-        if read_volatile(reg(base + UART_FR)) & FR_RXFE != 0 {
-            return None;
-        }
-        Some((read_volatile(reg(base + UART_DR)) & 0xFF) as u8)
-    }
-}
-
-pub fn uart_write(base: usize, bytes: &[u8]) {
-    for b in bytes {
-        // SAFETY: the PL011's flag and data registers on this part.
-        unsafe {
-            while read_volatile(reg(base + UART_FR)) & FR_TXFF != 0 {}
-            write_volatile(reg(base + UART_DR), u32::from(*b));
-        }
-    }
-}
+#[allow(unused_imports)] // each binary uses its own part of it
+pub use part::{CORE_HZ, NAME, PC_LINK, SERVO_BUS, uart_read, uart_write};
 
 /// SysTick's current value (a 24-bit down counter).
 pub fn now() -> u32 {
@@ -117,19 +84,10 @@ pub fn fail(what: &str) -> ! {
     }
 }
 
-/// The part brought up as both binaries run it: clocks to the UARTs and timers, the system
-/// clock undivided (QEMU's model then ticks it every 5 ns: one SysTick per 5 instructions
-/// under `-icount shift=0`), both UARTs on, SysTick counting down from `reload` on the core
-/// clock.
+/// The part brought up as both binaries run it: its clocks, UARTs (and FPU), then SysTick
+/// counting down from `reload` on the core clock (`CORE_HZ`).
 pub fn start(syst: &mut SYST, reload: u32) {
-    // SAFETY: the clock configuration registers of this part; SYSDIV = 0.
-    unsafe {
-        write_volatile(reg(SYSCTL_RCGC1), 0b111);
-        let rcc = read_volatile(reg(SYSCTL_RCC));
-        write_volatile(reg(SYSCTL_RCC), rcc & !(0xF << 23));
-    }
-    uart_init(UART0);
-    uart_init(UART1);
+    part::init();
     syst.set_clock_source(SystClkSource::Core);
     syst.set_reload(reload);
     syst.clear_current();

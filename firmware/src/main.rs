@@ -1,9 +1,11 @@
-//! The paper's experiment 1 on a Cortex-M3 (QEMU's `lm3s6965evb`, the class of the robots'
-//! LPC1768: no FPU): for each of the 513 samples, the measured poses of both robots (the host
-//! simulator's, embedded as an `f32` table), the leader law, the follower law, both
-//! saturations and wheel speeds through `lf-core`'s formation tree (N = 2), and both robots'
-//! SYNC WRITE packets (`lf-dynamixel`) on UART0, the servo bus. UART1 carries telemetry for
-//! the host test (each sample's two twists); semihosting prints the measured cost and exits.
+//! The paper's experiment 1 on the robot's chip: a Cortex-M3 (QEMU's `lm3s6965evb`, the class
+//! of the robots' LPC1768: no FPU) or a Cortex-M4F (QEMU's `netduinoplus2`, an STM32F405 with a
+//! single-precision FPU), by the build target (`board.rs`). For each of the 513 samples, the
+//! measured poses of both robots (the host simulator's, embedded as an `f32` table), the
+//! leader law, the follower law, both saturations and wheel speeds through `lf-core`'s
+//! formation tree (N = 2), and both robots' SYNC WRITE packets (`lf-dynamixel`) on the first
+//! UART, the servo bus. The second carries telemetry for the host test (each sample's two
+//! twists); semihosting prints the measured cost and exits.
 //!
 //! Instructions are counted with SysTick under `-icount shift=0` (QEMU's clock then advances
 //! one nanosecond per instruction), the ticks-to-instructions ratio calibrated at start on a
@@ -13,7 +15,7 @@
 
 mod board;
 
-use board::{Say, UART0, UART1, elapsed, fail, known_loop, now, say, uart_write};
+use board::{PC_LINK, SERVO_BUS, Say, elapsed, fail, known_loop, now, say, uart_write};
 use core::ptr::{read_volatile, write_volatile};
 use cortex_m_rt::entry;
 use cortex_m_semihosting::debug;
@@ -30,6 +32,7 @@ const SAMPLES: usize = POSES.len();
 const PERIOD_SECS: f32 = 0.117;
 
 unsafe extern "C" {
+    static __vector_table: u32;
     static _stack_start: u32;
     static _stack_end: u32;
     static __erodata: u32;
@@ -118,7 +121,7 @@ fn main() -> ! {
     let mut buf = [0u8; 64];
     for s in [&leader_servos, &follower_servos] {
         let (a, b) = s.setup(&mut buf).unwrap_or_else(|_| fail("setup packets"));
-        uart_write(UART0, buf.get(..a + b).unwrap_or_default());
+        uart_write(SERVO_BUS, buf.get(..a + b).unwrap_or_default());
     }
 
     let still = Saturated {
@@ -159,7 +162,7 @@ fn main() -> ! {
         }
         for (s, u) in [&leader_servos, &follower_servos].iter().zip(&commands) {
             match s.sync_write(&u.wheels, &mut packet) {
-                Ok((n, _)) => uart_write(UART0, packet.get(..n).unwrap_or_default()),
+                Ok((n, _)) => uart_write(SERVO_BUS, packet.get(..n).unwrap_or_default()),
                 Err(_) => fail("a wheel packet"),
             }
         }
@@ -171,10 +174,10 @@ fn main() -> ! {
             }
         }
         // Telemetry, outside the timed part: k, then both twists as little-endian f32.
-        uart_write(UART1, &(k as u16).to_le_bytes());
+        uart_write(PC_LINK, &(k as u16).to_le_bytes());
         for u in &commands {
             for v in u.twist.to_array() {
-                uart_write(UART1, &v.to_le_bytes());
+                uart_write(PC_LINK, &v.to_le_bytes());
             }
         }
     }
@@ -182,6 +185,14 @@ fn main() -> ! {
     // SAFETY: the loop above is done with TICKS.
     let ticks = unsafe { &mut *core::ptr::addr_of_mut!(TICKS) };
     report(ticks, calibration_instructions, calibration_ticks);
+    if option_env!("LF_FIRMWARE_PIECES").is_some() {
+        let per_call = |t: u32| {
+            (u64::from(t) * u64::from(calibration_instructions)
+                / u64::from(calibration_ticks)
+                / PIECE_CALLS as u64) as usize
+        };
+        pieces(&leader, &follower, &drive, &path, &leader_servos, per_call);
+    }
     debug::exit(debug::EXIT_SUCCESS);
     loop {
         cortex_m::asm::wfi();
@@ -206,9 +217,16 @@ fn report(ticks: &mut [u32], calibration_instructions: u32, calibration_ticks: u
     let median = to_instructions(ticks[ticks.len() / 2]);
     let max = to_instructions(ticks[ticks.len() - 1]);
     // SAFETY: addresses of linker symbols only.
-    let (code, data) = unsafe { (addr_of(&__erodata), addr_of(&__edata) - addr_of(&__sdata)) };
+    // Flash from its start (the vector table: 0 on the M3, 0x0800_0000 on the M4F).
+    let (code, data) = unsafe {
+        (
+            addr_of(&__erodata) - addr_of(&__vector_table),
+            addr_of(&__edata) - addr_of(&__sdata),
+        )
+    };
     let table = core::mem::size_of_val(&POSES);
     use Say::{Num, Text};
+    say(&[Text("board: "), Text(board::NAME)]);
     say(&[Text("samples: "), Num(SAMPLES)]);
     say(&[
         Text("instructions per sample: median "),
@@ -237,6 +255,94 @@ fn report(ticks: &mut [u32], calibration_instructions: u32, calibration_ticks: u
         Num(stack_high_water()),
         Text(" bytes"),
     ]);
+}
+
+/// Calls of each piece in `pieces`, on as many samples' inputs.
+const PIECE_CALLS: usize = 100;
+
+/// Where a sample's instructions go: each piece of it timed alone over `PIECE_CALLS` samples'
+/// inputs, less the cost of the same loop around nothing. Built in only when the build's
+/// environment has `LF_FIRMWARE_PIECES` (`LF_FIRMWARE_PIECES=1 bash scripts/firmware.sh`),
+/// so the shipped binary and its figures are the same without it.
+fn pieces(
+    leader: &Leader<f32>,
+    follower: &Follower<f32>,
+    drive: &Drive<f32>,
+    path: &Circle<f32>,
+    servos: &WheelServos<f32>,
+    per_call: impl Fn(u32) -> usize,
+) {
+    use core::hint::black_box;
+    let formation = Formation::rigid_body(0.35_f32, 0.0).unwrap_or_else(|_| fail("formation"));
+    let time = |f: &mut dyn FnMut(&[f32; 6], f32)| {
+        let start = now();
+        for (k, row) in POSES.iter().take(PIECE_CALLS).enumerate() {
+            f(black_box(row), black_box(k as f32 * PERIOD_SECS));
+        }
+        elapsed(start, now())
+    };
+    let empty = time(&mut |row, t| {
+        black_box((row, t));
+    });
+    let mut packet = [0u8; WHEEL_PACKET_LEN];
+    let pose = |r: &[f32; 6], i: usize| Pose::new(r[i], r[i + 1], r[i + 2]);
+    let twist = Twist::new(0.1_f32, 0.02, 0.3);
+    let show = |name: &str, ticks: u32| {
+        say(&[
+            Say::Text("piece: "),
+            Say::Text(name),
+            Say::Text(" "),
+            Say::Num(per_call(ticks.saturating_sub(empty))),
+        ]);
+    };
+    show(
+        "sincos",
+        time(&mut |r, _| {
+            black_box(lf_core::kernels::sincos(r[2]));
+        }),
+    );
+    show(
+        "atan2f",
+        time(&mut |r, _| {
+            black_box(libm::atan2f(r[1], r[0]));
+        }),
+    );
+    show(
+        "circle_reference",
+        time(&mut |_, t| {
+            black_box(path.sample(t));
+        }),
+    );
+    show(
+        "leader_law",
+        time(&mut |r, t| {
+            black_box(leader.control(&pose(r, 0), &path.sample(t)).ok());
+        }),
+    );
+    show(
+        "follower_law_and_its_reference",
+        time(&mut |r, t| {
+            let reference = formation.reference(t, r[2], 0.3);
+            black_box(
+                follower
+                    .control(&pose(r, 0), &pose(r, 3), &twist, &reference)
+                    .ok(),
+            );
+        }),
+    );
+    show(
+        "saturation_and_wheels",
+        time(&mut |r, _| {
+            black_box(drive.apply(&Twist::new(r[0] * 0.3, r[1] * 0.3, r[2])).ok());
+        }),
+    );
+    show(
+        "registers_and_packet",
+        time(&mut |r, _| {
+            let wheels = [r[0] * 9.0, r[1] * 9.0, -r[0] * 9.0, r[4] * 9.0];
+            black_box(servos.sync_write(&wheels, &mut packet).ok());
+        }),
+    );
 }
 
 #[panic_handler]

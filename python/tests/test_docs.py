@@ -111,7 +111,7 @@ def test_shell_commands_run(page, scratch):
             assert done.returncode == 0, f"{page.name}: {command}\n{done.stderr[-2000:]}"
             if "scripts/hil.sh" in command:
                 # The line the page shows, with this run's numbers.
-                assert re.search(r"^hil: robots=2 chips=2 worst_true_e_d_mm=[0-9.]+ ", done.stdout, re.M), done.stdout
+                assert re.search(r"^hil: board=(m3|m4f) robots=2 chips=2 worst_true_e_d_mm=[0-9.]+ ", done.stdout, re.M), done.stdout
 
 
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)

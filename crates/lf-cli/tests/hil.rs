@@ -1,10 +1,12 @@
-//! Hardware in the loop: `scripts/hil.sh` runs `lf plant`, one emulated Cortex-M3 per robot
-//! (QEMU, the firmware's `chip` binary) and `lf drive` talking to the chips, in wall-clock
-//! time. The formation is held as with the servos straight on the PC's links, and a chip whose
-//! PC goes silent stops its wheels on its own, timed from the bytes on its servo bus.
+//! Hardware in the loop: `scripts/hil.sh` runs `lf plant`, one emulated chip per robot (QEMU,
+//! the firmware's `chip` binary, on each board: the Cortex-M3 and the Cortex-M4F) and
+//! `lf drive` talking to the chips, in wall-clock time. The formation is held as with the
+//! servos straight on the PC's links, and a chip whose PC goes silent stops its wheels on its
+//! own, timed from the bytes on its servo bus.
 //!
-//! Needs `qemu-system-arm` and the `thumbv7m-none-eabi` target (`scripts/check.sh` installs
-//! both and sets `LF_REQUIRE_QEMU=1`, so CI fails rather than skips without them).
+//! Needs `qemu-system-arm` and the `thumbv7m-none-eabi` and `thumbv7em-none-eabihf` targets
+//! (`scripts/check.sh` installs them and sets `LF_REQUIRE_QEMU=1`, so CI fails rather than
+//! skips without them).
 
 use lf_dynamixel::parse_packet;
 use std::net::UdpSocket;
@@ -48,11 +50,12 @@ fn dir(name: &str) -> PathBuf {
     d
 }
 
-/// `bash scripts/hil.sh SCENARIO ARGS…` with this build's `lf`: its `hil:` line.
-fn hil(args: &[&str]) -> String {
+/// `bash scripts/hil.sh SCENARIO --board BOARD ARGS…` with this build's `lf`: its `hil:` line.
+fn hil(board: &str, args: &[&str]) -> String {
     let out = Command::new("bash")
         .arg(root().join("scripts/hil.sh"))
         .arg(pair())
+        .args(["--board", board])
         .args(args)
         .env("LF_BIN", LF)
         .output()
@@ -130,17 +133,18 @@ fn direct() -> [f64; 3] {
 /// rounding of a boundary: under 0.1 mm over the 2 s window at r = 0.05 m) and its latency (the
 /// frame through QEMU and the servo packet back, 1–3 ms of a 20 ms period: at the follower's
 /// settled speed of ~0.2 m/s and ~0.3 rad/s, under 0.6 mm and 1 mrad). So the two runs' worst
-/// errors over the last 2 s agree within the same 3 mm and 20 mrad.
-#[test]
-fn through_the_chips_the_formation_holds_as_with_the_servos_on_the_pcs_links() {
+/// errors over the last 2 s agree within the same 3 mm and 20 mrad. The M4F's chip computes
+/// the same `f32` bits as the M3's (tests/firmware.rs), only faster, so the same bounds hold.
+fn the_formation_holds_through(board: &str) {
     if !have_qemu() {
         return;
     }
-    let line = hil(&["--no-noise"]);
+    let line = hil(board, &["--no-noise"]);
+    assert!(line.contains(&format!("board={board} ")), "{line}");
     assert_eq!(field(&line, "robots"), 2.0, "{line}");
     assert_eq!(field(&line, "chips"), 2.0, "{line}");
-    // The chip's work a frame: decode, saturate, registers, packet (4,500 measured); a
-    // figure far off means the count is broken, not slow.
+    // The chip's work a frame: decode, saturate, registers, packet (4,500 measured on the M3,
+    // 1,400 on the M4F); a figure far off means the count is broken, not slow.
     let instructions = field(&line, "instr_per_frame_median");
     assert!((1_000.0..20_000.0).contains(&instructions), "{line}");
     let chips = [
@@ -194,13 +198,13 @@ fn arrival(times: &[(f64, usize)], offset: usize) -> f64 {
 /// moving one, and within 3 periods plus 100 ms: the chip checks every 0.25 ms, and its packet
 /// crosses QEMU's and the plant's threads, which a loaded 2-core machine can hold up for tens
 /// of milliseconds.
-#[test]
-fn when_the_pc_goes_silent_each_chip_stops_its_wheels_itself_within_three_periods() {
+fn each_chip_stops_its_wheels_itself_when_the_pc_goes_silent(board: &str) {
     if !have_qemu() {
         return;
     }
-    let d = dir("cut");
-    let line = hil(&["--no-noise", "--cut-pc", "3", "--keep", d.to_str().unwrap()]);
+    let d = dir(&format!("cut-{board}"));
+    let keep = d.to_str().unwrap();
+    let line = hil(board, &["--no-noise", "--cut-pc", "3", "--keep", keep]);
     assert_eq!(field(&line, "chips"), 2.0, "{line}");
     for robot in ["leader", "follower"] {
         let capture = d.join(format!("bus/{robot}.bin"));
@@ -238,4 +242,24 @@ fn when_the_pc_goes_silent_each_chip_stops_its_wheels_itself_within_three_period
         );
     }
     let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn through_m3_chips_the_formation_holds_as_with_the_servos_on_the_pcs_links() {
+    the_formation_holds_through("m3");
+}
+
+#[test]
+fn through_m4f_chips_the_formation_holds_as_with_the_servos_on_the_pcs_links() {
+    the_formation_holds_through("m4f");
+}
+
+#[test]
+fn when_the_pc_goes_silent_each_m3_chip_stops_its_wheels_itself_within_three_periods() {
+    each_chip_stops_its_wheels_itself_when_the_pc_goes_silent("m3");
+}
+
+#[test]
+fn when_the_pc_goes_silent_each_m4f_chip_stops_its_wheels_itself_within_three_periods() {
+    each_chip_stops_its_wheels_itself_when_the_pc_goes_silent("m4f");
 }

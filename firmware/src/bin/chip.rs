@@ -1,6 +1,7 @@
 //! One robot's chip between the PC and its servos, as the paper wires it: frames of the
-//! `lf-link` protocol in on UART1 (the PC's Bluetooth serial link), the robot's AX-12W SYNC
-//! WRITE packets out on UART0 (the servo bus), an `Ack` back on UART1 for every frame acted on.
+//! `lf-link` protocol in on the second UART (the PC's Bluetooth serial link), the robot's AX-12W
+//! SYNC WRITE packets out on the first (the servo bus), an `Ack` back on the PC's link for
+//! every frame acted on. The same code on either board (`board.rs`).
 //!
 //! - `Twist`: the PC ran the law; the chip saturates the twist to the wheel limit (eq. (14)),
 //!   turns it into Moving Speed registers and sends them.
@@ -25,15 +26,15 @@
 #[path = "../board.rs"]
 mod board;
 
-use board::{UART0, UART1, fail, known_loop, now, uart_read, uart_write};
+use board::{PC_LINK, SERVO_BUS, fail, known_loop, now, uart_read, uart_write};
 use core::sync::atomic::{AtomicU32, Ordering};
 use cortex_m_rt::{entry, exception};
 use lf_core::{AX12W_NO_LOAD_SPEED, Drive, Follower, Formation, Gains, Mecanum, Pose, Twist};
 use lf_dynamixel::{WHEEL_PACKET_LEN, WheelServos};
 use lf_link::{Decoder, MAX_FRAME, Message};
 
-/// SysTick ticks in 250 µs (the system clock ticks every 5 ns on QEMU's model).
-const TICKS_PER_WAKE: u32 = 50_000;
+/// SysTick ticks in 250 µs of the core clock.
+const TICKS_PER_WAKE: u32 = board::CORE_HZ / 4_000;
 /// Wakes since start.
 static WAKES: AtomicU32 = AtomicU32::new(0);
 
@@ -70,7 +71,7 @@ impl Chip {
         let mut packet = [0u8; WHEEL_PACKET_LEN];
         match self.servos.sync_write(wheels, &mut packet) {
             Ok((n, _)) => {
-                uart_write(UART0, packet.get(..n).unwrap_or_default());
+                uart_write(SERVO_BUS, packet.get(..n).unwrap_or_default());
                 true
             }
             Err(_) => false,
@@ -123,7 +124,7 @@ impl Chip {
                 if torque_off {
                     let n = self.servos.torque_off(&mut self.packet).unwrap_or(0);
                     let packet = self.packet;
-                    uart_write(UART0, packet.get(..n).unwrap_or_default());
+                    uart_write(SERVO_BUS, packet.get(..n).unwrap_or_default());
                 }
                 true
             }
@@ -158,7 +159,7 @@ impl Chip {
         };
         let n = ack.encode(&mut self.frame);
         let frame = self.frame;
-        uart_write(UART1, frame.get(..n).unwrap_or_default());
+        uart_write(PC_LINK, frame.get(..n).unwrap_or_default());
     }
 }
 
@@ -194,12 +195,12 @@ fn main() -> ! {
         .servos
         .setup(&mut buf)
         .unwrap_or_else(|_| fail("setup packets"));
-    uart_write(UART0, buf.get(..a + b).unwrap_or_default());
+    uart_write(SERVO_BUS, buf.get(..a + b).unwrap_or_default());
     chip.zero();
 
     let mut decoder = Decoder::default();
     loop {
-        while let Some(byte) = uart_read(UART1) {
+        while let Some(byte) = uart_read(PC_LINK) {
             let t = now();
             let Some(m) = decoder.push(byte) else {
                 continue;
