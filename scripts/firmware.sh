@@ -27,13 +27,9 @@ while [ $# -gt 0 ]; do
     *) echo "firmware.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
-case "$board" in
-  m3) target=thumbv7m-none-eabi ;;
-  m4f) target=thumbv7em-none-eabihf ;;
-  *) echo "firmware.sh: --board '$board' is not m3 or m4f" >&2; exit 2 ;;
-esac
-command -v qemu-system-arm >/dev/null || { echo "firmware.sh: qemu-system-arm is missing (scripts/check.sh installs it)" >&2; exit 2; }
-(cd firmware && env -u CARGO_TARGET_DIR cargo build --release --quiet --target "$target")
+source scripts/boards.sh
+board "$board" firmware.sh
+build_firmware
 keep=$out
 out=${out:-$(mktemp -d)}
 mkdir -p "$out"

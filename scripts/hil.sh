@@ -43,19 +43,15 @@ while [ $# -gt 0 ]; do
     *) echo "hil: unknown option $1" >&2; exit 2 ;;
   esac
 done
-case "$board" in
-  m3) target=thumbv7m-none-eabi ;;
-  m4f) target=thumbv7em-none-eabihf ;;
-  *) echo "hil: --board '$board' is not m3 or m4f" >&2; exit 2 ;;
-esac
-command -v qemu-system-arm >/dev/null || { echo "hil: qemu-system-arm is missing (scripts/check.sh installs it)" >&2; exit 2; }
+source scripts/boards.sh
+board "$board" hil
 
 lf=${LF_BIN:-}
 if [ -z "$lf" ]; then
   cargo build --release --quiet -p lf-cli
   lf=target/release/lf
 fi
-(cd firmware && env -u CARGO_TARGET_DIR cargo build --release --quiet --target "$target")
+build_firmware
 chip=firmware/target/$target/release/chip
 
 work=${keep:-$(mktemp -d)}
