@@ -160,7 +160,11 @@ fn run_board(board: &str) -> Option<Run> {
         eprintln!("SKIPPED: qemu-system-arm is not installed (scripts/check.sh installs it)");
         return None;
     }
-    let out = std::env::temp_dir().join(format!("lf-firmware-{board}-{}", std::process::id()));
+    // A folder of each call's own: two tests run the M3 at once.
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let out =
+        std::env::temp_dir().join(format!("lf-firmware-{board}-{}-{call}", std::process::id()));
     std::fs::create_dir_all(&out).unwrap();
     let run = Command::new("bash")
         .arg(root().join("scripts/firmware.sh"))
