@@ -33,6 +33,7 @@ from cyclone import (  # noqa: E402
     valid,
 )
 
+import leader_follower as lf  # noqa: E402
 from conftest import ROOT, lf_binary  # noqa: E402
 
 # Experiment 1's pair with gains that settle in seconds, 20 ms period, 12 s.
@@ -40,6 +41,9 @@ PAIR = ROOT / "crates" / "lf-cli" / "tests" / "data" / "drive_pair.toml"
 STARTS = {"leader": (0.460, -0.027, -0.3909), "follower": (0.349, -0.297, -0.7115)}
 # How long a run may take beyond its duration on a loaded machine (discovery, the first pose).
 SLACK_S = 30.0
+# How late after the drive's first command Cyclone's reader may match its cmd_vel writer
+# (discovery on loopback takes milliseconds; a loaded 2-core machine, more).
+LATE_MATCH_S = 0.5
 
 
 def drive(domain: int, *args: str, scenario: Path = PAIR) -> subprocess.Popen:
@@ -210,7 +214,11 @@ def test_lf_drive_against_lf_plant_over_dds_and_the_bag_holds_what_cyclone_recei
         assert abs(float(values[key]) - simulated_final_error(key)) <= tol, (key, line)
     assert_zero_last(watch, STARTS)
     # The bag's cmd_vel (the twist of every tick the law ran) is what Cyclone received, value
-    # for value, then the zero twist of the end.
+    # for value, then the zero twist of the end. cmd_vel is volatile, as ROS 2's is: a reader
+    # matched after the drive's writer had sent its first twists never gets those, and on a
+    # loaded machine Cyclone's match can come a few ticks after the drive's first command (a
+    # CI run here missed one). So what Cyclone got is the bag's from some tick on, no later
+    # than LATE_MATCH_S in.
     store = get_typestore(Stores.ROS2_JAZZY)
     with Reader(bag) as reader:
         bagged = {r: [] for r in STARTS}
@@ -219,7 +227,9 @@ def test_lf_drive_against_lf_plant_over_dds_and_the_bag_holds_what_cyclone_recei
                 t = store.deserialize_cdr(raw, connection.msgtype).twist
                 bagged[connection.topic.split("/")[1]].append((t.linear.x, t.linear.y, t.angular.z))
     for r in STARTS:
-        assert watch.twists(r) == bagged[r] + [(0.0, 0.0, 0.0)], r
+        got, sent = watch.twists(r), bagged[r] + [(0.0, 0.0, 0.0)]
+        late = len(sent) - len(got)
+        assert 0 <= late <= LATE_MATCH_S / lf.Scenario.load(str(PAIR)).period and got == sent[late:], (r, late, got[:3], sent[:3])
     # Every tick recomputed from the log, the twists it wrote on each cmd_vel bit for bit.
     replay = subprocess.run([str(lf_binary()), "replay", str(log)], capture_output=True, text=True, timeout=60)
     assert replay.returncode == 0 and "max_twist_diff=0e0 max_register_diff=0" in replay.stdout, replay
