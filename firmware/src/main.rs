@@ -101,11 +101,7 @@ fn main() -> ! {
     let mut cp = cortex_m::Peripherals::take().unwrap_or_else(|| fail("no peripherals"));
     board::start(&mut cp.SYST, 0x00FF_FFFF);
 
-    const CALIBRATION_LOOPS: u32 = 100_000;
-    let t0 = now();
-    known_loop(CALIBRATION_LOOPS);
-    let calibration_ticks = elapsed(t0, now()).max(1);
-    let calibration_instructions = 2 * CALIBRATION_LOOPS;
+    let calibration = Calibration::measure();
 
     let leader = Leader::new(LeaderGains::<f32>::paper());
     let gains = Gains::<f32>::paper();
@@ -173,25 +169,21 @@ fn main() -> ! {
                 *slot = ticks;
             }
         }
-        // Telemetry, outside the timed part: k, then both twists as little-endian f32.
-        uart_write(PC_LINK, &(k as u16).to_le_bytes());
-        for u in &commands {
-            for v in u.twist.to_array() {
-                uart_write(PC_LINK, &v.to_le_bytes());
-            }
-        }
+        telemetry(k, &commands);
     }
 
     // SAFETY: the loop above is done with TICKS.
     let ticks = unsafe { &mut *core::ptr::addr_of_mut!(TICKS) };
-    report(ticks, calibration_instructions, calibration_ticks);
+    report(ticks, &calibration);
     if option_env!("LF_FIRMWARE_PIECES").is_some() {
-        let per_call = |t: u32| {
-            (u64::from(t) * u64::from(calibration_instructions)
-                / u64::from(calibration_ticks)
-                / PIECE_CALLS as u64) as usize
-        };
-        pieces(&leader, &follower, &drive, &path, &leader_servos, per_call);
+        pieces(
+            &leader,
+            &follower,
+            &drive,
+            &path,
+            &leader_servos,
+            &calibration,
+        );
     }
     debug::exit(debug::EXIT_SUCCESS);
     loop {
@@ -199,10 +191,44 @@ fn main() -> ! {
     }
 }
 
+/// Telemetry for the host test, outside the timed part: `k`, then both robots' twists as
+/// little-endian `f32`.
+fn telemetry(k: usize, commands: &[Saturated<f32>; 2]) {
+    uart_write(PC_LINK, &(k as u16).to_le_bytes());
+    for u in commands {
+        for v in u.twist.to_array() {
+            uart_write(PC_LINK, &v.to_le_bytes());
+        }
+    }
+}
+
+/// SysTick ticks to instructions: the ticks a loop of a known instruction count took.
+struct Calibration {
+    instructions: u32,
+    ticks: u32,
+}
+
+impl Calibration {
+    fn measure() -> Self {
+        const LOOPS: u32 = 100_000;
+        let t0 = now();
+        known_loop(LOOPS);
+        Self {
+            instructions: 2 * LOOPS,
+            ticks: elapsed(t0, now()).max(1),
+        }
+    }
+
+    /// The instructions `ticks` stand for.
+    fn instructions(&self, ticks: u32) -> u32 {
+        (u64::from(ticks) * u64::from(self.instructions) / u64::from(self.ticks)) as u32
+    }
+}
+
 /// The run's figures on the semihosting console: the sample count, instructions per sample
 /// (median and max of `ticks`, SysTick ticks turned into instructions by the calibration),
 /// flash and the stack's high-water mark.
-fn report(ticks: &mut [u32], calibration_instructions: u32, calibration_ticks: u32) {
+fn report(ticks: &mut [u32], calibration: &Calibration) {
     // Insertion sort: 513 values, no allocator.
     for i in 1..ticks.len() {
         let mut j = i;
@@ -211,11 +237,8 @@ fn report(ticks: &mut [u32], calibration_instructions: u32, calibration_ticks: u
             j -= 1;
         }
     }
-    let to_instructions = |t: u32| {
-        (u64::from(t) * u64::from(calibration_instructions) / u64::from(calibration_ticks)) as u32
-    };
-    let median = to_instructions(ticks[ticks.len() / 2]);
-    let max = to_instructions(ticks[ticks.len() - 1]);
+    let median = calibration.instructions(ticks[ticks.len() / 2]);
+    let max = calibration.instructions(ticks[ticks.len() - 1]);
     // SAFETY: addresses of linker symbols only.
     // Flash from its start (the vector table: 0 on the M3, 0x0800_0000 on the M4F).
     let (code, data) = unsafe {
@@ -236,9 +259,9 @@ fn report(ticks: &mut [u32], calibration_instructions: u32, calibration_ticks: u
     ]);
     say(&[
         Text("calibration: "),
-        Num(calibration_instructions as usize),
+        Num(calibration.instructions as usize),
         Text(" instructions in "),
-        Num(calibration_ticks as usize),
+        Num(calibration.ticks as usize),
         Text(" SysTick ticks"),
     ]);
     say(&[
@@ -270,8 +293,9 @@ fn pieces(
     drive: &Drive<f32>,
     path: &Circle<f32>,
     servos: &WheelServos<f32>,
-    per_call: impl Fn(u32) -> usize,
+    calibration: &Calibration,
 ) {
+    let per_call = |ticks: u32| calibration.instructions(ticks) as usize / PIECE_CALLS;
     use core::hint::black_box;
     let formation = Formation::rigid_body(0.35_f32, 0.0).unwrap_or_else(|_| fail("formation"));
     let time = |f: &mut dyn FnMut(&[f32; 6], f32)| {
