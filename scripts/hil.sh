@@ -46,26 +46,16 @@ done
 source scripts/boards.sh
 board "$board" hil
 
-lf=${LF_BIN:-}
-if [ -z "$lf" ]; then
-  cargo build --release --quiet -p lf-cli
-  lf=target/release/lf
-fi
+source scripts/lab.sh
+lab_lf
 build_firmware
 chip=firmware/target/$target/release/chip
 
-work=${keep:-$(mktemp -d)}
+lab_work "$keep"
 mkdir -p "$work/bus"
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-  wait 2>/dev/null || true
-  [ -n "$keep" ] || rm -rf "$work"
-}
-trap cleanup EXIT
 
 # A free UDP port on loopback for the Vicon stream.
-port=$(python3 -c 'import socket; s=socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+port=$(free_udp_port)
 
 "$lf" plant "$scenario" --vicon-to "127.0.0.1:$port" --capture "$work/bus" "${noise[@]}" >"$work/plant.out" 2>"$work/plant.err" &
 plant=$!

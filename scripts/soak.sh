@@ -38,20 +38,9 @@ number minutes "$minutes"; number rate "$rate"
 [[ "$robots" =~ ^[0-9]+$ ]] && [ "$robots" -ge 2 ] || { echo "soak: --robots $robots: a whole number, at least 2 (a formation)" >&2; exit 2; }
 awk -v m="$minutes" -v r="$rate" 'BEGIN { exit !(m > 0 && r > 0) }' || { echo "soak: --minutes and --rate must be positive" >&2; exit 2; }
 
-lf=${LF_BIN:-}
-if [ -z "$lf" ]; then
-  cargo build --release --quiet -p lf-cli
-  lf=target/release/lf
-fi
-work=${keep:-$(mktemp -d)}
-mkdir -p "$work"
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-  wait 2>/dev/null || true
-  [ -n "$keep" ] || rm -rf "$work"
-}
-trap cleanup EXIT
+source scripts/lab.sh
+lab_lf
+lab_work "$keep"
 
 secs=$(awk -v m="$minutes" 'BEGIN { printf "%.3f", m * 60 }')
 period=$(awk -v r="$rate" 'BEGIN { printf "%.6f", 1 / r }')
@@ -80,7 +69,7 @@ period=$(awk -v r="$rate" 'BEGIN { printf "%.6f", 1 / r }')
   done
 } >"$work/soak.toml"
 
-port=$(python3 -c 'import socket; s=socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+port=$(free_udp_port)
 "$lf" plant "$work/soak.toml" --vicon-to "127.0.0.1:$port" --rate "$rate" >"$work/plant.out" 2>"$work/plant.err" &
 plant=$!
 pids+=("$plant")

@@ -1,5 +1,5 @@
 """Arguments checked before anything is allocated or opened, each error naming its argument:
-paths, seeds and run counts."""
+paths, switches, seeds and run counts."""
 
 from __future__ import annotations
 

@@ -92,7 +92,7 @@ class _Decoders:
         return decode(data)
 
 
-def _read_log(path: str | os.PathLike[str]) -> tuple[dict[str, dict[str, str]], dict[str, list[Any]]]:
+def _read_log(path: str) -> tuple[dict[str, dict[str, str]], dict[str, list[Any]]]:
     """Metadata and the decoded messages by topic (no `/scene`). A complete log is read
     through its index; one cut short (a killed `lf run`: no summary section, maybe half a
     chunk) is read record by record up to where it ends, with a warning, and every topic is
@@ -111,11 +111,11 @@ def _read_log(path: str | os.PathLike[str]) -> tuple[dict[str, dict[str, str]], 
         with open(path, "rb") as f:
             magic = f.read(8)
     except (OSError, ValueError) as e:  # ValueError: a NUL in the path
-        raise ValueError(f"{shown(os.fspath(path))}: not a readable MCAP log: {e}") from e
+        raise ValueError(f"{shown(path)}: not a readable MCAP log: {e}") from e
     if not magic:
-        raise ValueError(f"{shown(os.fspath(path))}: an empty file, not an MCAP log")
+        raise ValueError(f"{shown(path)}: an empty file, not an MCAP log")
     if magic != b"\x89MCAP0\r\n":
-        raise ValueError(f"{shown(os.fspath(path))}: not an MCAP file (it does not start with the MCAP magic)")
+        raise ValueError(f"{shown(path)}: not an MCAP file (it does not start with the MCAP magic)")
     decoders = _Decoders()
     try:
         with open(path, "rb") as f:
@@ -146,16 +146,16 @@ def _read_log(path: str | os.PathLike[str]) -> tuple[dict[str, dict[str, str]], 
                         data = decoders.decode(channel, schemas.get(channel.schema_id), record.data)
                         topics.setdefault(channel.topic, []).append(data)
     except OSError as e:
-        raise ValueError(f"{shown(os.fspath(path))}: not a readable MCAP log: {e}") from e
+        raise ValueError(f"{shown(path)}: not a readable MCAP log: {e}") from e
     except Exception as e:  # the cut: a record or a chunk that ends early
         ended = f"a cut record ({type(e).__name__})"
     if "scenario" not in meta:
-        raise ValueError(f"{shown(os.fspath(path))}: not a readable MCAP log (no scenario metadata before {ended})")
+        raise ValueError(f"{shown(path)}: not a readable MCAP log (no scenario metadata before {ended})")
     per_sample = [len(v) for k, v in topics.items()]
     n = min(per_sample) if per_sample else 0
     topics = {k: v[:n] for k, v in topics.items()}
     warnings.warn(
-        f"{shown(os.fspath(path))}: an incomplete log (no summary section; read up to {ended}): {n} whole samples",
+        f"{shown(path)}: an incomplete log (no summary section; read up to {ended}): {n} whole samples",
         stacklevel=3,
     )
     return meta, topics
@@ -171,7 +171,7 @@ def read_mcap(path: str | os.PathLike[str]) -> "Run | FormationRun":
     path = path_of(path, "path")
     meta, topics = _read_log(path)
     if "scenario" not in meta:
-        raise ValueError(f"{shown(os.fspath(path))}: no scenario metadata; was it written by lf run?")
+        raise ValueError(f"{shown(path)}: no scenario metadata; was it written by lf run?")
     scenario = meta["scenario"]
     if "summary" in meta:
         summary = json.loads(meta["summary"]["json"])

@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 import os
 import sys
+from collections.abc import Set as AbstractSet
 from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
@@ -50,7 +51,7 @@ def _keep(keep: str | Sequence[str]) -> list[str]:
         if keep == "all":
             return list(ARRAYS)
         keep = (keep,)
-    if not isinstance(keep, (list, tuple)):
+    if not isinstance(keep, (Sequence, AbstractSet)):
         raise TypeError(f"keep: 'metrics', 'all' or a tuple of array names, got {type(keep).__name__}")
     names = list(keep)
     for name in names:
