@@ -13,7 +13,10 @@ use lf_drive::{
 };
 use lf_dynamixel::WheelServos;
 use lf_plant::Bus;
-use lf_sim::{Frame, formations};
+use lf_sim::Frame;
+
+#[path = "common/marching.rs"]
+mod marching;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -27,12 +30,7 @@ impl Observer for Quiet {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
-    let secs: f64 = args
-        .iter()
-        .position(|a| a == "--secs")
-        .and_then(|i| args.get(i + 1))
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(60.0);
+    let secs = marching::secs_arg(60.0);
     if args.iter().any(|a| a == "--realtime") {
         for refused in lf_drive::ask_realtime() {
             eprintln!("--realtime: {refused}");
@@ -43,21 +41,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     println!("|---|---|---|---|---|");
     for n in [2_usize, 10, 100] {
-        // A marching chain of n at 0.4 m.
-        let edges = formations::chain(n, 0.4, true, formations::MARCHING_GAINS);
-        let scenario = formations::from_edges(
-            "latency",
-            lf_sim::TrajectoryFile::default(),
-            None,
-            &edges,
-            [0.0, 0.0],
-        )?
-        .validate()?
-        .with(|f| {
-            f.period_secs = 0.001;
-            f.duration_secs = secs;
-            Ok(())
-        })?;
+        let scenario = marching::marching_chain("latency", n, 0.001, secs)?;
         let servos = WheelServos::<f64>::paper();
         let buses: Vec<Bus> = (0..n)
             .map(|_| Bus::open(&servos.ids(), None))

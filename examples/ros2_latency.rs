@@ -23,7 +23,10 @@ use lf_drive::{
 use lf_dynamixel::WheelServos;
 use lf_plant::{Emulation, Plant, PlantOptions};
 use lf_ros2_node::{CmdSpec, Graph, PoseSpec, Ros2Lab, Ros2Poses, TwistSink};
-use lf_sim::{Frame, Scenario, formations};
+use lf_sim::{Frame, Scenario};
+
+#[path = "common/marching.rs"]
+mod marching;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -184,27 +187,8 @@ fn drive(
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().collect();
-    let secs: f64 = args
-        .iter()
-        .position(|a| a == "--secs")
-        .and_then(|i| args.get(i + 1))
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(30.0);
-    let edges = formations::chain(10, 0.4, true, formations::MARCHING_GAINS);
-    let scenario = formations::from_edges(
-        "ros2_latency",
-        lf_sim::TrajectoryFile::default(),
-        None,
-        &edges,
-        [0.0, 0.0],
-    )?
-    .validate()?
-    .with(|f| {
-        f.period_secs = 0.01;
-        f.duration_secs = secs;
-        Ok(())
-    })?;
+    let secs = marching::secs_arg(30.0);
+    let scenario = marching::marching_chain("ros2_latency", 10, 0.01, secs)?;
     println!(
         "| path | ticks | missed | pose arrival → command out | of which the pose's wait for the tick | wake → command out |"
     );
