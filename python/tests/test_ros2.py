@@ -44,6 +44,12 @@ SLACK_S = 30.0
 # How late after the drive's first command Cyclone's reader may match its cmd_vel writer
 # (discovery on loopback takes milliseconds; a loaded 2-core machine, more).
 LATE_MATCH_S = 0.5
+# The stale guard for the formation runs against the Python lab: its thread shares the GIL
+# with Cyclone's listener threads, and on a loaded 2-core machine it can publish nothing for
+# longer than the drive's default of 3 periods (60 ms): a CI run here took a stale stop at
+# 7.6 s of 12. Half a second covers such a hold-up; the stale stop itself is tested with a
+# silent robot below.
+LAB_STALE = ("--stale", "0.5")
 
 
 def drive(domain: int, *args: str, scenario: Path = PAIR) -> subprocess.Popen:
@@ -110,7 +116,7 @@ def test_lf_drive_holds_the_formation_of_a_cyclone_lab(source):
     lab.start()
     flag = {"pose": "pose:/vrpn_mocap/{robot}/pose", "tf": "tf:/tf", "named": "named:/poses"}[source]
     try:
-        p = drive(domain, "--ros2-poses", flag)
+        p = drive(domain, "--ros2-poses", flag, *LAB_STALE)
         code, out, err = finished(p, 12 + SLACK_S)
     finally:
         lab.stop()
@@ -203,7 +209,7 @@ def test_lf_drive_against_lf_plant_over_dds_and_the_bag_holds_what_cyclone_recei
         ready = plant.stdout.readline()
         assert ready.startswith(f"ros2 domain={domain} poses=pose:/vrpn_mocap/{{robot}}/pose cmd=twist:/{{robot}}/cmd_vel"), ready
         bag, log = tmp_path / "bag", tmp_path / "drive.mcap"
-        code, out, err = finished(drive(domain, "--ros2-bag", str(bag), "--mcap", str(log)), 12 + SLACK_S)
+        code, out, err = finished(drive(domain, "--ros2-bag", str(bag), "--mcap", str(log), *LAB_STALE), 12 + SLACK_S)
         assert code == 0, f"exit {code}\n{out}\n{err}"
     finally:
         plant.send_signal(signal.SIGINT)
@@ -377,10 +383,10 @@ def test_one_process_a_robot_holds_the_chain_as_one_process_does(tmp_path):
     try:
         # The followers' processes first: they wait for the leader's process to say when t = 0 is.
         log = tmp_path / "tail.mcap"
-        procs = {"tail": drive(domain, "--only", "tail", "--mcap", str(log), scenario=CHAIN)}
-        procs["follower"] = drive(domain, "--only", "follower", scenario=CHAIN)
+        procs = {"tail": drive(domain, "--only", "tail", "--mcap", str(log), *LAB_STALE, scenario=CHAIN)}
+        procs["follower"] = drive(domain, "--only", "follower", *LAB_STALE, scenario=CHAIN)
         time.sleep(1.0)
-        procs["leader"] = drive(domain, "--only", "leader", scenario=CHAIN)
+        procs["leader"] = drive(domain, "--only", "leader", *LAB_STALE, scenario=CHAIN)
         results = {r: finished(p, 12 + SLACK_S) for r, p in procs.items()}
         time.sleep(0.2)
     finally:
