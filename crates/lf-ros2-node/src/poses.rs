@@ -8,7 +8,7 @@
 //! Vicon. A pose is dropped (and counted) if it is not newer than the newest taken for its
 //! robot (by its header's stamp), stamped ahead of this machine's clock beyond
 //! [`FUTURE_TOLERANCE`], not finite, in another frame than the world frame asked for, or
-//! farther from its robot's newest than the robot can move in between
+//! farther from its robot's newest than the robot can move between their stamps
 //! ([`lf_drive::plausible`]); nothing a topic carries is fatal.
 
 use crate::graph::{Graph, Ros2Error, SENSOR};
@@ -108,13 +108,14 @@ impl Shared {
             self.old.bump();
             return;
         }
+        // The time between the two measurements is their stamps' difference (positive: older
+        // stamps were dropped above), not their arrivals': a pose held up on the way (a
+        // listener's thread behind on a loaded machine) and the next one on time would
+        // otherwise be judged over a few milliseconds for a move of many.
+        let between =
+            |n: &Newest| Duration::from_nanos(u64::try_from(stamp - n.stamp).unwrap_or(0));
         if let (Some(limits), Some(n)) = (&self.motion, &*slot)
-            && !lf_drive::plausible(
-                limits,
-                &n.pose,
-                now.saturating_duration_since(n.arrival),
-                &planar,
-            )
+            && !lf_drive::plausible(limits, &n.pose, between(n), &planar)
         {
             self.implausible.bump();
             return;
@@ -435,6 +436,29 @@ mod tests {
         let used = source.newest(&mut out).unwrap();
         assert_eq!((used.stamp, used.arrival), (3, early));
         assert_eq!((out[0].x, out[1].x), (1.0, 3.0));
+    }
+
+    #[test]
+    fn reach_is_judged_between_the_stamps_not_the_arrivals() {
+        let s = Shared::new(
+            1,
+            Some(MotionLimits {
+                max_speed: 2.0,
+                max_turn_rate: 10.0,
+            }),
+        );
+        let now = Instant::now();
+        // Measured half a second apart, 0.5 m apart: within 2 m/s, though the second arrived
+        // 5 ms after the first (the first held up on the way).
+        s.offer(0, time(10), &at(1.0, 0.0), true, now);
+        let t = msg::Time::from_nanos(10_500_000_000);
+        s.offer(0, t, &at(1.5, 0.0), true, now + Duration::from_millis(5));
+        // Measured 1 ms later, 0.5 m farther: out of reach, whenever it arrives.
+        let t = msg::Time::from_nanos(10_501_000_000);
+        s.offer(0, t, &at(2.0, 0.0), true, now + Duration::from_secs(1));
+        let (robots, _) = &*s.newest.lock().unwrap();
+        assert_eq!(robots[0].unwrap().pose.x, 1.5);
+        assert_eq!((s.taken.get(), s.implausible.get()), (2, 1));
     }
 
     #[test]
