@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from ._checks import path_of, shown
 from ._native import MCAP_TOPICS, Scenario
-from ._run import ARRAYS3, FormationRun, Run
+from ._run import Run
 
 
 def _topic(what: str, robot: str = "") -> str:
@@ -161,11 +161,11 @@ def _read_log(path: str) -> tuple[dict[str, dict[str, str]], dict[str, list[Any]
     return meta, topics
 
 
-def read_mcap(path: str | os.PathLike[str]) -> "Run | FormationRun":
+def read_mcap(path: str | os.PathLike[str]) -> Run:
     """Reads a run back from an MCAP written by ``lf run`` or ``simulate(..., mcap=...)``
-    (protobuf through the Foxglove SDK; the JSON logs of earlier versions too): for a pair a
-    ``Run`` with the same arrays as ``simulate`` for the same arguments; for a formation a
-    ``FormationRun`` (see ``_read_formation`` for what a large log leaves out). Raises
+    (protobuf through the Foxglove SDK; the JSON logs of earlier versions too), as a ``Run``:
+    for a pair the same arrays as ``simulate`` gives for the same arguments; for a formation of
+    more robots see ``_read_formation`` for what a large log leaves out. Raises
     ``ValueError`` for a file that is not such a log, ``TypeError`` for a path that is not one
     (an integer would be taken by ``open`` as a file descriptor, and closed)."""
     path = path_of(path, "path")
@@ -206,13 +206,15 @@ def read_mcap(path: str | os.PathLike[str]) -> "Run | FormationRun":
     period = float(scenario["period_secs"])
     footprint = tuple(float(x) for x in json.loads(scenario["footprint"]))
     name = Scenario.from_toml(scenario["toml"], origin=f"{os.fspath(path)} metadata").name
-    poses = np.stack([arrays["leader"], arrays["follower"]], axis=1)
+    pair = lambda a, b: np.stack([arrays.pop(a), arrays.pop(b)], axis=1)  # noqa: E731
     return Run(
-        poses=poses,
-        measured=np.stack([arrays["measured_leader"], arrays["measured_follower"]], axis=1),
-        twists=np.stack([arrays["u_leader"], arrays["u_follower"]], axis=1),
-        wheels=np.stack([arrays["wheels_leader"], arrays["wheels_follower"]], axis=1),
-        desired=arrays["follower_desired"][:, None, :],
+        names=("leader", "follower"),
+        follows=("", "leader"),
+        poses=pair("leader", "follower"),
+        measured=pair("measured_leader", "measured_follower"),
+        twists=pair("u_leader", "u_follower"),
+        wheels=pair("wheels_leader", "wheels_follower"),
+        desired=arrays.pop("follower_desired")[:, None, :],
         name=name,
         seed=int(scenario["seed"]),
         scenario_toml=scenario["toml"],
@@ -227,8 +229,8 @@ def read_mcap(path: str | os.PathLike[str]) -> "Run | FormationRun":
 
 def _read_formation(
     path: str | os.PathLike[str], scenario: dict[str, str], summary: dict[str, Any], topics: dict[str, list[Any]]
-) -> FormationRun:
-    """A formation log as a ``FormationRun``. Every robot's true pose comes from its own
+) -> Run:
+    """A formation log as a ``Run``. Every robot's true pose comes from its own
     ``/NAME/true`` channel where the log has one (the first 100 robots) and from ``/tf``
     otherwise (the heading then unwrapped from the quaternion, so continuous but only known up
     to whole turns); every follower's error, command, wheels and saturation from
@@ -283,7 +285,7 @@ def _read_formation(
     put(saturated, 0, _topic("wheels", leader), lambda m: m["saturated"])
     target = np.array([pose(m) for m in topics.get(_topic("target", leader), [])[:n]], dtype=np.float64).reshape(-1, 3)
     footprint = tuple(float(x) for x in json.loads(scenario["footprint"]))
-    return FormationRun(
+    return Run(
         name=Scenario.from_toml(scenario["toml"], origin=f"{os.fspath(path)} metadata").name,
         seed=int(scenario["seed"]),
         scenario_toml=scenario["toml"],

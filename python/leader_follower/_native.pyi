@@ -230,7 +230,7 @@ class NativeRun:
     def write_ros2_bag(self, dir: str | os.PathLike[str]) -> None:
         """Writes the run as a ROS 2 bag in the new directory `dir`, as `lf run --ros2-bag`."""
     def array(self, name: str) -> Any:
-        """One of the run's arrays by name (the fields of `Run` and `FormationRun`, before their
+        """One of the run's arrays by name (the fields of `Run`, before their
         renaming; `"summary"` the CLI's metrics as a dict, `"scenario_toml"` the scenario),
         built anew on each call: the Python classes keep what they asked for."""
 

@@ -14,90 +14,26 @@ from . import _native
 from ._checks import path_of, seed_of
 from ._native import Scenario
 
-#: The pair's (N, 3) arrays of a run, by name (the native run's list).
-ARRAYS3 = tuple(_native.PAIR_ARRAYS3)
-
-
 @dataclass(frozen=True, repr=False, eq=False)
 class Run:
-    """One simulated (or recorded) run: numpy arrays, one row per sample ``t_k = k T``.
+    """One simulated (or recorded) run of a formation of N robots (docs/formations.md; the
+    paper's pair is N = 2): numpy arrays, one row per sample ``t_k = k T``, robots in index
+    order (``names[0]`` is the leader, ``follows[i]`` the parent's name, ``""`` for the leader).
 
-    Poses are ``[x, y, theta]`` (m, m, rad) in the world frame: ``leader``/``follower`` the
-    true ones, ``measured_*`` what the motion capture reported, ``leader_target`` the leader's
-    reference, ``follower_desired`` where the formation wants the follower. ``eta``,
-    ``eta_ref``, ``errors`` are ``[d, alpha, theta_F]``, their reference and ``e = eta - eta*``.
-    ``u_*`` are the body twists ``[vx, vy, omega]`` held over ``[t_k, t_{k+1})``;
-    ``wheels_*`` (N, 4) the wheel speeds in rad/s; ``saturated`` (N, 2) whether the wheel limit
-    scaled the leader's / follower's twist. ``summary`` holds the CLI's metrics.
-    """
+    Poses are ``[x, y, theta]`` (m, m, rad) in the world frame. ``poses``/``measured``
+    (samples, N, 3) are the true and the measured poses, ``twists`` (samples, N, 3) the body
+    twists ``[vx, vy, omega]`` held over ``[t_k, t_{k+1})``, ``wheels`` (samples, N, 4) the
+    wheel speeds in rad/s, ``saturated`` (samples, N) whether the wheel limit scaled a robot's
+    twist; ``leader_target`` (samples, 3) the leader's reference, ``desired`` (samples, N - 1,
+    3) where each follower's edge wants it. ``eta``, ``eta_ref``, ``errors`` are ``[d, alpha,
+    theta_F]``, its reference and ``e = eta - eta*`` (measured, what the law used, what the
+    paper plots); ``errors_true`` the same from the true poses. They are per follower,
+    (samples, N - 1, 3), follower ``i`` at index ``i - 1``; for the pair, the paper's single
+    edge, (samples, 3). ``summary`` holds the CLI's metrics, ``stop`` why the run ended early.
 
-    name: str
-    seed: int
-    scenario_toml: str
-    footprint: tuple[float, float]
-    t: NDArray[np.float64]
-    leader: NDArray[np.float64]
-    follower: NDArray[np.float64]
-    measured_leader: NDArray[np.float64]
-    measured_follower: NDArray[np.float64]
-    leader_target: NDArray[np.float64]
-    follower_desired: NDArray[np.float64]
-    eta: NDArray[np.float64]
-    eta_ref: NDArray[np.float64]
-    errors: NDArray[np.float64]
-    u_leader: NDArray[np.float64]
-    u_follower: NDArray[np.float64]
-    wheels_leader: NDArray[np.float64]
-    wheels_follower: NDArray[np.float64]
-    saturated: NDArray[np.bool_]
-    summary: dict[str, Any] = field(default_factory=dict)
-    stop: str | None = None
-    #: The true formation error (N, 3): ``eta`` of the true poses minus ``eta*`` from the true
-    #: leader heading; ``errors`` is the measured one the law used (and the paper plots).
-    errors_true: NDArray[np.float64] | None = None
-    #: The formation view of the pair (as in ``FormationRun``): ``names``, ``follows``,
-    #: ``poses``/``measured``/``twists`` (N, 2, 3), ``wheels`` (N, 2, 4), ``desired`` (N, 1, 3).
-    names: tuple[str, ...] = ("leader", "follower")
-    follows: tuple[str, ...] = ("", "leader")
-    poses: NDArray[np.float64] | None = None
-    measured: NDArray[np.float64] | None = None
-    twists: NDArray[np.float64] | None = None
-    wheels: NDArray[np.float64] | None = None
-    desired: NDArray[np.float64] | None = None
-
-    @classmethod
-    def _from_native(cls, native: _native.NativeRun) -> "Run":
-        return _lazy(cls, native, _PAIR_RENAMED)
-
-    def __len__(self) -> int:
-        return len(self.t)
-
-    def __repr__(self) -> str:
-        return _repr(self)
-
-    def csv_table(self) -> NDArray[np.float64]:
-        """The run as the CLI's CSV: (N, 18) in the order of ``CSV_COLUMNS``."""
-        return np.column_stack(
-            [self.t, self.leader, self.follower, self.eta[:, :2], self.errors, self.u_leader, self.u_follower]
-        )
-
-    def to_pandas(self) -> Any:
-        """The run as ``lf run --csv`` writes it: a pandas DataFrame, one row a sample, the
-        columns ``CSV_COLUMNS`` (docs/scenarios.md)."""
-        return _pandas().DataFrame(self.csv_table(), columns=list(_native.CSV_COLUMNS))
-
-
-@dataclass(frozen=True, repr=False, eq=False)
-class FormationRun:
-    """A run of a formation of N robots (docs/formations.md), robots in index order (``names[0]`` is the
-    leader, ``follows[i]`` the parent's name, ``""`` for the leader).
-
-    ``poses``/``measured`` (samples, N, 3) true and measured ``[x, y, theta]``; ``twists``
-    (samples, N, 3) the commands held over ``[t_k, t_{k+1})``; ``wheels`` (samples, N, 4);
-    ``saturated`` (samples, N); per follower (robot ``i`` at index ``i - 1``): ``eta``,
-    ``eta_ref``, ``errors`` (measured, what the law used), ``errors_true`` (from the true
-    poses) (samples, N - 1, 3) and ``desired`` (where its edge wants it);
-    ``leader_target`` (samples, 3). ``summary`` holds the CLI's metrics.
+    The pair's named arrays (``leader``, ``follower``, ``measured_leader``, ``u_follower``,
+    ``wheels_leader``, ``follower_desired``, ...) are views of these, as the paper names
+    them; a formation of more robots has none (``AttributeError``).
     """
 
     name: str
@@ -122,8 +58,8 @@ class FormationRun:
     stop: str | None = None
 
     @classmethod
-    def _from_native(cls, native: _native.NativeRun) -> "FormationRun":
-        return _lazy(cls, native, _FORMATION_RENAMED)
+    def _from_native(cls, native: _native.NativeRun) -> "Run":
+        return _lazy(cls, native, _PAIR_RENAMED if len(native.names) == 2 else _FORMATION_RENAMED)
 
     def __len__(self) -> int:
         return len(self.t)
@@ -133,13 +69,83 @@ class FormationRun:
         """Number of robots, the leader included."""
         return len(self.names)
 
+    @property
+    def is_pair(self) -> bool:
+        """Whether this is the paper's pair (two robots): its named arrays are there."""
+        return len(self.names) == 2
+
     def __repr__(self) -> str:
         return _repr(self)
 
+    def _pair(self, name: str, array: NDArray[Any]) -> NDArray[Any]:
+        if not self.is_pair:
+            raise AttributeError(
+                f"{name}: one of the paper's pair's arrays; this run has {self.robots} robots "
+                "(poses[:, i], measured[:, i], twists[:, i], wheels[:, i] are robot i's)"
+            )
+        return array
+
+    @property
+    def leader(self) -> NDArray[np.float64]:
+        """The pair's true leader pose (samples, 3): ``poses[:, 0]``."""
+        return self._pair("leader", self.poses[:, 0])
+
+    @property
+    def follower(self) -> NDArray[np.float64]:
+        """The pair's true follower pose (samples, 3): ``poses[:, 1]``."""
+        return self._pair("follower", self.poses[:, 1])
+
+    @property
+    def measured_leader(self) -> NDArray[np.float64]:
+        """The leader's pose as the motion capture gave it (samples, 3): ``measured[:, 0]``."""
+        return self._pair("measured_leader", self.measured[:, 0])
+
+    @property
+    def measured_follower(self) -> NDArray[np.float64]:
+        """The follower's pose as the motion capture gave it (samples, 3): ``measured[:, 1]``."""
+        return self._pair("measured_follower", self.measured[:, 1])
+
+    @property
+    def follower_desired(self) -> NDArray[np.float64]:
+        """Where the formation wants the follower (samples, 3): ``desired[:, 0]``."""
+        return self._pair("follower_desired", self.desired[:, 0])
+
+    @property
+    def u_leader(self) -> NDArray[np.float64]:
+        """The leader's twist held over ``[t_k, t_{k+1})`` (samples, 3): ``twists[:, 0]``."""
+        return self._pair("u_leader", self.twists[:, 0])
+
+    @property
+    def u_follower(self) -> NDArray[np.float64]:
+        """The follower's twist held over ``[t_k, t_{k+1})`` (samples, 3): ``twists[:, 1]``."""
+        return self._pair("u_follower", self.twists[:, 1])
+
+    @property
+    def wheels_leader(self) -> NDArray[np.float64]:
+        """The leader's wheel speeds, rad/s (samples, 4): ``wheels[:, 0]``."""
+        return self._pair("wheels_leader", self.wheels[:, 0])
+
+    @property
+    def wheels_follower(self) -> NDArray[np.float64]:
+        """The follower's wheel speeds, rad/s (samples, 4): ``wheels[:, 1]``."""
+        return self._pair("wheels_follower", self.wheels[:, 1])
+
+    def csv_table(self) -> NDArray[np.float64]:
+        """The pair as the CLI's wide CSV: (samples, 18) in the order of ``CSV_COLUMNS``
+        (``ValueError`` for a formation of more robots: its CSV is long, ``to_pandas()``)."""
+        if not self.is_pair:
+            raise ValueError(f"csv_table: the pair's wide CSV; this run has {self.robots} robots (to_pandas gives its long CSV)")
+        return np.column_stack(
+            [self.t, self.leader, self.follower, self.eta[:, :2], self.errors, self.u_leader, self.u_follower]
+        )
+
     def to_pandas(self) -> Any:
-        """The run as ``lf run --csv`` writes a formation's (the long CSV, docs/scenarios.md):
-        a pandas DataFrame, one row a robot a sample in index order, the columns
+        """The run as ``lf run --csv`` writes it (docs/scenarios.md): a pandas DataFrame. For
+        the pair, the wide CSV: one row a sample, the columns ``CSV_COLUMNS``. For a formation
+        of more robots, the long CSV: one row a robot a sample in index order, the columns
         ``LONG_CSV_COLUMNS``; the leader's ``follows`` is empty and its edge columns NaN."""
+        if self.is_pair:
+            return _pandas().DataFrame(self.csv_table(), columns=list(_native.CSV_COLUMNS))
         samples, n = len(self.t), self.robots
         edge = np.full((samples, n, 5), np.nan)
         edge[:, 1:, :2] = self.eta[:, :, :2]
@@ -153,6 +159,10 @@ class FormationRun:
         for name, values in zip(_native.LONG_CSV_COLUMNS[3:], flat.T):
             columns[name] = values
         return _pandas().DataFrame(columns)
+
+
+#: A formation's run is a ``Run``: the name is kept for code written when the two differed.
+FormationRun = Run
 
 
 def _pandas() -> Any:
@@ -170,7 +180,7 @@ def _repr(run: Any) -> str:
     samples = len(native) if native is not None else len(state["t"])
     stop = "" if run.stop is None else f", stop={run.stop!r}"
     return (
-        f"{type(run).__name__}(name={run.name!r}, seed={run.seed}, robots={len(run.names)}, "
+        f"Run(name={run.name!r}, seed={run.seed}, robots={len(run.names)}, "
         f"samples={samples}{stop})"
     )
 
@@ -235,16 +245,11 @@ def _restore(run: Any, state: dict[str, Any]) -> None:
         object.__setattr__(run, name, value)
 
 
-for _cls in (Run, FormationRun):
-    for _field in fields(_cls):
-        if _field.name not in _EAGER:
-            setattr(_cls, _field.name, _FromNative(_field.name))
-    _cls.__getstate__ = _state  # type: ignore[attr-defined]
-    _cls.__setstate__ = _restore  # type: ignore[attr-defined]
-
-
-def _run_of(native: _native.NativeRun) -> "Run | FormationRun":
-    return Run._from_native(native) if len(native.names) == 2 else FormationRun._from_native(native)
+for _field in fields(Run):
+    if _field.name not in _EAGER:
+        setattr(Run, _field.name, _FromNative(_field.name))
+Run.__getstate__ = _state  # type: ignore[attr-defined]
+Run.__setstate__ = _restore  # type: ignore[attr-defined]
 
 
 def _overrides(kw: dict[str, Any]) -> dict[str, Any] | None:
@@ -265,10 +270,9 @@ def simulate(
     on_live: Callable[[str, str], None] | None = None,
     ros2_bag: str | os.PathLike[str] | None = None,
     **overrides: Any,
-) -> "Run | FormationRun":
+) -> Run:
     """Runs a scenario: a built-in name (``"experiment1"``), a ``.toml`` path or a ``Scenario``.
-    A two-robot scenario gives a ``Run`` (the paper's pair by name), a formation of more
-    robots (``"wedge5"``) a ``FormationRun``.
+    Any formation gives a ``Run``; a two-robot one has the paper's pair's named arrays too.
 
     ``noise=False`` measures the true poses; ``seed`` drives the motion-capture noise;
     ``duration`` and ``period`` (s) replace the scenario's. Overrides change the scenario
@@ -300,7 +304,7 @@ def simulate(
         )
         if ros2_bag is not None:
             d.write_ros2_bag(ros2_bag)
-        return _run_of(d)
+        return Run._from_native(d)
     if live is True:
         live = "127.0.0.1:8765"
     elif live is not False and not isinstance(live, str):
@@ -328,4 +332,4 @@ def simulate(
     )
     if ros2_bag is not None:
         d.write_ros2_bag(ros2_bag)
-    return _run_of(d)
+    return Run._from_native(d)

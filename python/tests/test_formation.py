@@ -15,7 +15,7 @@ from conftest import lf_binary
 
 def test_wedge5_arrays_have_the_formation_shapes():
     run = lf.simulate("wedge5", noise=False, duration=12.0)
-    assert isinstance(run, lf.FormationRun)
+    assert type(run) is lf.Run and not run.is_pair
     n = len(run)
     assert n == 103 and run.robots == 5
     assert run.names == ("leader", "left1", "left2", "right1", "right2")
@@ -57,12 +57,26 @@ def test_a_formation_run_equals_the_cli_long_csv(tmp_path):
             assert row["e_d"] == ""
 
 
-def test_the_pair_carries_the_formation_view():
-    run = lf.simulate("experiment1", noise=False, duration=5.0)
-    assert isinstance(run, lf.Run)
-    np.testing.assert_array_equal(run.poses[:, 0], run.leader)
-    np.testing.assert_array_equal(run.poses[:, 1], run.follower)
-    np.testing.assert_array_equal(run.twists[:, 1], run.u_follower)
+def test_the_pair_is_a_formation_of_two_and_its_named_arrays_are_the_papers():
+    # One run type: the pair's named arrays are views of the formation's, and hold what the
+    # simulator's pair samples (the wide CSV's source, built apart from the formation arrays) do.
+    run = lf.simulate("experiment1", seed=4, duration=5.0)
+    assert type(run) is lf.Run and run.is_pair and run.robots == 2
+    native = lf._native.simulate("experiment1", seed=4, duration=5.0)
+    for name in lf._native.PAIR_ARRAYS3:
+        np.testing.assert_array_equal(getattr(run, name), native.array(name), err_msg=name)
+    for name in ("wheels_leader", "wheels_follower"):
+        np.testing.assert_array_equal(getattr(run, name), native.array(name), err_msg=name)
+    assert run.eta.shape == (len(run), 3) and run.desired.shape == (len(run), 1, 3)
+
+
+def test_a_formation_has_no_pair_arrays_and_says_where_its_robots_are():
+    run = lf.simulate("wedge5", noise=False, duration=1.0)
+    assert not run.is_pair and not hasattr(run, "u_follower")
+    with pytest.raises(AttributeError, match=r"^leader: .* 5 robots .*poses\[:, i\]"):
+        run.leader
+    with pytest.raises(ValueError, match="^csv_table: "):
+        run.csv_table()
 
 
 def test_simulate_many_runs_formations():
@@ -101,7 +115,7 @@ def test_read_mcap_of_a_formation(cli_mcap):
     path = cli_mcap("lattice3x3", "--seed", "2", "--duration", "15")
     recorded = lf.read_mcap(path)
     run = lf.simulate("lattice3x3", seed=2, duration=15.0)
-    assert isinstance(recorded, lf.FormationRun)
+    assert type(recorded) is lf.Run
     assert (recorded.names, recorded.follows) == (run.names, run.follows)
     for name in ("poses", "measured", "twists", "wheels", "saturated", "eta", "eta_ref", "errors", "errors_true", "desired", "leader_target"):
         np.testing.assert_array_equal(getattr(recorded, name), getattr(run, name), err_msg=name)

@@ -27,9 +27,8 @@ def test_the_repr_is_one_line_and_builds_nothing(scenario):
     text = repr(run)
     assert built(run) == before, "repr built a field"
     assert "_native" in vars(run)
-    kind = "Run" if scenario == "experiment1" else "FormationRun"
     robots = 2 if scenario == "experiment1" else 5
-    assert text == f"{kind}(name='{scenario}', seed=0, robots={robots}, samples={len(run.t)})"
+    assert text == f"Run(name='{scenario}', seed=0, robots={robots}, samples={len(run.t)})"
     assert "\n" not in text and len(text) < 100
 
 

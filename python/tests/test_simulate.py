@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import leader_follower as lf
-from leader_follower._run import ARRAYS3
+from leader_follower._native import PAIR_ARRAYS3 as ARRAYS3
 
 ARRAYS = ("t", *ARRAYS3, "errors_true", "wheels_leader", "wheels_follower", "saturated")
 

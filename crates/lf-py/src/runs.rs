@@ -423,7 +423,7 @@ impl NativeRun {
         .map_err(|e| bag_error(&e))
     }
 
-    /// One of the run's arrays by name (the fields of `Run` and `FormationRun`, before their
+    /// One of the run's arrays by name (the fields of `Run`, before their
     /// renaming; `"summary"` the CLI's metrics as a dict, `"scenario_toml"` the scenario),
     /// built anew on each call: the Python classes keep what they asked for.
     fn array<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
