@@ -13,7 +13,7 @@ use lf_drive::{
 };
 use lf_dynamixel::WheelServos;
 use lf_plant::Bus;
-use lf_sim::Frame;
+use lf_sim::Sample;
 
 #[path = "common/marching.rs"]
 mod marching;
@@ -24,7 +24,7 @@ use std::time::{Duration, Instant};
 struct Quiet;
 
 impl Observer for Quiet {
-    fn control(&mut self, _: &Frame<'_>, _: &TickTiming, _: &[Vec<u8>]) {}
+    fn control(&mut self, _: &Sample<'_>, _: &TickTiming, _: &[Vec<u8>]) {}
     fn tick(&mut self, _: &TickTiming, _: &[Vec<u8>]) {}
 }
 

@@ -17,7 +17,7 @@ pub fn csv() -> String {
     let mut out = String::from(
         "# experiment1, noise on, seed 0: measured poses of the leader and the follower\nk,x_l,y_l,theta_l,x_f,y_f,theta_f\n",
     );
-    for (k, f) in run.frames().enumerate() {
+    for (k, f) in run.samples().enumerate() {
         let [l, fo] = [f.measured[0], f.measured[1]];
         let _ = writeln!(
             out,

@@ -50,7 +50,7 @@ fn main() {
                     let mut samples = 0;
                     let mut summary = Summarizer::new(&s);
                     if mode == Mode::Whole && n >= PIPELINE_ROBOTS {
-                        let consume = |f: &leader_follower::sim::Frame<'_>| {
+                        let consume = |f: &leader_follower::sim::Sample<'_>| {
                             summary.push(f);
                             samples += 1;
                             Ok::<(), ()>(())

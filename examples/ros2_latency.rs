@@ -23,7 +23,7 @@ use lf_drive::{
 use lf_dynamixel::WheelServos;
 use lf_plant::{Emulation, Plant, PlantOptions};
 use lf_ros2_node::{CmdSpec, Graph, PoseSpec, Ros2Lab, Ros2Poses, TwistSink};
-use lf_sim::{Frame, Scenario};
+use lf_sim::{Sample, Scenario};
 
 #[path = "common/marching.rs"]
 mod marching;
@@ -40,7 +40,7 @@ struct Delays {
 }
 
 impl Observer for Delays {
-    fn control(&mut self, _: &Frame<'_>, t: &TickTiming, _: &[Vec<u8>]) {
+    fn control(&mut self, _: &Sample<'_>, t: &TickTiming, _: &[Vec<u8>]) {
         self.arrival_to_out
             .push((t.pose_age + t.latency).as_micros() as u64);
         self.age.push(t.pose_age.as_micros() as u64);

@@ -35,14 +35,14 @@ fn every_edge_decays_exponentially_in_continuous_time() {
         let r = run(name, 20.0, Some(0.001));
         let m = r.robots() - 1;
         let e0: Vec<[f64; 3]> = r
-            .frame(0)
+            .sample(0)
             .unwrap()
             .edges
             .iter()
             .map(|e| e.error.to_array())
             .collect();
         let mut worst = 0.0_f64;
-        for f in r.frames() {
+        for f in r.samples() {
             for ((edge, e0), def) in f.edges.iter().zip(&e0).zip(&r.scenario.edges) {
                 let g = def.follower().gains();
                 let k = [g.k_distance(), g.k_alpha(), g.k_theta()];
@@ -74,7 +74,7 @@ fn a_rigid_tree_moves_as_one_rigid_body() {
         );
         assert!(spread < STEADY_STATE_TOL_MM, "{name}: spread {spread} mm");
         // And each robot sits at the sum of the offsets on its path to the leader.
-        let last = r.frame(r.len() - 1).unwrap();
+        let last = r.sample(r.len() - 1).unwrap();
         let leader = last.truth[0];
         for robot in 1..r.robots() {
             let (mut want, mut at) = ([0.0, 0.0], robot);
@@ -104,7 +104,7 @@ fn a_rigid_tree_moves_as_one_rigid_body() {
 #[test]
 fn a_marching_chain_trails_its_parents() {
     let r = run("chain10", 180.0, None);
-    let last = r.frame(r.len() - 1).unwrap();
+    let last = r.sample(r.len() - 1).unwrap();
     let mut worst = 0.0_f64;
     for (robot, p) in last.truth.iter().enumerate().skip(1) {
         let parent = last.truth[r.scenario.parent(robot).unwrap()];
@@ -130,7 +130,7 @@ fn csv_of(name: &str, source: Option<&str>) -> String {
         None => Scenario::builtin(name).unwrap().unwrap(),
     };
     let mut out = Vec::new();
-    write_csv(&mut out, &simulate(&s, 0).samples()).unwrap();
+    write_csv(&mut out, &simulate(&s, 0).pair_samples()).unwrap();
     String::from_utf8(out).unwrap()
 }
 

@@ -1,7 +1,9 @@
 //! The paper's claims, checked on the simulator with numbers and named tolerances.
 
 use leader_follower::core::rigid_body_offset;
-use leader_follower::sim::{Run, Sample, Scenario, Summary, follower_in_leader_frame, simulate};
+use leader_follower::sim::{
+    PairSample, Run, Scenario, Summary, follower_in_leader_frame, simulate,
+};
 use std::f64::consts::FRAC_PI_4;
 
 /// Eq. (9) in continuous time: |e(t) − e(0) exp(−k t)| below this at `T = 1 ms` (m or rad).
@@ -37,7 +39,7 @@ fn gains(r: &Run) -> [f64; 3] {
     [g.k_distance(), g.k_alpha(), g.k_theta()]
 }
 
-fn max_after(samples: &[Sample], t0: f64, f: impl Fn(&Sample) -> f64) -> f64 {
+fn max_after(samples: &[PairSample], t0: f64, f: impl Fn(&PairSample) -> f64) -> f64 {
     samples
         .iter()
         .filter(|s| s.t >= t0)
@@ -53,9 +55,9 @@ fn errors_decay_exponentially_in_continuous_time() {
     for name in ["experiment1", "experiment2", "flexible"] {
         let r = run(name, false, 20.0, Some(0.001));
         let k = gains(&r);
-        let e0 = r.samples()[0].error.to_array();
+        let e0 = r.pair_samples()[0].error.to_array();
         let mut worst = [0.0_f64; 3];
-        for s in &r.samples() {
+        for s in &r.pair_samples() {
             for i in 0..3 {
                 let expected = e0[i] * (-k[i] * s.t).exp();
                 worst[i] = worst[i].max((s.error.to_array()[i] - expected).abs());
@@ -68,21 +70,21 @@ fn errors_decay_exponentially_in_continuous_time() {
                 "{name}: component {i} departs from e(0)exp(-kt) by {w:e}"
             );
         }
-        assert_eq!(r.samples().len(), 20_001);
+        assert_eq!(r.pair_samples().len(), 20_001);
     }
 }
 
 #[test]
 fn experiment1_distance_converges_at_the_paper_period() {
     let r = run("experiment1", false, 60.0, None);
-    let worst = max_after(&r.samples(), 30.0, |s| s.error.distance.abs());
+    let worst = max_after(&r.pair_samples(), 30.0, |s| s.error.distance.abs());
     eprintln!("experiment1: max |e_d| after 30 s = {worst:e} m");
     assert!(
         worst < SAMPLED_DISTANCE_TOL,
         "|e_d| after 30 s reaches {worst:e} m"
     );
     // It starts far from the formation: the test is not trivially satisfied.
-    assert!(r.samples()[0].error.distance.abs() > 0.05);
+    assert!(r.pair_samples()[0].error.distance.abs() > 0.05);
 }
 
 fn assert_rigid_body(r: &Run, d_bar: f64, a_bar: f64) {
@@ -91,9 +93,9 @@ fn assert_rigid_body(r: &Run, d_bar: f64, a_bar: f64) {
     eprintln!("alpha = {a_bar}: Theorem 2 spread {spread:e} mm");
     assert!(spread < STEADY_STATE_TOL_MM, "Theorem 2 spread {spread} mm");
     // The mean over the last lap, computed here independently of the summary.
-    let last = r.samples().last().unwrap().t;
+    let last = r.pair_samples().last().unwrap().t;
     let tail: Vec<[f64; 2]> = r
-        .samples()
+        .pair_samples()
         .iter()
         .filter(|s| s.t >= last - 20.0)
         .map(follower_in_leader_frame)
@@ -112,7 +114,7 @@ fn assert_rigid_body(r: &Run, d_bar: f64, a_bar: f64) {
     );
     assert!((summary.edges[0].rigid_body_offset_error_mm.unwrap() - off_mm).abs() < 1e-9);
     // ω_F = ω_L (11c): at the last sample the commanded rates agree.
-    let s = *r.samples().last().unwrap();
+    let s = *r.pair_samples().last().unwrap();
     assert!((s.u_follower.omega - s.u_leader.omega).abs() < 1e-6);
 }
 
@@ -136,7 +138,7 @@ fn theorem_2_rigid_body_at_a_second_angle() {
 #[test]
 fn corollary_4_marching_after_three_minutes() {
     let r = run("experiment2", false, 180.0, None);
-    let s = *r.samples().last().unwrap();
+    let s = *r.pair_samples().last().unwrap();
     let residual_mm = (s.follower.x - (s.leader.x - 0.35)).hypot(s.follower.y - s.leader.y) * 1e3;
     eprintln!("experiment2: marching residual {residual_mm:e} mm");
     assert!(
@@ -156,7 +158,7 @@ fn corollary_4_marching_after_three_minutes() {
 fn noisy_runs_still_converge() {
     for name in ["experiment1", "experiment2"] {
         let r = run(name, true, 60.0, None);
-        let worst = max_after(&r.samples(), 30.0, |s| s.error.distance.abs());
+        let worst = max_after(&r.pair_samples(), 30.0, |s| s.error.distance.abs());
         eprintln!("{name}: noisy max |e_d| after 30 s = {worst:e} m");
         assert!(
             worst < NOISY_DISTANCE_TOL,
@@ -164,12 +166,12 @@ fn noisy_runs_still_converge() {
         );
         // The noise is really there: measured and true poses differ.
         let moved = r
-            .samples()
+            .pair_samples()
             .iter()
             .filter(|s| s.measured_leader != s.leader)
             .count();
         assert!(
-            moved > r.samples().len() / 2,
+            moved > r.pair_samples().len() / 2,
             "{name}: only {moved} noisy samples"
         );
     }
@@ -179,13 +181,13 @@ fn noisy_runs_still_converge() {
 fn seeds_change_runs_and_noise_off_ignores_them() {
     let s = scenario("experiment1", true, 30.0, None);
     let (a, b, a2) = (simulate(&s, 1), simulate(&s, 2), simulate(&s, 1));
-    assert_ne!(a.samples(), b.samples());
-    assert_eq!(a.samples(), a2.samples());
+    assert_ne!(a.pair_samples(), b.pair_samples());
+    assert_eq!(a.pair_samples(), a2.pair_samples());
     let quiet = scenario("experiment1", false, 30.0, None);
     let (q1, q2) = (simulate(&quiet, 1), simulate(&quiet, 99));
-    assert_eq!(q1.samples(), q2.samples());
+    assert_eq!(q1.pair_samples(), q2.pair_samples());
     assert!(
-        q1.samples()
+        q1.pair_samples()
             .iter()
             .all(|s| s.measured_leader == s.leader && s.measured_follower == s.follower)
     );
@@ -198,7 +200,7 @@ fn golden_csv_of_experiment1_is_reproduced() {
     let golden = include_str!("golden/experiment1_nonoise_10s.csv");
     let r = run("experiment1", false, 10.0, None);
     let mut ours = Vec::new();
-    leader_follower::sim::write_csv(&mut ours, &r.samples()).unwrap();
+    leader_follower::sim::write_csv(&mut ours, &r.pair_samples()).unwrap();
     let ours = String::from_utf8(ours).unwrap();
     let (g_lines, o_lines): (Vec<&str>, Vec<&str>) =
         (golden.lines().collect(), ours.lines().collect());
@@ -221,7 +223,7 @@ const FLEXIBLE_TRACKING_TOL: f64 = 0.01;
 fn flexible_formation_tracks_its_moving_reference() {
     let worst_after_60s = |period: f64| {
         let r = run("flexible", false, 120.0, Some(period));
-        max_after(&r.samples(), 60.0, |s| {
+        max_after(&r.pair_samples(), 60.0, |s| {
             s.error
                 .distance
                 .abs()
@@ -231,7 +233,11 @@ fn flexible_formation_tracks_its_moving_reference() {
     };
     let r = run("flexible", false, 120.0, None);
     // The reference really moves: d* sweeps 0.30–0.50 m.
-    let d_ref: Vec<f64> = r.samples().iter().map(|s| s.eta_ref.distance).collect();
+    let d_ref: Vec<f64> = r
+        .pair_samples()
+        .iter()
+        .map(|s| s.eta_ref.distance)
+        .collect();
     let (lo, hi) = d_ref
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), &d| (a.min(d), b.max(d)));

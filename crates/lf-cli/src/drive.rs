@@ -170,7 +170,7 @@ impl Recorders {
 impl lf_drive::Observer for Recorders {
     fn control(
         &mut self,
-        frame: &lf_sim::Frame<'_>,
+        frame: &lf_sim::Sample<'_>,
         timing: &lf_drive::TickTiming,
         records: &[Vec<u8>],
     ) {

@@ -195,7 +195,7 @@ fn simulate_pipelined(
 ) -> (Summary, Option<Stop>, Option<Failure>) {
     let mut summarizer = Summarizer::new(scenario);
     let bar = progress_bar(scenario.sample_count(), 100_000, "samples");
-    let consume = |frame: &lf_sim::Frame<'_>| {
+    let consume = |frame: &lf_sim::Sample<'_>| {
         summarizer.push(frame);
         outputs.write(frame)
     };

@@ -7,7 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use lf_foxglove::live::Status;
 use lf_foxglove::{Live, LiveOptions, McapLog};
 use lf_sim::{
-    CsvWriter, Frame, LongCsvWriter, ParentTwistFile, Scenario, ScenarioError, Stop, Summary,
+    CsvWriter, LongCsvWriter, ParentTwistFile, Sample, Scenario, ScenarioError, Stop, Summary,
 };
 use std::fs::File;
 use std::io::BufWriter;
@@ -134,7 +134,7 @@ enum Csv {
 }
 
 impl Csv {
-    fn write(&mut self, f: &Frame<'_>) -> std::io::Result<()> {
+    fn write(&mut self, f: &Sample<'_>) -> std::io::Result<()> {
         match self {
             Csv::Wide(c) => f.pair().map_or(Ok(()), |s| c.write(&s)),
             Csv::Long(c) => c.write(f),
@@ -149,7 +149,7 @@ impl Csv {
     }
 }
 
-/// Where a run's frames go, as asked on the command line.
+/// Where a run's samples go, as asked on the command line.
 pub struct OutputPaths {
     /// The CSV, if any, and whether in the long layout.
     pub csv: Option<(PathBuf, bool)>,
@@ -161,7 +161,7 @@ pub struct OutputPaths {
     pub ros2_bag: Option<PathBuf>,
 }
 
-/// A run's files and live view, open: every frame goes to each as it is made, so that a long
+/// A run's files and live view, open: every sample goes to each as it is made, so that a long
 /// run needs no memory for its samples. After a failure of one, both are still finished, each
 /// holding what it received.
 pub struct Outputs {
@@ -219,17 +219,17 @@ impl Outputs {
         self.log.as_ref().and_then(McapLog::live)
     }
 
-    /// Writes one frame to the CSV and the log.
-    pub fn write(&mut self, frame: &Frame<'_>) -> Result<(), Failure> {
+    /// Writes one sample to the CSV and the log.
+    pub fn write(&mut self, sample: &Sample<'_>) -> Result<(), Failure> {
         if let Some(c) = self.csv.as_mut() {
-            c.write(frame).map_err(|e| self.csv_failure(e))?;
+            c.write(sample).map_err(|e| self.csv_failure(e))?;
         }
         if let Some(b) = self.bag.as_mut() {
-            b.write(frame)?;
+            b.write(sample)?;
         }
         match self.log.as_mut() {
             Some(log) => log
-                .write(frame)
+                .write(sample)
                 .map_err(|e| mcap_failure(&self.mcap_name, e)),
             None => Ok(()),
         }

@@ -322,7 +322,7 @@ fn a_large_formation_runs_in_two_stages_to_the_same_bytes() {
     let run = lf_sim::simulate(&scenario, 0);
     let mut want = Vec::new();
     let mut w = lf_sim::LongCsvWriter::new(&mut want, &scenario).unwrap();
-    for f in run.frames() {
+    for f in run.samples() {
         w.write(&f).unwrap();
     }
     w.finish().unwrap();

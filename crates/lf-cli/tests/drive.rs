@@ -191,7 +191,7 @@ fn vicon_line(stdout: &str) -> &str {
         .unwrap()
 }
 
-/// Frame `frame` of the pair as Tracker sends it, the robots where they start but the leader
+/// Sample `frame` of the pair as Tracker sends it, the robots where they start but the leader
 /// at `leader_x`.
 fn datagram(frame: u32, leader_x: f64) -> Vec<u8> {
     let mut d = Vec::new();

@@ -5,8 +5,8 @@
 //! it on its simulated measurements; a real-time loop calls it on the motion capture's. One
 //! code path, two clocks.
 
-use crate::filter::{Filter, SafetyFrame};
-use crate::frame::Frame;
+use crate::filter::{Filter, SafetySample};
+use crate::sample::Sample;
 use crate::scenario::{ParentTwistFile, Scenario};
 use lf_core::{
     EdgeState, FormationTree, Leader, ParentTwist, Pose, RobotError, SampleInput, SampleOutput,
@@ -65,10 +65,10 @@ impl<'a> Controller<'a> {
     }
 
     /// What the safety filter did in the last sample (empty without `[safety]`).
-    pub fn safety(&self) -> SafetyFrame<'_> {
+    pub fn safety(&self) -> SafetySample<'_> {
         self.safety
             .as_ref()
-            .map_or_else(SafetyFrame::default, Filter::seen)
+            .map_or_else(SafetySample::default, Filter::seen)
     }
 
     /// One sample at trajectory time `t` (s) from the N measured poses in index order: writes
@@ -143,7 +143,7 @@ impl<'a> Controller<'a> {
 
     /// Swaps the last sample's commands and edge states with `commands` and `edges` (resized
     /// to N and N − 1 first): the controller's are then stale until its next sample writes
-    /// them whole. For handing a frame to another thread without copying it.
+    /// them whole. For handing a sample to another thread without copying it.
     pub fn swap_outputs(
         &mut self,
         commands: &mut Vec<Saturated<f64>>,
@@ -155,15 +155,15 @@ impl<'a> Controller<'a> {
         std::mem::swap(edges, &mut self.edges);
     }
 
-    /// The last sample as a frame at `t`, with `truth` and `measured` the N poses the caller
+    /// The last sample at `t`, with `truth` and `measured` the N poses the caller
     /// holds (a real-time loop, knowing no truth, passes its measured poses as both).
-    pub fn frame<'f>(
+    pub fn sample<'f>(
         &'f self,
         t: f64,
         truth: &'f [Pose<f64>],
         measured: &'f [Pose<f64>],
-    ) -> Frame<'f> {
-        Frame {
+    ) -> Sample<'f> {
+        Sample {
             t,
             truth,
             measured,

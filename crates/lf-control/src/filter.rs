@@ -2,7 +2,7 @@
 //! robot's law's twist turned to world velocity, filtered (robot by robot in the
 //! decentralized problem, all robots in one QP in the centralized one), turned back before it
 //! is saturated; the deadlock rule (`lf_core::safety::Deadlock`) kept for every robot; what
-//! the filter did recorded for the frame.
+//! the filter did recorded for the sample.
 
 use crate::safety::{Mode, Neighbours, Pair, centralized_qp, is_active, pairs};
 use crate::scenario::Safety;
@@ -25,7 +25,7 @@ pub struct Constraint {
 
 /// What the safety filter did in one sample, borrowed (empty without `[safety]`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct SafetyFrame<'a> {
+pub struct SafetySample<'a> {
     /// Robots whose twist the filter changed.
     pub filtered: usize,
     /// Deadlocks declared in this sample (robots stuck for a second).
@@ -36,7 +36,7 @@ pub struct SafetyFrame<'a> {
     pub breaking: &'a [u32],
 }
 
-/// A [`SafetyFrame`] owned: one a sample in a run with `[safety]`.
+/// A [`SafetySample`] owned: one a sample in a run with `[safety]`.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct SafetyRecord {
     /// Robots whose twist the filter changed.
@@ -51,7 +51,7 @@ pub struct SafetyRecord {
 
 impl SafetyRecord {
     /// Becomes a copy of `f`, reusing its buffers.
-    pub fn copy_from(&mut self, f: &SafetyFrame<'_>) {
+    pub fn copy_from(&mut self, f: &SafetySample<'_>) {
         self.filtered = f.filtered as u32;
         self.deadlocks = f.deadlocks as u32;
         self.constraints.clear();
@@ -61,8 +61,8 @@ impl SafetyRecord {
     }
 
     /// Borrowed.
-    pub fn frame(&self) -> SafetyFrame<'_> {
-        SafetyFrame {
+    pub fn sample(&self) -> SafetySample<'_> {
+        SafetySample {
             filtered: self.filtered as usize,
             deadlocks: self.deadlocks as usize,
             constraints: &self.constraints,
@@ -145,8 +145,8 @@ impl Filter {
     }
 
     /// What it did in the last sample.
-    pub(crate) fn seen(&self) -> SafetyFrame<'_> {
-        self.seen.frame()
+    pub(crate) fn seen(&self) -> SafetySample<'_> {
+        self.seen.sample()
     }
 
     /// One sample of `tree` on `input` with every robot's twist filtered before it is

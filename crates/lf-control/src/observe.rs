@@ -1,8 +1,8 @@
 //! What a real-time loop tells whoever logs and summarizes it: each tick's timing and, for
-//! the ticks the law ran, the control sample's [`Frame`]; with each robot's record (what its
+//! the ticks the law ran, the control sample's [`Sample`]; with each robot's record (what its
 //! command sink put on the wire).
 
-use crate::frame::Frame;
+use crate::sample::Sample;
 use std::time::Duration;
 
 /// What a source received and dropped, counted: a real-time loop's frame slot's counts
@@ -71,9 +71,9 @@ pub struct TickTiming {
 /// What a real-time loop tells whoever logs and summarizes. `records[i]` is what robot `i`'s
 /// command sink put on its wire this tick (a servo link's SYNC WRITE, a chip's servos' packet).
 pub trait Observer {
-    /// After a tick whose commands are the law's: the frame (the measured poses are the only
+    /// After a tick whose commands are the law's: the sample (the measured poses are the only
     /// poses), its timing, and each robot's record.
-    fn control(&mut self, frame: &Frame<'_>, timing: &TickTiming, records: &[Vec<u8>]);
+    fn control(&mut self, sample: &Sample<'_>, timing: &TickTiming, records: &[Vec<u8>]);
     /// After every tick (the law's or a stop's), with each robot's record.
     fn tick(&mut self, timing: &TickTiming, records: &[Vec<u8>]);
 }

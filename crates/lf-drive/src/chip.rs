@@ -1,5 +1,5 @@
 //! A robot wired through its chip (the firmware's `chip` binary) instead of straight to its
-//! servos: the link carries `lf-link` frames, the chip sends the SYNC WRITE. Two ways
+//! servos: the link carries `lf-link` messages, the chip sends the SYNC WRITE. Two ways
 //! (docs/real-robots.md, "Three ways to wire a lab"): `mcu:PATH`, the PC's law's twist, which
 //! the chip saturates and turns into registers; `mcu-edge:PATH`, the poses its edge needs,
 //! and the chip runs the robot's edge law itself.
@@ -42,35 +42,35 @@ pub const CONFIG_TIMEOUT: Duration = Duration::from_millis(200);
 /// Tries of the `Config` before the chip is declared silent.
 pub const CONFIG_TRIES: usize = 5;
 
-/// The PC's side of one chip: the frames it sends and what the chip answered.
+/// The PC's side of one chip: the messages it sends and what the chip answered.
 #[derive(Debug, Clone)]
 pub struct ChipLink {
     /// Commands or poses.
     pub wire: Wire,
     decoder: Decoder,
     seq: u16,
-    /// The link frame being sent, encoded.
+    /// The message being sent, encoded for the link.
     encoded: [u8; MAX_FRAME],
-    /// Instructions the chip reported for each frame it acted on (room for the run's frames
+    /// Instructions the chip reported for each message it acted on (room for the run's messages
     /// is made at the start: nothing is allocated a tick).
     pub instructions: Vec<u32>,
     /// The chip's watchdog stops, as it last reported them.
     pub watchdog_stops: u16,
-    /// Frames the chip dropped, as it last reported them.
+    /// Messages the chip dropped, as it last reported them.
     pub dropped: u16,
     /// Acks received.
     pub acks: u64,
 }
 
 impl ChipLink {
-    /// Ready for a run of `frames` frames.
-    pub fn new(wire: Wire, frames: usize) -> Self {
+    /// Ready for a run of `messages` messages.
+    pub fn new(wire: Wire, messages: usize) -> Self {
         Self {
             wire,
             decoder: Decoder::default(),
             seq: 0,
             encoded: [0; MAX_FRAME],
-            instructions: Vec::with_capacity(frames.min(1 << 22)),
+            instructions: Vec::with_capacity(messages.min(1 << 22)),
             watchdog_stops: 0,
             dropped: 0,
             acks: 0,
@@ -141,7 +141,7 @@ impl ChipLink {
                     .map_err(|e| e.to_string())?
                     > 0
                 {
-                    // The Config's instructions are not a frame's.
+                    // The Config's instructions are not a tick's.
                     self.instructions.clear();
                     return Ok(());
                 }
@@ -176,7 +176,7 @@ impl ChipLink {
     }
 }
 
-/// A robot reached through its chip: a tick's frame on its link (`None`: zero speed, a
+/// A robot reached through its chip: a tick's message on its link (`None`: zero speed, a
 /// `Halt`), and the SYNC WRITE the chip will make of it kept for the log.
 pub struct ChipSink {
     link: Box<dyn Link>,

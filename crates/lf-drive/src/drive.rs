@@ -381,8 +381,8 @@ impl Drive<'_> {
                 sink.record(record);
             }
             if law {
-                let frame = controller.frame(t, &self.measured, &self.measured);
-                self.observer.control(&frame, &tick, &self.records);
+                let sample = controller.sample(t, &self.measured, &self.measured);
+                self.observer.control(&sample, &tick, &self.records);
             }
             self.observer.tick(&tick, &self.records);
             if let Some(since) = stale_since

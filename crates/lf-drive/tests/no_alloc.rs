@@ -1,7 +1,7 @@
 //! After its start, a tick of the real-time loop allocates nothing: a run of 120 ticks makes
 //! exactly as many allocations as a run of 20 (all of them before the first tick).
 
-use lf_control::{Frame, Scenario};
+use lf_control::{Sample, Scenario};
 use lf_drive::{
     ChipLink, ChipSink, CommandSink, DriveOptions, Link, Observer, PoseSlot, ServoSink, TickTiming,
     Wire,
@@ -32,7 +32,7 @@ impl Link for Sink {
 struct Count(u64, u64);
 
 impl Observer for Count {
-    fn control(&mut self, _: &Frame<'_>, _: &TickTiming, _: &[Vec<u8>]) {
+    fn control(&mut self, _: &Sample<'_>, _: &TickTiming, _: &[Vec<u8>]) {
         self.0 += 1;
     }
     fn tick(&mut self, _: &TickTiming, _: &[Vec<u8>]) {

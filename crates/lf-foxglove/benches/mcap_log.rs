@@ -1,5 +1,5 @@
 //! Writing a run's log: the Foxglove SDK's protobuf MCAP ([`write_mcap`]) against the long CSV
-//! of the same frames (`LongCsvWriter`, the project's other log of a run, as the baseline), both
+//! of the same samples (`LongCsvWriter`, the project's other log of a run, as the baseline), both
 //! into memory, in one run, for experiment 1 and for a 100-robot lattice. Prints both sizes
 //! first. `python3 benches/report.py` gives the ratios.
 
@@ -37,8 +37,8 @@ fn mcap(run: &Run) -> usize {
 fn csv(run: &Run) -> usize {
     let mut out = Vec::with_capacity(1 << 22);
     let mut w = LongCsvWriter::new(&mut out, &run.scenario).unwrap();
-    for frame in run.frames() {
-        w.write(&frame).unwrap();
+    for sample in run.samples() {
+        w.write(&sample).unwrap();
     }
     w.finish().unwrap();
     out.len()

@@ -6,7 +6,7 @@
 
 use crate::log::{Extra, McapLog};
 use crate::messages::{DriveControl, DriveLinks, DriveTiming, LinkBytes};
-use lf_control::{Frame, Observer, Scenario, Stop, TickTiming};
+use lf_control::{Observer, Sample, Scenario, Stop, TickTiming};
 use lf_sim::{Summarizer, Summary};
 use std::io::{Seek, Write};
 use std::time::Duration;
@@ -66,29 +66,29 @@ impl<W: Write + Seek + Send + 'static> DriveLog<W> {
 }
 
 impl<W: Write + Seek + Send + 'static> Observer for DriveLog<W> {
-    fn control(&mut self, frame: &Frame<'_>, timing: &TickTiming, _: &[Vec<u8>]) {
-        self.summarizer.push(frame);
+    fn control(&mut self, sample: &Sample<'_>, timing: &TickTiming, _: &[Vec<u8>]) {
+        self.summarizer.push(sample);
         let (Some(log), Some((_, control, _))) = (self.log.as_mut(), self.channels.as_ref()) else {
             return;
         };
-        if let Err(e) = log.write(frame) {
+        if let Err(e) = log.write(sample) {
             self.failure.get_or_insert(e.to_string());
         }
         let message = DriveControl {
             k: timing.k,
-            t: frame.t,
-            measured: frame
+            t: sample.t,
+            measured: sample
                 .measured
                 .iter()
                 .flat_map(|p| [p.x, p.y, p.theta])
                 .collect(),
-            commands: frame
+            commands: sample
                 .commands
                 .iter()
                 .flat_map(|u| [u.twist.vx, u.twist.vy, u.twist.omega])
                 .collect(),
         };
-        log.log(control, &message, frame.t);
+        log.log(control, &message, sample.t);
     }
 
     fn tick(&mut self, timing: &TickTiming, records: &[Vec<u8>]) {

@@ -23,7 +23,7 @@ use foxglove::{
     ChannelBuilder, Context, Encode, McapWriter, McapWriterHandle, PartialMetadata, RawChannel,
     SinkId,
 };
-use lf_sim::{Closest, Frame, Run, Scenario, Summary, desired_pose, true_errors};
+use lf_sim::{Closest, Run, Sample, Scenario, Summary, desired_pose, true_errors};
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
 use std::marker::PhantomData;
@@ -71,7 +71,7 @@ impl RobotChannels {
 }
 
 /// `/formation/edges` with every follower and its parent named, the numbers filled in per
-/// frame.
+/// sample.
 fn edge_messages(scenario: &Scenario) -> FormationEdges {
     let name = |i: usize| scenario.names.get(i).cloned().unwrap_or_default();
     FormationEdges {
@@ -142,7 +142,7 @@ fn open_mcap<W: Write + Seek + Send + 'static>(
 }
 
 /// The file the MCAP sink writes into, remembering the first error it returned: the SDK's
-/// sinks log a failed write as a warning and go on, so the log asks this after every frame
+/// sinks log a failed write as a warning and go on, so the log asks this after every sample
 /// and reports the file's error itself (a full disk: exit 1 with the file's name).
 struct Checked<W> {
     inner: W,
@@ -176,7 +176,7 @@ impl<W: Seek> Seek for Checked<W> {
     }
 }
 
-/// The log of a run being written one frame at a time, to an MCAP file (streamed, so that a
+/// The log of a run being written one sample at a time, to an MCAP file (streamed, so that a
 /// long run needs no memory for its messages), to a live view, or to both.
 pub struct McapLog<W: Write + Seek + Send + 'static> {
     // The handle is declared before the context: it must close (and so unregister) first.
@@ -197,9 +197,9 @@ pub struct McapLog<W: Write + Seek + Send + 'static> {
     edge_defs: Vec<lf_core::Edge<f64>>,
     names: Vec<String>,
     parents: Vec<usize>,
-    /// `/tf` of the last frame: the frame ids are made once, the poses replaced each frame.
+    /// `/tf` of the last sample: the frame ids are made once, the poses replaced each sample.
     transforms: FrameTransforms,
-    /// `/formation/edges` of the last frame, likewise.
+    /// `/formation/edges` of the last sample, likewise.
     edge_msgs: FormationEdges,
     /// The scene at `t = 0` (reference path and bodies), sent again to every live client
     /// that subscribes to `/scene` after the start.
@@ -309,7 +309,7 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
     }
 
     /// Starts a log into an MCAP file (`mcap`), a live WebSocket server (`live`; it waits for
-    /// a client first if told to), or both. With neither, frames are only counted.
+    /// a client first if told to), or both. With neither, samples are only counted.
     pub fn new(
         mcap: Option<W>,
         live: Option<&LiveOptions>,
@@ -406,9 +406,9 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
         }
     }
 
-    /// Writes one frame on every channel (the caller paces a live view, [`Live::pace`]).
-    pub fn write(&mut self, frame: &Frame<'_>) -> Result<(), LogError> {
-        let t = frame.t;
+    /// Writes one sample on every channel (the caller paces a live view, [`Live::pace`]).
+    pub fn write(&mut self, sample: &Sample<'_>) -> Result<(), LogError> {
+        let t = sample.t;
         if let Some(live) = &self.live {
             for sink in live.new_scene_subscribers() {
                 self.scene
@@ -418,41 +418,41 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
         let parent_pose = |i: usize| {
             self.parents
                 .get(i)
-                .and_then(|&p| frame.truth.get(p))
+                .and_then(|&p| sample.truth.get(p))
                 .copied()
                 .unwrap_or_default()
         };
-        let desired: Vec<lf_core::Pose<f64>> = frame
+        let desired: Vec<lf_core::Pose<f64>> = sample
             .edges
             .iter()
             .enumerate()
             .map(|(i, e)| desired_pose(&parent_pose(i), &e.reference.eta))
             .collect();
         // The robots, the leader's reference, then every follower's desired pose.
-        let poses = frame
+        let poses = sample
             .truth
             .iter()
-            .chain(std::iter::once(&frame.target))
+            .chain(std::iter::once(&sample.target))
             .chain(&desired);
         for (tf, pose) in self.transforms.transforms.iter_mut().zip(poses) {
             scene::set_transform(tf, t, pose);
         }
         self.tf.log(&mut self.buf, &self.transforms, nanos(t));
-        // The scene at most every [`scene_stride`] frames: at 1 ms it would be 20 times the
+        // The scene at most every [`scene_stride`] samples: at 1 ms it would be 20 times the
         // data for nothing a viewer can see.
         if self.count.is_multiple_of(self.scene_stride) {
-            self.write_scene(frame, &desired);
+            self.write_scene(sample, &desired);
         }
         self.count += 1;
-        let truths: Vec<lf_core::Relative<f64>> = true_errors(&self.edge_defs, frame).collect();
-        self.write_formation(frame, &truths);
-        self.write_safety(frame);
+        let truths: Vec<lf_core::Relative<f64>> = true_errors(&self.edge_defs, sample).collect();
+        self.write_formation(sample, &truths);
+        self.write_safety(sample);
         let ns = nanos(t);
         for (i, ch) in self.robots.iter().enumerate() {
             let (Some(pose), Some(measured), Some(u)) = (
-                frame.truth.get(i),
-                frame.measured.get(i),
-                frame.commands.get(i),
+                sample.truth.get(i),
+                sample.measured.get(i),
+                sample.commands.get(i),
             ) else {
                 break;
             };
@@ -468,11 +468,11 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
             ch.truth.log(&mut self.buf, &pose2d(pose), ns);
             ch.measured.log(&mut self.buf, &pose2d(measured), ns);
             if let Some(target) = &ch.target {
-                target.log(&mut self.buf, &pose2d(&frame.target), ns);
+                target.log(&mut self.buf, &pose2d(&sample.target), ns);
             }
             if let (Some((formation, desired_ch)), Some(edge)) = (
                 &ch.follower,
-                i.checked_sub(1).and_then(|e| frame.edges.get(e)),
+                i.checked_sub(1).and_then(|e| sample.edges.get(e)),
             ) {
                 let truth = truths.get(i - 1).copied().unwrap_or_default();
                 formation.log(
@@ -500,19 +500,19 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
         self.check()
     }
 
-    fn write_safety(&mut self, frame: &Frame<'_>) {
+    fn write_safety(&mut self, sample: &Sample<'_>) {
         let Some(channel) = &self.safety else {
             return;
         };
         let name = |i: u32| self.names.get(i as usize).cloned().unwrap_or_default();
-        let s = &frame.safety;
+        let s = &sample.safety;
         let message = SafetyActive {
             filtered: s.filtered as u32,
             constraints: s
                 .constraints
                 .iter()
                 .map(|c| {
-                    let at = |i: u32| frame.measured.get(i as usize).copied().unwrap_or_default();
+                    let at = |i: u32| sample.measured.get(i as usize).copied().unwrap_or_default();
                     let (p, q) = (at(c.robot), at(c.neighbour));
                     SafetyConstraint {
                         robot: name(c.robot),
@@ -524,18 +524,18 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
             deadlocks: s.deadlocks as u32,
             keeping_right: s.breaking.iter().map(|&i| name(i)).collect(),
         };
-        channel.log(&mut self.buf, &message, nanos(frame.t));
+        channel.log(&mut self.buf, &message, nanos(sample.t));
     }
 
-    fn write_formation(&mut self, frame: &Frame<'_>, truths: &[lf_core::Relative<f64>]) {
-        let ns = nanos(frame.t);
+    fn write_formation(&mut self, sample: &Sample<'_>, truths: &[lf_core::Relative<f64>]) {
+        let ns = nanos(sample.t);
         let mut worst = (0.0_f64, 0.0_f64, 0.0_f64, 0_usize);
         for (i, ((msg, edge), u)) in self
             .edge_msgs
             .edges
             .iter_mut()
-            .zip(frame.edges)
-            .zip(frame.commands.iter().skip(1))
+            .zip(sample.edges)
+            .zip(sample.commands.iter().skip(1))
             .enumerate()
         {
             let e = edge.error;
@@ -555,7 +555,7 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
         let name = |i: usize| self.names.get(i).cloned().unwrap_or_default();
         let (closest_m, a, b) = self
             .closest
-            .closest(frame.truth)
+            .closest(sample.truth)
             .unwrap_or((f64::NAN, 0, 0));
         self.formation.log(
             &mut self.buf,
@@ -571,25 +571,25 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
         );
     }
 
-    fn write_scene(&mut self, frame: &Frame<'_>, desired: &[lf_core::Pose<f64>]) {
+    fn write_scene(&mut self, sample: &Sample<'_>, desired: &[lf_core::Pose<f64>]) {
         let mut update = scene::update(
-            frame.t,
+            sample.t,
             &self.names,
             &self.parents,
             &self.previous,
-            frame.truth,
+            sample.truth,
             desired,
         );
         if self.safety.is_some() {
             update.entities.push(scene::safety_lines(
-                frame.t,
-                frame.safety.constraints,
-                frame.truth,
+                sample.t,
+                sample.safety.constraints,
+                sample.truth,
             ));
         }
-        self.scene.log(&mut self.buf, &update, nanos(frame.t));
+        self.scene.log(&mut self.buf, &update, nanos(sample.t));
         self.previous.clear();
-        self.previous.extend_from_slice(frame.truth);
+        self.previous.extend_from_slice(sample.truth);
     }
 
     /// Writes the run's summary (with why it stopped, if it did) as metadata and finishes the
@@ -619,8 +619,8 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
 /// Writes a finished run as MCAP into `sink`, finishes the file and returns the sink.
 pub fn write_mcap<W: Write + Seek + Send + 'static>(sink: W, run: &Run) -> Result<W, LogError> {
     let mut log = McapLog::create(sink, &run.scenario, run.seed)?;
-    for frame in run.frames() {
-        log.write(&frame)?;
+    for sample in run.samples() {
+        log.write(&sample)?;
     }
     let (sink, _) = log.finish(&Summary::of(run))?;
     sink.ok_or_else(|| out("no sink"))

@@ -87,7 +87,7 @@ fn round_trip_counts_channels_and_messages() {
         stats.message_count as usize,
         expected_message_count(run.len(), run.scenario.period_secs, 2)
     );
-    assert_eq!(run.samples().len(), 103); // t_k = k · 0.117 ≤ 12 s
+    assert_eq!(run.pair_samples().len(), 103); // t_k = k · 0.117 ≤ 12 s
 
     let schemas: BTreeMap<&str, &str> = CHANNELS.into_iter().collect();
     let mut per_topic: BTreeMap<String, usize> = BTreeMap::new();
@@ -123,10 +123,14 @@ fn round_trip_counts_channels_and_messages() {
     }
     for (topic, _) in CHANNELS {
         let extra = usize::from(topic == "/scene");
-        assert_eq!(per_topic[topic], run.samples().len() + extra, "{topic}");
+        assert_eq!(
+            per_topic[topic],
+            run.pair_samples().len() + extra,
+            "{topic}"
+        );
     }
     // Log time is simulation time, and the values are the samples' to the last bit.
-    for ((log_time, msg), s) in formation.iter().zip(&run.samples()) {
+    for ((log_time, msg), s) in formation.iter().zip(&run.pair_samples()) {
         assert_eq!(*log_time, (s.t * 1e9).round() as u64);
         assert_eq!(
             triple(&msg.error),
@@ -142,7 +146,7 @@ fn round_trip_counts_channels_and_messages() {
         );
     }
     // /tf: leader, follower, the leader's reference, the follower's desired pose.
-    for (msg, s) in tf.iter().zip(&run.samples()) {
+    for (msg, s) in tf.iter().zip(&run.pair_samples()) {
         let names: Vec<&str> = msg
             .transforms
             .iter()
@@ -162,7 +166,7 @@ fn round_trip_counts_channels_and_messages() {
             assert_eq!(stamp.total_nanos(), (s.t * 1e9).round() as u64);
         }
     }
-    assert_eq!(tf.len(), run.samples().len());
+    assert_eq!(tf.len(), run.pair_samples().len());
 }
 
 #[test]
@@ -172,7 +176,7 @@ fn same_seed_same_bytes() {
     assert_ne!(mcap_bytes(&s, 3), mcap_bytes(&s, 4));
     let csv = |seed| {
         let mut v = Vec::new();
-        write_csv(&mut v, &simulate(&s, seed).samples()).unwrap();
+        write_csv(&mut v, &simulate(&s, seed).pair_samples()).unwrap();
         v
     };
     assert_eq!(csv(3), csv(3));
@@ -216,7 +220,7 @@ fn the_scene_is_thinned_to_twenty_hertz_at_short_periods() {
         })
         .unwrap();
     let run = simulate(&s, 0);
-    assert_eq!(run.samples().len(), 501);
+    assert_eq!(run.pair_samples().len(), 501);
     assert_eq!(lf_foxglove::scene_stride(0.01, 2), 5);
     let bytes = write_mcap(Cursor::new(Vec::new()), &run)
         .unwrap()

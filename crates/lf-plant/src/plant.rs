@@ -8,7 +8,7 @@ use crate::bus::Bus;
 use lf_clock::Ticks;
 use lf_core::{EdgeState, Pose, Saturated, Trajectory, Twist};
 use lf_dynamixel::WheelServos;
-use lf_sim::{Frame, LongCsvWriter, MotionCapture, Scenario, true_error};
+use lf_sim::{LongCsvWriter, MotionCapture, Sample, Scenario, true_error};
 use lf_vicon as vicon;
 use std::collections::VecDeque;
 use std::fs::File;
@@ -253,7 +253,7 @@ pub fn emulate(
             window.pop_front();
         }
         if let Some(w) = csv.as_mut() {
-            let frame = Frame {
+            let frame = Sample {
                 t,
                 truth: &truth,
                 measured: &measured,

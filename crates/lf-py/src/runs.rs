@@ -1,6 +1,6 @@
 //! Scenarios and runs: `Scenario`, `simulate`, `simulate_many` (rayon, GIL released).
 
-use lf_sim::{Run, Sample, Scenario, ScenarioFile, Summary};
+use lf_sim::{PairSample, Run, Scenario, ScenarioFile, Summary};
 use numpy::IntoPyArray;
 use numpy::ndarray::{Array1, Array2, Array3};
 use pyo3::exceptions::PyValueError;
@@ -231,7 +231,7 @@ fn rows<T, const C: usize>(samples: &[T], f: impl Fn(&T) -> [f64; C]) -> Array2<
     Array2::from_shape_vec((samples.len(), C), flat).unwrap_or_else(|_| Array2::zeros((0, C)))
 }
 
-type Column = (&'static str, fn(&Sample) -> [f64; 3]);
+type Column = (&'static str, fn(&PairSample) -> [f64; 3]);
 
 /// The (N, 3) arrays of a run, by name.
 pub(crate) const COLUMNS3: [Column; 11] = [
@@ -306,7 +306,7 @@ fn per_robot<T, const C: usize>(
 pub struct NativeRun {
     run: Run,
     /// The pair's per-sample view, built once for the pair's named arrays.
-    samples: std::sync::OnceLock<Vec<Sample>>,
+    samples: std::sync::OnceLock<Vec<PairSample>>,
 }
 
 impl NativeRun {
@@ -317,8 +317,8 @@ impl NativeRun {
         }
     }
 
-    fn samples(&self) -> &[Sample] {
-        self.samples.get_or_init(|| self.run.samples())
+    fn pair_samples(&self) -> &[PairSample] {
+        self.samples.get_or_init(|| self.run.pair_samples())
     }
 }
 
@@ -415,8 +415,8 @@ impl NativeRun {
         let run = &self.run;
         py.detach(|| -> Result<(), lf_ros2::BagError> {
             let mut bag = lf_ros2::RunBag::create(&dir, &run.scenario, lf_ros2::Clock::Run)?;
-            for frame in run.frames() {
-                bag.write(&frame)?;
+            for sample in run.samples() {
+                bag.write(&sample)?;
             }
             bag.finish().map(|_| ())
         })
@@ -497,7 +497,7 @@ impl NativeRun {
                 "array '{name}' is the pair's, and this run has {n} robots"
             )));
         }
-        let samples = self.samples();
+        let samples = self.pair_samples();
         Ok(match name {
             "wheels_leader" => rows(samples, |x| x.wheels_leader)
                 .into_pyarray(py)
@@ -520,7 +520,7 @@ impl NativeRun {
 /// Every follower's true error, sample-major, flat: (samples, N − 1, 3).
 fn true_edge_errors(run: &Run) -> Vec<f64> {
     let mut flat = Vec::with_capacity(run.len() * run.robots().saturating_sub(1) * 3);
-    for f in run.frames() {
+    for f in run.samples() {
         for e in lf_sim::true_errors(&run.scenario.edges, &f) {
             flat.extend_from_slice(&e.to_array());
         }
@@ -532,7 +532,7 @@ fn true_edge_errors(run: &Run) -> Vec<f64> {
 fn desired_poses(run: &Run) -> Vec<f64> {
     let parents: Vec<usize> = run.scenario.edges.iter().map(|e| e.parent()).collect();
     let mut desired = Vec::with_capacity(run.len() * parents.len() * 3);
-    for f in run.frames() {
+    for f in run.samples() {
         for (e, &p) in f.edges.iter().zip(&parents) {
             let parent = f.truth.get(p).copied().unwrap_or_default();
             desired.extend_from_slice(&lf_sim::desired_pose(&parent, &e.reference.eta).to_array());
@@ -618,8 +618,8 @@ pub fn simulate_logged<'py>(
         }
         _ => value_error(e),
     };
-    // The run first (microseconds to milliseconds), then its frames paced into the log: the
-    // same frames as `simulate`, whatever the speed.
+    // The run first (microseconds to milliseconds), then its samples paced into the log: the
+    // same samples as `simulate`, whatever the speed.
     let run = py.detach(|| lf_sim::simulate(&s, seed));
     let mut log = lf_foxglove::McapLog::new(file, options.as_ref(), &s, seed).map_err(failed)?;
     if let (Some(server), Some(ready)) = (log.live(), &ready) {
@@ -642,14 +642,14 @@ pub fn simulate_logged<'py>(
         {
             return Ok(());
         }
-        for frame in run.frames() {
+        for sample in run.samples() {
             if let Some(server) = log.live()
-                && !server.pace(frame.t, &mut stop)
+                && !server.pace(sample.t, &mut stop)
             {
                 break;
             }
-            summarizer.push(&frame);
-            log.write(&frame)?;
+            summarizer.push(&sample);
+            log.write(&sample)?;
             if stop() {
                 break;
             }
@@ -762,10 +762,10 @@ pub fn simulate_many<'py>(
     )?;
     if robots == 2 {
         for (name, f) in COLUMNS3 {
-            d.set_item(name, stack(&runs, n, Run::samples, f).into_pyarray(py))?;
+            d.set_item(name, stack(&runs, n, Run::pair_samples, f).into_pyarray(py))?;
         }
         let first_true = |r: &Run| -> Vec<lf_core::Relative<f64>> {
-            r.frames()
+            r.samples()
                 .filter_map(|f| lf_sim::true_errors(&r.scenario.edges, &f).next())
                 .collect()
         };
@@ -775,11 +775,11 @@ pub fn simulate_many<'py>(
         )?;
         d.set_item(
             "wheels_leader",
-            stack(&runs, n, Run::samples, |x| x.wheels_leader).into_pyarray(py),
+            stack(&runs, n, Run::pair_samples, |x| x.wheels_leader).into_pyarray(py),
         )?;
         d.set_item(
             "wheels_follower",
-            stack(&runs, n, Run::samples, |x| x.wheels_follower).into_pyarray(py),
+            stack(&runs, n, Run::pair_samples, |x| x.wheels_follower).into_pyarray(py),
         )?;
     }
     let summaries: Vec<Summary> = runs.iter().map(Summary::of).collect();

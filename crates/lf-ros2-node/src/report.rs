@@ -6,7 +6,7 @@
 use crate::cmd::now;
 use crate::graph::{Graph, RELIABLE, Ros2Error};
 use crate::poses::PoseWatch;
-use lf_control::{Frame, Observer, Scenario, TickTiming, desired_pose};
+use lf_control::{Observer, Sample, Scenario, TickTiming, desired_pose};
 use lf_ros2::msg::{self, DiagnosticArray, DiagnosticStatus, Header, KeyValue, PoseStamped};
 use ros2_client::Publisher;
 use std::time::{Duration, Instant};
@@ -178,12 +178,12 @@ impl Report {
 }
 
 impl Observer for Report {
-    fn control(&mut self, frame: &Frame<'_>, _timing: &TickTiming, _records: &[Vec<u8>]) {
+    fn control(&mut self, sample: &Sample<'_>, _timing: &TickTiming, _records: &[Vec<u8>]) {
         let stamp = now();
         for (robot, parent, writer) in &self.desired {
             let (Some(edge), Some(parent)) = (
-                robot.checked_sub(1).and_then(|e| frame.edges.get(e)),
-                frame.measured.get(*parent),
+                robot.checked_sub(1).and_then(|e| sample.edges.get(e)),
+                sample.measured.get(*parent),
             ) else {
                 continue;
             };

@@ -6,7 +6,7 @@ use crate::bag::{Bag, BagError, Topic};
 use crate::msg::{
     Header, Pose, PoseStamped, TFMessage, Time, Transform, TransformStamped, Twist, TwistStamped,
 };
-use lf_control::{Frame, Scenario};
+use lf_control::{Sample, Scenario};
 use std::path::{Path, PathBuf};
 
 /// The fixed frame every pose is in.
@@ -81,7 +81,7 @@ impl RunBag {
 
     /// One sample: `/tf` from the frame's true poses (a drive's measured ones), each robot's
     /// measured pose and its command.
-    pub fn write(&mut self, f: &Frame<'_>) -> Result<(), BagError> {
+    pub fn write(&mut self, f: &Sample<'_>) -> Result<(), BagError> {
         let ns = match self.clock {
             Clock::Run => nanos(f.t),
             Clock::Since(start) => start.saturating_add(nanos(f.t)),

@@ -2,7 +2,7 @@
 //! for a formation (one row per robot and sample), full precision.
 
 use crate::scenario::Scenario;
-use lf_control::{Frame, Sample};
+use lf_control::{PairSample, Sample};
 use std::io::{self, Write};
 
 /// The columns, in order (docs/scenarios.md).
@@ -12,7 +12,7 @@ pub const COLUMNS: [&str; 18] = [
 ];
 
 /// One sample's values in the order of [`COLUMNS`].
-pub fn row(s: &Sample) -> [f64; 18] {
+pub fn row(s: &PairSample) -> [f64; 18] {
     let (l, f, u, v) = (s.leader, s.follower, s.u_leader, s.u_follower);
     [
         s.t,
@@ -51,7 +51,7 @@ impl<W: Write> CsvWriter<W> {
     }
 
     /// Writes one sample's row.
-    pub fn write(&mut self, s: &Sample) -> io::Result<()> {
+    pub fn write(&mut self, s: &PairSample) -> io::Result<()> {
         for (i, v) in row(s).iter().enumerate() {
             if i > 0 {
                 self.out.write_all(b",")?;
@@ -68,7 +68,7 @@ impl<W: Write> CsvWriter<W> {
 }
 
 /// Writes the header and every sample.
-pub fn write_csv<W: Write>(out: W, samples: &[Sample]) -> io::Result<()> {
+pub fn write_csv<W: Write>(out: W, samples: &[PairSample]) -> io::Result<()> {
     let mut csv = CsvWriter::new(out)?;
     for s in samples {
         csv.write(s)?;
@@ -102,7 +102,7 @@ impl<W: Write> LongCsvWriter<W> {
     }
 
     /// Writes one frame's rows.
-    pub fn write(&mut self, f: &Frame<'_>) -> io::Result<()> {
+    pub fn write(&mut self, f: &Sample<'_>) -> io::Result<()> {
         let name = |i: usize| self.names.get(i).map_or("", String::as_str);
         for (i, (pose, u)) in f.truth.iter().zip(f.commands).enumerate() {
             let t = f.t;

@@ -299,7 +299,7 @@ mod tests {
         let mut quiet = f.clone();
         quiet.noise.enabled = false;
         let run = crate::simulate(&quiet.validate().unwrap(), 0);
-        let first = run.frame(0).unwrap();
+        let first = run.sample(0).unwrap();
         assert!(first.edges.iter().all(|e| e.error.distance.abs() < 1e-12));
         // Marching: straight behind along world −x.
         let c = from_edges(

@@ -23,7 +23,8 @@ pub use lf_control::{
     ScenarioFile, TrajectoryFile,
 };
 pub use lf_control::{
-    Constraint, Controller, Frame, STILL, SafetyFrame, SafetyRecord, Sample, ScenarioError, Stop,
+    Constraint, Controller, PairSample, STILL, SafetyRecord, SafetySample, Sample, ScenarioError,
+    Stop,
 };
 pub use metrics::{
     Approach, EdgeSummary, NOISE_RESERVOIR, NoiseSeen, Poses, SETTLING_TOLERANCE, SafetySeen,
@@ -32,6 +33,6 @@ pub use metrics::{
 };
 pub use noise::MotionCapture;
 pub use sim::{
-    OwnedFrame, PIPELINE_ROBOTS, Pipelined, Run, Simulator, simulate, simulate_many,
+    OwnedSample, PIPELINE_ROBOTS, Pipelined, Run, Simulator, simulate, simulate_many,
     simulate_pipelined,
 };

@@ -3,7 +3,7 @@
 //! hold every twist over `[t_k, t_{k+1})` and integrate eq. (1) exactly.
 
 use crate::noise::MotionCapture;
-use lf_control::{Controller, Frame, SafetyFrame, SafetyRecord, Sample, Scenario, Stop};
+use lf_control::{Controller, PairSample, SafetyRecord, SafetySample, Sample, Scenario, Stop};
 use lf_core::{EdgeState, Pose, Saturated};
 
 /// A finished run: every sample recorded robot by robot (flat, sample-major) and, if it ended
@@ -48,12 +48,12 @@ impl Run {
         self.scenario.robots()
     }
 
-    /// Sample `k` as a frame.
-    pub fn frame(&self, k: usize) -> Option<Frame<'_>> {
+    /// Sample `k`.
+    pub fn sample(&self, k: usize) -> Option<Sample<'_>> {
         let n = self.robots();
         let robots = k * n..(k + 1) * n;
         let edges = k * (n - 1)..(k + 1) * (n - 1);
-        Some(Frame {
+        Some(Sample {
             t: *self.t.get(k)?,
             truth: self.truth.get(robots.clone())?,
             measured: self.measured.get(robots.clone())?,
@@ -63,21 +63,21 @@ impl Run {
             safety: self
                 .safety
                 .get(k)
-                .map_or_else(SafetyFrame::default, SafetyRecord::frame),
+                .map_or_else(SafetySample::default, SafetyRecord::sample),
         })
     }
 
-    /// Every sample as a frame, in order.
-    pub fn frames(&self) -> impl Iterator<Item = Frame<'_>> + '_ {
-        (0..self.len()).filter_map(|k| self.frame(k))
+    /// Every sample, in order.
+    pub fn samples(&self) -> impl Iterator<Item = Sample<'_>> + '_ {
+        (0..self.len()).filter_map(|k| self.sample(k))
     }
 
     /// The samples of a two-robot run as the paper's pair (empty for other sizes).
-    pub fn samples(&self) -> Vec<Sample> {
-        self.frames().filter_map(|f| f.pair()).collect()
+    pub fn pair_samples(&self) -> Vec<PairSample> {
+        self.samples().filter_map(|f| f.pair()).collect()
     }
 
-    fn record(&mut self, f: &Frame<'_>) {
+    fn record(&mut self, f: &Sample<'_>) {
         self.t.push(f.t);
         self.targets.push(f.target);
         self.truth.extend_from_slice(f.truth);
@@ -92,10 +92,10 @@ impl Run {
     }
 }
 
-/// A [`Frame`] copied out of the simulator, for another thread to read; `copy_from` reuses its
-/// buffers, so a pair of them passed back and forth allocates nothing after the first frames.
+/// A [`Sample`] copied out of the simulator, for another thread to read; `copy_from` reuses its
+/// buffers, so a pair of them passed back and forth allocates nothing after the first samples.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct OwnedFrame {
+pub struct OwnedSample {
     t: f64,
     truth: Vec<Pose<f64>>,
     measured: Vec<Pose<f64>>,
@@ -105,9 +105,9 @@ pub struct OwnedFrame {
     safety: SafetyRecord,
 }
 
-impl OwnedFrame {
+impl OwnedSample {
     /// Becomes a copy of `f`.
-    pub fn copy_from(&mut self, f: &Frame<'_>) {
+    pub fn copy_from(&mut self, f: &Sample<'_>) {
         self.t = f.t;
         self.target = f.target;
         for (to, from) in [(&mut self.truth, f.truth), (&mut self.measured, f.measured)] {
@@ -121,16 +121,16 @@ impl OwnedFrame {
         self.safety.copy_from(&f.safety);
     }
 
-    /// The copy as a frame.
-    pub fn frame(&self) -> Frame<'_> {
-        Frame {
+    /// The copy as a borrowed sample.
+    pub fn sample(&self) -> Sample<'_> {
+        Sample {
             t: self.t,
             truth: &self.truth,
             measured: &self.measured,
             target: self.target,
             commands: &self.commands,
             edges: &self.edges,
-            safety: self.safety.frame(),
+            safety: self.safety.sample(),
         }
     }
 }
@@ -176,7 +176,7 @@ impl<'a> Simulator<'a> {
     }
 
     /// Runs sample `k` and advances to `k + 1`: `None` after the last sample or a stop.
-    pub fn step(&mut self) -> Option<Result<Frame<'_>, Stop>> {
+    pub fn step(&mut self) -> Option<Result<Sample<'_>, Stop>> {
         if self.stopped {
             return None;
         }
@@ -200,21 +200,21 @@ impl<'a> Simulator<'a> {
             return Some(Err(Stop::at(s, t, refusal)));
         }
         self.pending = true;
-        Some(Ok(self.controller.frame(t, &self.truth, &self.measured)))
+        Some(Ok(self.controller.sample(t, &self.truth, &self.measured)))
     }
 }
 
 impl Simulator<'_> {
-    /// [`Simulator::step`], its frame moved into `out` instead of lent: the measured poses,
+    /// [`Simulator::step`], its sample moved into `out` instead of lent: the measured poses,
     /// commands and edge states are swapped with `out`'s buffers (which the next sample
     /// overwrites whole), the true poses copied while they are advanced over the period (the
-    /// start of the next sample, done here, bit for bit as `step` does it). A frame handed to
+    /// start of the next sample, done here, bit for bit as `step` does it). A sample handed to
     /// another thread so costs 24 bytes a robot to copy instead of its 216.
-    pub fn step_into(&mut self, out: &mut OwnedFrame) -> Option<Result<(), Stop>> {
+    pub fn step_into(&mut self, out: &mut OwnedSample) -> Option<Result<(), Stop>> {
         let (t, target) = match self.step()? {
-            Ok(frame) => {
-                out.safety.copy_from(&frame.safety);
-                (frame.t, frame.target)
+            Ok(sample) => {
+                out.safety.copy_from(&sample.safety);
+                (sample.t, sample.target)
             }
             Err(stop) => return Some(Err(stop)),
         };
@@ -260,8 +260,8 @@ pub fn simulate(scenario: &Scenario, seed: u64) -> Run {
         let ended = simulate_pipelined(
             scenario,
             seed,
-            |frame| {
-                run.record(frame);
+            |sample| {
+                run.record(sample);
                 Ok::<(), ()>(())
             },
             || true,
@@ -281,7 +281,7 @@ pub fn simulate(scenario: &Scenario, seed: u64) -> Run {
     };
     while let Some(r) = sim.step() {
         match r {
-            Ok(frame) => run.record(&frame),
+            Ok(sample) => run.record(&sample),
             Err(s) => run.stop = Some(s),
         }
     }
@@ -293,8 +293,8 @@ pub fn simulate(scenario: &Scenario, seed: u64) -> Run {
 /// controller's stop, if it stopped the run.
 fn produce(
     sim: &mut Simulator<'_>,
-    buffers: &std::sync::mpsc::Receiver<OwnedFrame>,
-    full: &std::sync::mpsc::SyncSender<OwnedFrame>,
+    buffers: &std::sync::mpsc::Receiver<OwnedSample>,
+    full: &std::sync::mpsc::SyncSender<OwnedSample>,
     failed: &std::sync::atomic::AtomicBool,
     proceed: &mut impl FnMut() -> bool,
 ) -> Option<Stop> {
@@ -314,7 +314,7 @@ fn produce(
 }
 
 /// From this many robots [`simulate_pipelined`] pays: on two cores a run then goes at about
-/// the step's speed (BENCHMARKS.md, "Formations"); below it, handing frames over costs more
+/// the step's speed (BENCHMARKS.md, "Formations"); below it, handing samples over costs more
 /// than it saves.
 pub const PIPELINE_ROBOTS: usize = 256;
 
@@ -323,38 +323,38 @@ pub const PIPELINE_ROBOTS: usize = 256;
 pub struct Pipelined<E> {
     /// Why the controller stopped the run, if it did.
     pub stop: Option<Stop>,
-    /// The consumer's first error (no frame went to it after that one).
+    /// The consumer's first error (no sample went to it after that one).
     pub failure: Option<E>,
     /// Whether the consumer's thread panicked.
     pub panicked: bool,
 }
 
-/// Runs `scenario` in two stages: this thread steps the simulator and copies each frame into
-/// one of a few recycled buffers; a second thread gives the frames, in order, to `consume`
+/// Runs `scenario` in two stages: this thread steps the simulator and copies each sample into
+/// one of a few recycled buffers; a second thread gives the samples, in order, to `consume`
 /// (a summary, files) while the next sample is computed, so every output is the one the
 /// sequential loop gives. `proceed` runs on this thread before each sample (a progress bar,
 /// a signal check); `false` ends the run, as does an error of `consume`.
 pub fn simulate_pipelined<E: Send>(
     scenario: &Scenario,
     seed: u64,
-    mut consume: impl FnMut(&Frame<'_>) -> Result<(), E> + Send,
+    mut consume: impl FnMut(&Sample<'_>) -> Result<(), E> + Send,
     mut proceed: impl FnMut() -> bool,
 ) -> Pipelined<E> {
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::mpsc::sync_channel;
     const BUFFERS: usize = 3;
-    let (full, frames) = sync_channel::<OwnedFrame>(BUFFERS);
-    let (empty, buffers) = sync_channel::<OwnedFrame>(BUFFERS);
+    let (full, samples) = sync_channel::<OwnedSample>(BUFFERS);
+    let (empty, buffers) = sync_channel::<OwnedSample>(BUFFERS);
     for _ in 0..BUFFERS {
-        let _ = empty.send(OwnedFrame::default());
+        let _ = empty.send(OwnedSample::default());
     }
     let failed = AtomicBool::new(false);
     std::thread::scope(|scope| {
         let consumer = scope.spawn(|| {
             let mut failure = None;
-            for owned in frames {
+            for owned in samples {
                 if failure.is_none()
-                    && let Err(e) = consume(&owned.frame())
+                    && let Err(e) = consume(&owned.sample())
                 {
                     failure = Some(e);
                     failed.store(true, Ordering::Relaxed);
@@ -397,11 +397,11 @@ pub fn simulate_many(scenario: &Scenario, seeds: &[u64]) -> Vec<Run> {
 mod tests {
     use super::*;
 
-    /// Every frame a pipelined run hands to its consumer is the frame of `simulate`, bit for
+    /// Every sample a pipelined run hands to its consumer is the sample of `simulate`, bit for
     /// bit: a 100-robot lattice with noise, a delay of two samples and dropouts, and `swap4`
     /// with the safety filter acting.
     #[test]
-    fn the_pipeline_hands_over_the_frames_of_simulate_bit_for_bit() {
+    fn the_pipeline_hands_over_the_samples_of_simulate_bit_for_bit() {
         let mut lattice = crate::formations::lattice(10, 10, 0.4).unwrap();
         lattice.duration_secs = 10.0;
         lattice.noise.delay_samples = 2;
@@ -414,7 +414,7 @@ mod tests {
                 &s,
                 3,
                 |f| {
-                    let mut o = OwnedFrame::default();
+                    let mut o = OwnedSample::default();
                     o.copy_from(f);
                     seen.push(o);
                     Ok::<(), ()>(())
@@ -424,7 +424,12 @@ mod tests {
             assert!(ended.stop.is_none() && ended.failure.is_none() && !ended.panicked);
             assert_eq!(seen.len(), run.len());
             for (k, o) in seen.iter().enumerate() {
-                assert_eq!(o.frame(), run.frame(k).unwrap(), "{}: sample {k}", s.name());
+                assert_eq!(
+                    o.sample(),
+                    run.sample(k).unwrap(),
+                    "{}: sample {k}",
+                    s.name()
+                );
             }
             assert!(run.safety.iter().any(|r| r.filtered > 0) || s.safety.is_none());
         }
@@ -449,8 +454,8 @@ mod tests {
         reference.measured.clear();
         reference.commands.clear();
         reference.edges.clear();
-        while let Some(Ok(frame)) = sim.step() {
-            reference.record(&frame);
+        while let Some(Ok(sample)) = sim.step() {
+            reference.record(&sample);
         }
         assert_eq!(run.len(), s.sample_count());
         assert_eq!(run, reference);

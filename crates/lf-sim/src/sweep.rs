@@ -5,7 +5,7 @@
 use crate::metrics::{Summarizer, Summary};
 use crate::scenario::Scenario;
 use crate::sim::Simulator;
-use lf_control::Frame;
+use lf_control::Sample;
 use rayon::prelude::*;
 
 /// An array a sweep may keep per run, named as in Python's runs.
@@ -58,7 +58,7 @@ impl Array {
             .map_or("?", |(n, _)| n)
     }
 
-    /// Values a frame adds: per sample, per robot (or edge), per component.
+    /// Values a sample adds: per sample, per robot (or edge), per component.
     pub fn shape(self, robots: usize) -> (usize, usize) {
         match self {
             Array::Time => (1, 1),
@@ -70,7 +70,7 @@ impl Array {
         }
     }
 
-    fn push(self, edges: &[lf_core::Edge<f64>], f: &Frame<'_>, out: &mut Vec<f64>) {
+    fn push(self, edges: &[lf_core::Edge<f64>], f: &Sample<'_>, out: &mut Vec<f64>) {
         match self {
             Array::ErrorsTrue => {
                 crate::metrics::true_errors(edges, f).for_each(|e| out.extend(e.to_array()))
@@ -105,7 +105,7 @@ pub struct Kept {
     pub arrays: Vec<Vec<f64>>,
 }
 
-/// Runs `scenario` with `seed`, streaming every frame into the summary and the kept arrays
+/// Runs `scenario` with `seed`, streaming every sample into the summary and the kept arrays
 /// only: no other sample is stored.
 pub fn run_kept(scenario: &Scenario, seed: u64, keep: &[Array]) -> Kept {
     let mut summarizer = Summarizer::new(scenario);
@@ -129,10 +129,10 @@ pub fn run_kept(scenario: &Scenario, seed: u64, keep: &[Array]) -> Kept {
     let mut stop = None;
     while let Some(step) = sim.step() {
         match step {
-            Ok(frame) => {
-                summarizer.push(&frame);
+            Ok(sample) => {
+                summarizer.push(&sample);
                 for (a, out) in keep.iter().zip(&mut arrays) {
-                    a.push(&scenario.edges, &frame, out);
+                    a.push(&scenario.edges, &sample, out);
                 }
             }
             Err(s) => stop = Some(s),

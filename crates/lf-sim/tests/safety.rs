@@ -399,7 +399,7 @@ fn the_overtake_deadlock_is_declared_and_keeping_right_breaks_it() {
         // (the one that met the other's back: the other reached its place) still more than
         // 20 cm from its own.
         assert!(!settled(&waiting), "{mode}: settled while waiting");
-        let last = waited.frame(waited.len() - 1).unwrap();
+        let last = waited.sample(waited.len() - 1).unwrap();
         assert!(last.safety.filtered > 0 && !last.safety.constraints.is_empty());
         let (a, b) = (last.truth[1], last.truth[2]);
         let gap = (a.x - b.x).hypot(a.y - b.y);

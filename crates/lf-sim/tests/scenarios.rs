@@ -110,16 +110,16 @@ fn a_refused_run_keeps_complete_logs() {
     let stop = run.stop.clone().expect("the law must refuse");
     assert!(matches!(stop.reason, lf_core::Error::TooClose { minimum, .. } if minimum == 0.1));
     assert!(stop.t > 0.0 && stop.t < 60.0);
-    assert_eq!(run.samples().len() as f64, (stop.t / 0.117).round());
+    assert_eq!(run.pair_samples().len() as f64, (stop.t / 0.117).round());
     assert!(stop.to_string().starts_with("controller refused at t = "));
     assert_eq!(stop.name, "follower");
     assert_eq!(Summary::of(&run).stop, Some(stop));
     // The CSV holds every sample before the stop (the MCAP: lf-foxglove's tests).
     let mut csv = Vec::new();
-    write_csv(&mut csv, &run.samples()).unwrap();
+    write_csv(&mut csv, &run.pair_samples()).unwrap();
     assert_eq!(
         String::from_utf8(csv).unwrap().lines().count(),
-        run.samples().len() + 1
+        run.pair_samples().len() + 1
     );
 }
 

@@ -2,13 +2,13 @@
 //! frame (`lf_core::true_error`, eq. (2) from the true poses), the desired poses, positions
 //! in a robot's frame.
 
-use lf_control::{Frame, Sample};
+use lf_control::{PairSample, Sample};
 use lf_core::{Edge, Pose, Relative, true_error};
 
 /// Every edge's [`true_error`] in a frame, in robot index order.
 pub fn true_errors<'a>(
     edges: &'a [Edge<f64>],
-    f: &'a Frame<'_>,
+    f: &'a Sample<'_>,
 ) -> impl Iterator<Item = Relative<f64>> + 'a {
     edges.iter().enumerate().map(move |(i, e)| {
         let p = e.parent();
@@ -33,13 +33,13 @@ pub(super) fn in_turned_frame(of: &Pose<f64>, (sin, cos): (f64, f64), p: &Pose<f
 }
 
 /// The follower's position in the leader's frame, `R(θ_L)ᵀ (p_F − p_L)`, true poses, m.
-pub fn follower_in_leader_frame(s: &Sample) -> [f64; 2] {
+pub fn follower_in_leader_frame(s: &PairSample) -> [f64; 2] {
     in_frame_of(&s.leader, &s.follower)
 }
 
 pub use lf_control::desired_pose;
 
 /// Where the formation wants the follower of a two-robot sample ([`desired_pose`]).
-pub fn desired_follower(s: &Sample) -> lf_core::Pose<f64> {
+pub fn desired_follower(s: &PairSample) -> lf_core::Pose<f64> {
     desired_pose(&s.leader, &s.eta_ref)
 }

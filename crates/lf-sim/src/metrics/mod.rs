@@ -2,7 +2,7 @@
 //! measured error the law used beside them, and the measurement noise it carried), the
 //! Theorem 2 and Corollary 4 residuals, the closest approach, wheel-speed peaks. In four
 //! parts: the geometry of the true errors ([`geometry`]), the summary's types
-//! ([`summary`]), the [`Summarizer`] that makes one frame at a time (its noise reservoir in
+//! ([`summary`]), the [`Summarizer`] that makes one sample at a time (its noise reservoir in
 //! [`reservoir`]), and the summary's outputs, text and JSON ([`report`]).
 
 mod geometry;

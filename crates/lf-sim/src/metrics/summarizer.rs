@@ -1,4 +1,4 @@
-//! The [`Summarizer`]: a run's summary made one frame at a time, in memory bounded by one lap.
+//! The [`Summarizer`]: a run's summary made one sample at a time, in memory bounded by one lap.
 
 use super::geometry::{in_turned_frame, true_errors};
 use super::reservoir::Reservoir;
@@ -6,7 +6,7 @@ use super::summary::{
     Approach, EdgeSummary, Poses, SETTLING_TOLERANCE, SafetySeen, Summary, first_largest,
 };
 use crate::scenario::Scenario;
-use lf_control::{Frame, Stop};
+use lf_control::{Sample, Stop};
 use lf_core::{Edge, FormationKind, Pose, Relative, rigid_body_offset};
 use std::collections::VecDeque;
 
@@ -44,11 +44,11 @@ fn settle(slot: &mut [Option<f64>; 3], e: &Relative<f64>, t: f64) {
 /// Robot-samples kept for the rigid-body statistics before the window is thinned.
 const TAIL_BUDGET: usize = 1 << 22;
 
-/// Builds a [`Summary`] one frame at a time, in memory bounded by one lap (the CLI streams
+/// Builds a [`Summary`] one sample at a time, in memory bounded by one lap (the CLI streams
 /// long runs through it; [`Summary::of`] feeds it a finished run).
 #[derive(Debug, Clone)]
 pub struct Summarizer {
-    /// Which poses the frames' numbers are (the summary says it).
+    /// Which poses the samples' numbers are (the summary says it).
     poses: Poses,
     names: Vec<String>,
     parents: Vec<usize>,
@@ -56,7 +56,7 @@ pub struct Summarizer {
     any_rigid: bool,
     all_rigid: bool,
     window_secs: f64,
-    /// Keep every `stride`-th frame in the tail (1 unless N × window is large).
+    /// Keep every `stride`-th sample in the tail (1 unless N × window is large).
     stride: usize,
     wheel_limit: Option<f64>,
     samples: usize,
@@ -80,7 +80,7 @@ pub struct Summarizer {
 }
 
 impl Summarizer {
-    /// Ready for the frames of a run of `scenario`.
+    /// Ready for the samples of a run of `scenario`.
     pub fn new(scenario: &Scenario) -> Self {
         let n = scenario.robots();
         let window_secs = scenario.path.lap_secs().unwrap_or(DEFAULT_WINDOW_SECS);
@@ -134,7 +134,7 @@ impl Summarizer {
         }
     }
 
-    /// The summarizer of a real run of `scenario`, whose frames' measured poses are the only
+    /// The summarizer of a real run of `scenario`, whose samples' measured poses are the only
     /// poses: its summary says so, and has no noise figures (no truth to measure them by).
     pub fn of_measured(scenario: &Scenario) -> Self {
         Self {
@@ -143,8 +143,8 @@ impl Summarizer {
         }
     }
 
-    /// Takes the next frame.
-    pub fn push(&mut self, f: &Frame<'_>) {
+    /// Takes the next sample.
+    pub fn push(&mut self, f: &Sample<'_>) {
         let n = f.robots();
         self.samples += 1;
         if let Some(s) = &mut self.safety {
@@ -274,7 +274,7 @@ impl Summarizer {
         out
     }
 
-    /// The summary of the frames so far; `stop` is why the run ended early, if it did.
+    /// The summary of the samples so far; `stop` is why the run ended early, if it did.
     pub fn finish(&self, stop: Option<Stop>) -> Summary {
         let mut edges = Vec::with_capacity(self.kinds.len());
         // The rigid edges' spreads (child in its parent's frame), then, for a rigid formation,
@@ -408,7 +408,7 @@ mod tests {
             let s = s.expect("a valid scenario");
             let run = crate::simulate(&s, 5);
             let mut want: Option<(f64, (usize, usize), f64)> = None;
-            for f in run.frames() {
+            for f in run.samples() {
                 for i in 0..f.truth.len() {
                     for j in i + 1..f.truth.len() {
                         let (a, b) = (f.truth[i], f.truth[j]);
@@ -426,7 +426,7 @@ mod tests {
 
     const TRUTH: [Pose<f64>; 2] = [Pose::new(0.35, 0.0, 0.0), Pose::new(0.0, 0.0, 0.0)];
 
-    fn frame_parts(t: f64, e_d: f64) -> ([Saturated<f64>; 2], [EdgeState<f64>; 1]) {
+    fn sample_parts(t: f64, e_d: f64) -> ([Saturated<f64>; 2], [EdgeState<f64>; 1]) {
         let still = |wheels: [f64; 4], acted| Saturated {
             twist: Twist::default(),
             wheels,
@@ -451,8 +451,8 @@ mod tests {
         let run = |errors: &[f64]| {
             let mut s = Summarizer::new(&scenario);
             for (k, e) in errors.iter().enumerate() {
-                let (commands, edges) = frame_parts(k as f64, *e);
-                s.push(&Frame {
+                let (commands, edges) = sample_parts(k as f64, *e);
+                s.push(&Sample {
                     t: k as f64,
                     truth: &TRUTH,
                     measured: &TRUTH,

@@ -142,7 +142,7 @@ impl Summary {
     /// Summarizes a finished run.
     pub fn of(run: &Run) -> Summary {
         let mut summarizer = Summarizer::new(&run.scenario);
-        for f in run.frames() {
+        for f in run.samples() {
             summarizer.push(&f);
         }
         summarizer.finish(run.stop.clone())

@@ -1,14 +1,14 @@
-//! What one control sample produced, whatever its clock: a [`Frame`] of N robots (the
+//! What one control sample produced, whatever its clock: a [`Sample`] of N robots (the
 //! simulator's true and measured poses, or a real-time loop's measured ones as both), the
-//! paper's pair by name ([`Sample`]), and why a run stopped early ([`Stop`]).
+//! paper's pair by name ([`PairSample`]), and why a run stopped early ([`Stop`]).
 
-use crate::filter::SafetyFrame;
+use crate::filter::SafetySample;
 use crate::scenario::Scenario;
 use lf_core::{EdgeState, Pose, Relative, Saturated, Twist, WheelSpeeds};
 
 /// One sample `k` of a two-robot run, by name: the paper's pair (docs/scenarios.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Sample {
+pub struct PairSample {
     /// `t_k = k T`, s.
     pub t: f64,
     /// True leader pose at `t_k` (before the step).
@@ -44,7 +44,7 @@ pub struct Sample {
 /// Everything known about one sample `k` of a formation, robots in index order. Borrowed
 /// from the [`Simulator`] (or a [`Run`]): nothing is copied to make it.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Frame<'a> {
+pub struct Sample<'a> {
     /// `t_k = k T`, s.
     pub t: f64,
     /// True poses at `t_k` (before the step), N.
@@ -58,23 +58,23 @@ pub struct Frame<'a> {
     /// Each follower's `η`, `η*` and `e`, N − 1 (`edges[i − 1]` for robot `i`).
     pub edges: &'a [EdgeState<f64>],
     /// What the safety filter did (empty without `[safety]`).
-    pub safety: SafetyFrame<'a>,
+    pub safety: SafetySample<'a>,
 }
 
-impl Frame<'_> {
+impl Sample<'_> {
     /// Number of robots.
     pub fn robots(&self) -> usize {
         self.truth.len()
     }
 
-    /// The frame of a two-robot formation as the paper's pair; `None` for other sizes.
-    pub fn pair(&self) -> Option<Sample> {
+    /// The sample of a two-robot formation as the paper's pair; `None` for other sizes.
+    pub fn pair(&self) -> Option<PairSample> {
         let ([leader, follower], [ml, mf], [ul, uf], [edge]) =
             (self.truth, self.measured, self.commands, self.edges)
         else {
             return None;
         };
-        Some(Sample {
+        Some(PairSample {
             t: self.t,
             leader: *leader,
             follower: *follower,
