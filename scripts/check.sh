@@ -31,12 +31,13 @@ step "cargo fmt --check"
 cargo fmt --all --check
 cargo fmt --check --manifest-path firmware/Cargo.toml
 
-step "cargo clippy -D warnings"
-cargo clippy --workspace --all-targets --release -- -D warnings
+step "cargo clippy -D warnings (with ROS 2 over DDS, and lf without it as the first cargo run builds it)"
+cargo clippy --workspace --all-targets --release --features lf-cli/ros2 -- -D warnings
+cargo clippy -p lf-cli --all-targets --release -- -D warnings
 (cd firmware && cargo clippy --release -- -D warnings && cargo clippy --release --target thumbv7em-none-eabihf -- -D warnings)
 
 step "cargo test (release; tests/firmware.rs and hil.rs run the firmware on both boards in QEMU and must not skip)"
-LF_REQUIRE_QEMU=1 cargo test --workspace --release
+LF_REQUIRE_QEMU=1 cargo test --workspace --release --features lf-cli/ros2
 
 step "soak: lf drive against lf plant for 2 minutes, 10 robots at 100 Hz, its memory flat and its log replayed (scripts/soak.sh)"
 bash scripts/soak.sh --minutes 2

@@ -15,8 +15,11 @@ ROOT = Path(__file__).resolve().parents[2]
 
 @functools.cache
 def lf_binary() -> Path:
-    """The release `lf` binary, brought up to date by cargo once per session."""
-    subprocess.run(["cargo", "build", "--release", "-q", "-p", "lf-cli", "--bin", "lf"], cwd=ROOT, check=True)
+    """The release `lf` binary as the README's first command builds it (without DDS), and the
+    `lf-ros2` beside it that its `--ros2` commands run; brought up to date by cargo."""
+    build = ["cargo", "build", "--release", "-q", "-p", "lf-cli"]
+    subprocess.run([*build, "--features", "ros2", "--bin", "lf-ros2"], cwd=ROOT, check=True)
+    subprocess.run([*build, "--bin", "lf"], cwd=ROOT, check=True)
     return Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "release" / "lf"
 
 

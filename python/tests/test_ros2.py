@@ -324,6 +324,31 @@ def test_bad_ros2_flags_are_refused_before_anything_starts():
         assert says in p.stderr, (args, p.stderr)
 
 
+def test_an_lf_without_dds_runs_lf_ros2_beside_it_for_ros2_and_says_how_to_build_one_if_none(tmp_path):
+    # The README's first command builds lf without DDS (conftest builds it so too); --ros2
+    # runs the lf-ros2 beside it in its place, with the same arguments and exit code.
+    built = lf_binary()
+    assert built.with_name("lf-ros2").is_file()
+    alone = tmp_path / "alone"
+    alone.mkdir()
+    (alone / "lf").write_bytes(built.read_bytes())
+    (alone / "lf").chmod(0o755)
+    env = {**ros_env(new_domain()), "PATH": "/usr/bin:/bin"}
+    p = subprocess.run([str(alone / "lf"), "plant", str(PAIR), "--ros2", "--duration", "0.3"], capture_output=True, text=True, env=env, timeout=60)
+    assert p.returncode == 1, p.stderr
+    assert p.stderr.startswith("lf: --ros2: this lf is built without DDS"), p.stderr
+    assert "cargo build --release -p lf-cli --features ros2" in p.stderr
+    assert p.stdout == "", "nothing runs before the hand-over fails"
+    (alone / "lf-ros2").write_bytes(built.with_name("lf-ros2").read_bytes())
+    (alone / "lf-ros2").chmod(0o755)
+    p = subprocess.run([str(alone / "lf"), "plant", str(PAIR), "--ros2", "--duration", "0.3"], capture_output=True, text=True, env=env, timeout=60)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.startswith("ros2 domain="), p.stdout
+    # Bad input is still refused with exit 2, by lf-ros2 after the hand-over.
+    p = subprocess.run([str(alone / "lf"), "drive", str(PAIR), "--ros2", "--ros2-domain", "240"], capture_output=True, text=True, env=env, timeout=60)
+    assert p.returncode == 2 and "0 to 232" in p.stderr, p.stderr
+
+
 def test_diagnostics_every_second_and_the_followers_desired_pose_are_on_the_graph():
     domain = new_domain()
     peer = Peer(domain)

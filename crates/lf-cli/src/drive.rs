@@ -3,7 +3,6 @@
 //! before a byte is sent: the scenario, the flags, one link per robot, every servo's PING.
 
 use crate::session::{Failure, Signals, create, positive_flag, span};
-use lf_drive::CommandSink as _;
 use lf_drive::{
     DriveOptions, Ending, EndingContext, LinkPathError, PoseSlot, ViconOptions, ViconReceiver,
     ask_realtime,
@@ -13,6 +12,9 @@ use lf_sim::{RunOptions, Scenario};
 use std::net::IpAddr;
 use std::path::PathBuf;
 use std::sync::Arc;
+
+#[cfg(feature = "ros2")]
+mod dds;
 
 #[derive(clap::Args)]
 pub struct DriveArgs {
@@ -35,7 +37,7 @@ pub struct DriveArgs {
     /// On the ROS 2 graph (node lf_drive): poses from mocap topics (--ros2-poses), and every
     /// robot without a --bus commanded on its cmd_vel (--ros2-cmd). docs/ros2.md.
     #[arg(long)]
-    ros2: bool,
+    pub(crate) ros2: bool,
     #[command(flatten)]
     ros2_args: crate::ros2::Ros2Args,
     /// With --ros2, drive only these robots (one process a robot, node lf_drive_ROBOT): the
@@ -115,7 +117,7 @@ struct Recorders {
     started: bool,
     bag_failure: Option<String>,
     /// On ROS 2: `/diagnostics` and the desired poses.
-    report: Option<lf_ros2_node::Report>,
+    report: Option<Box<dyn NodeReport>>,
 }
 
 impl Recorders {
@@ -249,20 +251,6 @@ fn buses(
     })
 }
 
-/// The node's name: `lf_drive`, or with `--only` `lf_drive_<robot>` (each robot, `_` between).
-fn node_name(only: &[String]) -> String {
-    let mut name = String::from("lf_drive");
-    for robot in only {
-        name.push('_');
-        name.extend(
-            robot
-                .chars()
-                .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }),
-        );
-    }
-    name
-}
-
 /// Which robots this process drives: all, or `--only`'s (each a robot, with no `--bus` for
 /// another, and no `[safety]`: its filter shapes every robot's twist together).
 fn only(
@@ -382,13 +370,14 @@ fn open_log(
 /// graph, which the cmd_vel writers join too).
 enum Poses {
     Vicon(ViconReceiver),
-    Ros2 {
-        graph: Box<lf_ros2_node::Graph>,
-        poses: lf_ros2_node::Ros2Poses,
-        flags: crate::ros2::Ros2,
-        /// With `--only` in the leader's process: the writer of `/lf/start`, alive for the run.
-        announcer: Option<lf_ros2_node::start::Announcer>,
-    },
+    #[cfg(feature = "ros2")]
+    Ros2(Box<dds::Node>),
+}
+
+/// What observes a drive beside its log and bag: on ROS 2, the node's report.
+trait NodeReport: lf_drive::Observer {
+    /// The run is over: how it ended, and whether that was its duration.
+    fn finish(&mut self, ending: &str, ok: bool);
 }
 
 impl Poses {
@@ -400,22 +389,15 @@ impl Poses {
         ros2: Option<crate::ros2::Ros2>,
     ) -> Result<Self, Failure> {
         if let Some(flags) = ros2 {
-            let mut graph = Box::new(flags.join(&node_name(&args.only))?);
-            let poses = lf_ros2_node::Ros2Poses::start(
-                &mut graph,
-                &flags.poses,
-                &scenario.mocap_names,
-                &flags.frame,
-                Some(scenario.motion),
-            )
-            .map_err(|e| Failure::Input(e.to_string()))?;
-            println!("{}", flags.line(&graph));
-            return Ok(Self::Ros2 {
-                graph,
-                poses,
-                flags,
-                announcer: None,
-            });
+            #[cfg(feature = "ros2")]
+            return dds::Node::start(&dds::node_name(&args.only), scenario, flags)
+                .map(|node| Self::Ros2(Box::new(node)));
+            // Without DDS, main has handed the command to lf-ros2 before this.
+            #[cfg(not(feature = "ros2"))]
+            return {
+                let _ = flags;
+                Err(crate::ros2::hand_over())
+            };
         }
         let vicon = vicon_options(args, scenario)?;
         let spoken = args.vicon.as_deref().unwrap_or_default();
@@ -433,25 +415,24 @@ impl Poses {
     }
 
     /// On ROS 2, the node's report of the robots it drives.
+    #[cfg_attr(not(feature = "ros2"), allow(unused_variables))]
     fn report(
         &mut self,
         args: &DriveArgs,
         scenario: &Scenario,
         guards: &DriveOptions,
         driven: &[bool],
-    ) -> Result<Option<lf_ros2_node::Report>, Failure> {
-        let Self::Ros2 { graph, poses, .. } = self else {
-            return Ok(None);
-        };
-        let driven: Vec<usize> = (0..scenario.robots()).filter(|&i| driven[i]).collect();
-        let node = node_name(&args.only);
-        lf_ros2_node::Report::open(graph, &node, scenario, &driven, poses.watch(), guards.stale)
-            .map(Some)
-            .map_err(|e| Failure::Input(e.to_string()))
+    ) -> Result<Option<Box<dyn NodeReport>>, Failure> {
+        match self {
+            Self::Vicon(_) => Ok(None),
+            #[cfg(feature = "ros2")]
+            Self::Ros2(node) => node.report(args, scenario, guards, driven).map(Some),
+        }
     }
 
     /// With `--only`: the parents' twists heard, and one start for every process (announced
     /// by the leader's, awaited by the others' up to `--start-timeout`) in `guards`.
+    #[cfg_attr(not(feature = "ros2"), allow(unused_variables))]
     fn together(
         &mut self,
         args: &DriveArgs,
@@ -459,72 +440,23 @@ impl Poses {
         driven: &[bool],
         guards: &mut DriveOptions,
         stop: &dyn Fn() -> bool,
-    ) -> Result<Option<lf_ros2_node::HeardTwists>, Failure> {
-        let Self::Ros2 {
-            graph,
-            flags,
-            announcer,
-            ..
-        } = self
-        else {
-            return Ok(None);
-        };
-        if args.only.is_empty() {
-            return Ok(None);
+    ) -> Result<Option<Box<dyn lf_drive::Peers>>, Failure> {
+        match self {
+            Self::Vicon(_) => Ok(None),
+            #[cfg(feature = "ros2")]
+            Self::Ros2(node) if !args.only.is_empty() => node
+                .together(args, scenario, driven, guards, stop)
+                .map(Some),
+            #[cfg(feature = "ros2")]
+            Self::Ros2(_) => Ok(None),
         }
-        let parents: Vec<Option<usize>> =
-            (0..scenario.robots()).map(|i| scenario.parent(i)).collect();
-        let heard = lf_ros2_node::HeardTwists::open(
-            graph,
-            &flags.cmd,
-            &scenario.names,
-            &parents,
-            driven,
-            guards.stale,
-        )
-        .map_err(|e| Failure::Run(e.to_string()))?;
-        for topic in heard.topics() {
-            println!("ros2 feed-forward {topic}");
-        }
-        use lf_ros2_node::start;
-        let at = if driven.first().copied().unwrap_or(false) {
-            let at = std::time::SystemTime::now() + start::AHEAD;
-            *announcer = Some(start::announce(graph, at).map_err(|e| Failure::Run(e.to_string()))?);
-            at
-        } else {
-            let within = span("--start-timeout", args.start_timeout)?;
-            match start::await_start(graph, within, stop)
-                .map_err(|e| Failure::Run(e.to_string()))?
-            {
-                Some(at) => at,
-                None if stop() => {
-                    return Err(Failure::Run(
-                        "interrupted while waiting for /lf/start; nothing was commanded".into(),
-                    ));
-                }
-                None => {
-                    return Err(Failure::Run(format!(
-                        "no run start on {} within {within:?}: is the process driving {} running (lf drive --ros2 --only {})? nothing was commanded",
-                        start::TOPIC,
-                        scenario.names[0],
-                        scenario.names[0]
-                    )));
-                }
-            }
-        };
-        println!(
-            "ros2 start        {:?} on {}",
-            at.duration_since(std::time::UNIX_EPOCH).unwrap_or_default(),
-            start::TOPIC
-        );
-        guards.start = Some(start::instant_of(at));
-        Ok(Some(heard))
     }
 
     fn source(&self) -> &dyn lf_drive::PoseSource {
         match self {
             Self::Vicon(r) => r,
-            Self::Ros2 { poses, .. } => poses,
+            #[cfg(feature = "ros2")]
+            Self::Ros2(node) => node.source(),
         }
     }
 
@@ -536,12 +468,8 @@ impl Poses {
                 args.vicon.as_deref().unwrap_or_default(),
                 scenario.mocap_names.join(", ")
             ),
-            Self::Ros2 { poses, flags, .. } => format!(
-                "is the motion capture publishing {} in frame {}, with bodies named {}?",
-                poses.topics().join(", "),
-                flags.frame,
-                scenario.mocap_names.join(", ")
-            ),
+            #[cfg(feature = "ros2")]
+            Self::Ros2(node) => node.awaited(scenario),
         }
     }
 
@@ -559,10 +487,8 @@ impl Poses {
                 c.implausible,
                 c.restarts
             ),
-            Self::Ros2 { .. } => format!(
-                "ros2 poses        {} received, {} taken; dropped: {} malformed, {} in another frame, {} not newer than the robot's newest, {} stamped ahead of this clock, {} too far from the robot's newest",
-                c.received, c.complete, c.malformed, c.foreign, c.old, c.future, c.implausible
-            ),
+            #[cfg(feature = "ros2")]
+            Self::Ros2(_) => dds::Node::line(c),
         }
     }
 }
@@ -592,19 +518,10 @@ fn open_sinks(
                 println!("bus               {name} on {p}: {}", sink.describe());
                 links.push(p.clone());
             }),
-            (None, Poses::Ros2 { graph, flags, .. }) => {
-                let topic = flags
-                    .cmd
-                    .topics(std::slice::from_ref(name))
-                    .map_err(Failure::Input)?;
-                let topic = topic.into_iter().next().unwrap_or_default();
-                lf_ros2_node::TwistSink::open(graph, &flags.cmd, &topic, name)
-                    .map(|sink| {
-                        println!("ros2 cmd          {name} on {topic}: {}", sink.describe());
-                        links.push(topic);
-                        Box::new(sink) as Box<dyn lf_drive::CommandSink>
-                    })
-                    .map_err(|e| format!("robot '{name}': {e}; no wheel was commanded"))
+            #[cfg(feature = "ros2")]
+            (None, Poses::Ros2(node)) => {
+                let topic = node.cmd_topic(name).map_err(Failure::Input)?;
+                node.sink(name, &topic).inspect(|_| links.push(topic))
             }
             (None, Poses::Vicon(_)) => Err(format!("robot '{name}' has no link")),
         };
@@ -723,7 +640,7 @@ pub fn drive(args: &DriveArgs) -> Result<u8, Failure> {
         &guards,
         &mut out,
         &stop,
-        heard.as_ref().map(|h| h as &dyn lf_drive::Peers),
+        heard.as_deref(),
     );
     let (summary, failure, bag_failure) = out.finish(&report.ending, signals.caught());
     let driving = driven.iter().filter(|d| **d).count();

@@ -3,7 +3,9 @@
 //! each robot's servos on a pseudo-terminal, the measured poses sent as Vicon datagrams.
 
 use crate::session::{Failure, Signals, positive_flag, span};
-use lf_plant::{Emulation, Plant, PlantOptions};
+#[cfg(feature = "ros2")]
+use lf_plant::Emulation;
+use lf_plant::{Plant, PlantOptions};
 use lf_sim::Scenario;
 use std::io::Write;
 use std::net::{SocketAddr, ToSocketAddrs};
@@ -24,7 +26,7 @@ pub struct PlantArgs {
     /// The lab on the ROS 2 graph (node lf_plant): each robot a base taking its cmd_vel
     /// (--ros2-cmd), the poses published as --ros2-poses says (docs/ros2.md).
     #[arg(long, conflicts_with_all = ["missing", "cut", "capture"])]
-    ros2: bool,
+    pub(crate) ros2: bool,
     #[command(flatten)]
     ros2_args: crate::ros2::Ros2Args,
     /// Vicon frames a second.
@@ -74,6 +76,7 @@ fn robot_index(scenario: &Scenario, name: &str, flag: &str) -> Result<usize, Fai
 }
 
 /// `lf plant --ros2`: the lab on the ROS 2 graph.
+#[cfg(feature = "ros2")]
 fn ros2_plant(args: &PlantArgs, scenario: &Scenario, emulation: &Emulation) -> Result<u8, Failure> {
     let flags = args.ros2_args.parse()?;
     let signals = Signals::register()?;
@@ -109,14 +112,21 @@ pub fn plant(args: &PlantArgs) -> Result<u8, Failure> {
         None => None,
     };
     if args.ros2 {
-        let emulation = Emulation {
-            rate_hz: rate,
-            seed: args.seed,
-            noise: !args.no_noise,
-            duration,
-            csv: args.csv.clone(),
-        };
-        return ros2_plant(args, &scenario, &emulation);
+        // Without DDS, main has handed the command to lf-ros2 before this.
+        #[cfg(not(feature = "ros2"))]
+        return Err(crate::ros2::hand_over());
+        #[cfg(feature = "ros2")]
+        return ros2_plant(
+            args,
+            &scenario,
+            &Emulation {
+                rate_hz: rate,
+                seed: args.seed,
+                noise: !args.no_noise,
+                duration,
+                csv: args.csv.clone(),
+            },
+        );
     }
     let spoken = args.vicon_to.as_deref().unwrap_or_default();
     let vicon_to: SocketAddr = spoken

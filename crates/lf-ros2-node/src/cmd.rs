@@ -10,9 +10,9 @@
 //! a DDS write allocates (RustDDS serializes into a new buffer).
 
 use crate::graph::{Graph, RELIABLE, Ros2Error};
-use crate::topics::{CmdKind, CmdSpec};
 use lf_drive::{Command, CommandSink};
 use lf_ros2::msg::{Header, Time, Twist, TwistStamped};
+use lf_ros2::topics::{CmdKind, CmdSpec};
 use rustdds::QosPolicies;
 use rustdds::no_key::DataWriterCdr;
 use std::io;

@@ -6,13 +6,13 @@
 
 use crate::cmd::now;
 use crate::graph::{Graph, RELIABLE, Ros2Error};
-use crate::topics::{CmdKind, CmdSpec, PoseKind, PoseSpec};
 use lf_core::{Drive, Pose, Saturated};
 use lf_plant::Lab;
 use lf_ros2::msg::{
     self, Header, NamedPose, NamedPoseArray, PoseStamped, TFMessage, Transform, TransformStamped,
     Twist, TwistStamped,
 };
+use lf_ros2::topics::{CmdKind, CmdSpec, PoseKind, PoseSpec};
 use ros2_client::qos::{Durability, History};
 use ros2_client::{Publisher, QosProfile, Subscription};
 use std::time::Duration;

@@ -4,8 +4,8 @@
 //!
 //! - [`graph`]: the node (`lf_drive`, or `lf_drive_<robot>` with `--only`), its domain
 //!   (`ROS_DOMAIN_ID`, `--ros2-domain`) and localhost-only discovery;
-//! - [`topics`]: where poses come from (`pose:`, `tf:`, `named:`) and where commands go
-//!   (`twist:`, `twist_stamped:`), with `{robot}` in a topic;
+//! - where poses come from (`pose:`, `tf:`, `named:`) and where commands go (`twist:`,
+//!   `twist_stamped:`), with `{robot}` in a topic: `lf_ros2::topics`, which needs no DDS;
 //! - [`poses`]: the mocap topics received into a [`lf_drive::PoseSource`];
 //! - [`cmd`]: a robot's `cmd_vel` as a [`lf_drive::CommandSink`];
 //! - [`report`]: `/diagnostics` once a second and each follower's `desired_pose`;
@@ -25,12 +25,11 @@ pub mod peers;
 pub mod poses;
 pub mod report;
 pub mod start;
-pub mod topics;
 
 pub use cmd::TwistSink;
 pub use graph::{Graph, Ros2Error};
 pub use lab::Ros2Lab;
+pub use lf_ros2::topics::{CmdSpec, PoseSpec};
 pub use peers::HeardTwists;
 pub use poses::{PoseWatch, Ros2Poses};
 pub use report::Report;
-pub use topics::{CmdSpec, PoseSpec};

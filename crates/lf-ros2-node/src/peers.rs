@@ -3,9 +3,9 @@
 //! where that goes silent, estimated from the parent's poses (said once).
 
 use crate::graph::{Graph, RELIABLE, Ros2Error};
-use crate::topics::{CmdKind, CmdSpec};
 use lf_drive::{Heard, Peers};
 use lf_ros2::msg::{Twist, TwistStamped};
+use lf_ros2::topics::{CmdKind, CmdSpec};
 use ros2_client::Subscription;
 use std::sync::{Mutex, PoisonError};
 use std::time::{Duration, Instant};

@@ -12,11 +12,11 @@
 //! ([`lf_drive::plausible`]); nothing a topic carries is fatal.
 
 use crate::graph::{Graph, Ros2Error, SENSOR};
-use crate::topics::{PoseKind, PoseSpec};
 use lf_control::MotionLimits;
 use lf_drive::poses::Counter;
 use lf_drive::{Counts, PoseSource, Used};
 use lf_ros2::msg::{self, NamedPoseArray, PoseStamped, TFMessage};
+use lf_ros2::topics::{PoseKind, PoseSpec};
 use mio::{Events, Interest, Poll, Token};
 use ros2_client::Subscription;
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -2,7 +2,7 @@
 //! `{robot}` in a per-robot topic standing for the robot's mocap name (poses) or its name
 //! (commands).
 
-use lf_ros2::is_topic_name;
+use crate::is_topic_name;
 
 /// The placeholder for a robot's name in a topic.
 pub const ROBOT: &str = "{robot}";
