@@ -176,6 +176,19 @@ fn parked(capture: &Path) -> bool {
     last_speed == Some(vec![0, 0, 0, 0]) && torque_off
 }
 
+/// [`parked`], given the plant up to 5 s to write what its bus received: it captures the
+/// bytes as it reads them, so the last packets can land after the drive has exited.
+fn parked_soon(capture: &Path) -> bool {
+    let until = std::time::Instant::now() + Duration::from_secs(5);
+    while !parked(capture) {
+        if std::time::Instant::now() > until {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    true
+}
+
 fn number(line: &str, key: &str) -> f64 {
     line.split_whitespace()
         .find_map(|w| w.strip_prefix(&format!("{key}=")))
@@ -276,7 +289,7 @@ fn software_in_the_loop_holds_the_formation_as_lf_run_does_and_replays_bit_for_b
             s.len()
         );
         assert!(
-            parked(&d.join(format!("{robot}.bin"))),
+            parked_soon(&d.join(format!("{robot}.bin"))),
             "{robot} not parked"
         );
     }
@@ -434,7 +447,7 @@ fn stale_motion_capture_stops_every_robot_and_ends_the_run() {
             "{robot}: held {} ticks",
             s.len() - first_zero
         );
-        assert!(parked(&cap));
+        assert!(parked_soon(&cap));
     }
 }
 
@@ -545,7 +558,7 @@ fn interrupted_by(sig: &str, code: i32) {
             "{robot} was driven"
         );
         assert!(
-            parked(&cap),
+            parked_soon(&cap),
             "{robot}: zero speed and torque off at the end"
         );
     }
@@ -582,7 +595,7 @@ fn a_link_that_fails_stops_the_others_and_names_robot_and_port() {
         )),
         "{stderr}"
     );
-    assert!(parked(&d.join("leader.bin")), "the leader is parked");
+    assert!(parked_soon(&d.join("leader.bin")), "the leader is parked");
 }
 
 #[test]
@@ -797,7 +810,7 @@ fn the_laws_too_close_stop_parks_every_robot_and_exits_1() {
         "{stderr}"
     );
     for robot in ["leader", "follower"] {
-        assert!(parked(&d.join(format!("{robot}.bin"))), "{robot} parked");
+        assert!(parked_soon(&d.join(format!("{robot}.bin"))), "{robot} parked");
     }
     // The plant's CSV holds the true poses, a row per robot and Vicon frame: the follower
     // came closer to the leader than where it started (0.16 m) before the stop.
