@@ -810,7 +810,10 @@ fn the_laws_too_close_stop_parks_every_robot_and_exits_1() {
         "{stderr}"
     );
     for robot in ["leader", "follower"] {
-        assert!(parked_soon(&d.join(format!("{robot}.bin"))), "{robot} parked");
+        assert!(
+            parked_soon(&d.join(format!("{robot}.bin"))),
+            "{robot} parked"
+        );
     }
     // The plant's CSV holds the true poses, a row per robot and Vicon frame: the follower
     // came closer to the leader than where it started (0.16 m) before the stop.
