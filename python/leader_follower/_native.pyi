@@ -26,6 +26,8 @@ __all__ = [
     "wheel_speeds",
     "saturate",
     "safety_filter",
+    "sincos",
+    "atan2",
     "AX12W_NO_LOAD_SPEED",
     "CSV_COLUMNS",
     "LONG_CSV_COLUMNS",
@@ -308,6 +310,13 @@ def leader_law(
 ) -> NDArray[np.float64]:
     """The leader's tracking law, row by row: its pose, the target pose and the target's world
     velocity `[vx, vy, omega]` (N, 3) each, gains `(k_x, k_y, k_theta)`. Returns u_L (N, 3)."""
+
+def sincos(x: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """`(sin x, cos x)` of a float64 array (N,) as the control laws compute them
+    (`lf_core::trig`: one text for one robot and for lanes of many, within 1 ulp)."""
+
+def atan2(y: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """`atan2(y, x)` of float64 arrays (N,) as the control laws compute it (`lf_core::trig`)."""
 
 def wheel_speeds(
     twist: NDArray[np.float64], *, geometry: tuple[float, float, float] = (0.10, 0.05, 0.0275)

@@ -25,6 +25,7 @@ mod angle;
 mod error;
 mod follower;
 pub mod kernels;
+pub mod lanes;
 mod leader;
 mod mecanum;
 mod model;
@@ -32,6 +33,7 @@ mod reference;
 pub mod safety;
 mod trajectory;
 mod tree;
+pub mod trig;
 mod types;
 
 pub use angle::wrap_angle;

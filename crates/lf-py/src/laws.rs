@@ -340,3 +340,32 @@ pub fn safety_filter<'py>(
             .into_pyarray(py),
     )
 }
+
+/// Two float64 arrays (N,).
+type Columns<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
+/// `(sin x, cos x)` of a float64 array (N,) as the control laws compute them
+/// (`lf_core::trig`: one text for one robot and for lanes of many, within 1 ulp).
+#[pyfunction]
+pub fn sincos<'py>(py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Columns<'py>> {
+    let x = column("x", x)?;
+    let (s, c): (Vec<f64>, Vec<f64>) = x.iter().map(|&v| lf_core::trig::sincos(v)).unzip();
+    Ok((s.into_pyarray(py), c.into_pyarray(py)))
+}
+
+/// `atan2(y, x)` of float64 arrays (N,) as the control laws compute it (`lf_core::trig`).
+#[pyfunction]
+pub fn atan2<'py>(
+    py: Python<'py>,
+    y: &Bound<'py, PyAny>,
+    x: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let (y, x) = (column("y", y)?, column("x", x)?);
+    same_length(&["y", "x"], &[y.len(), x.len()])?;
+    let out: Vec<f64> = y
+        .iter()
+        .zip(&x)
+        .map(|(&a, &b)| lf_core::trig::atan2(a, b))
+        .collect();
+    Ok(out.into_pyarray(py))
+}

@@ -30,6 +30,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(laws::wheel_speeds, m)?)?;
     m.add_function(wrap_pyfunction!(laws::saturate, m)?)?;
     m.add_function(wrap_pyfunction!(laws::safety_filter, m)?)?;
+    m.add_function(wrap_pyfunction!(laws::sincos, m)?)?;
+    m.add_function(wrap_pyfunction!(laws::atan2, m)?)?;
     m.add("AX12W_NO_LOAD_SPEED", lf_core::AX12W_NO_LOAD_SPEED)?;
     m.add("CSV_COLUMNS", lf_sim::COLUMNS.to_vec())?;
     m.add("LONG_CSV_COLUMNS", lf_sim::LONG_COLUMNS.to_vec())?;
