@@ -87,3 +87,95 @@ impl Lanes for f64 {
         x
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! Every lane width computes the scalar path's bits: `trig` over `wide`'s vectors of 2, 4
+    //! and 8 lanes against `trig` over `f64`, lane by lane, for generated arguments.
+    use super::Lanes;
+    use crate::trig;
+    use proptest::prelude::*;
+
+    macro_rules! lanes_of_wide {
+        ($t:ty, $n:expr) => {
+            impl Lanes for $t {
+                type Mask = $t;
+                const WIDTH: usize = $n;
+                fn splat(x: f64) -> Self {
+                    <$t>::splat(x)
+                }
+                fn abs(self) -> Self {
+                    <$t>::abs(self)
+                }
+                fn lt(self, other: Self) -> Self {
+                    self.simd_lt(other)
+                }
+                fn sign_bit(self) -> Self {
+                    self.is_sign_negative()
+                }
+                fn select(mask: Self, a: Self, b: Self) -> Self {
+                    mask.select(a, b)
+                }
+                fn any(mask: Self) -> bool {
+                    mask.any()
+                }
+                fn lane(self, i: usize) -> f64 {
+                    self.to_array()[i]
+                }
+                fn mask_lane(mask: Self, i: usize) -> bool {
+                    mask.to_array()[i].to_bits() != 0
+                }
+                fn with_lane(self, i: usize, x: f64) -> Self {
+                    let mut a = self.to_array();
+                    a[i] = x;
+                    <$t>::from_array(a)
+                }
+            }
+        };
+    }
+    lanes_of_wide!(wide::f64x2, 2);
+    lanes_of_wide!(wide::f64x4, 4);
+    lanes_of_wide!(wide::f64x8, 8);
+
+    /// Any double: ordinary sizes, huge ones, the specials, or a random bit pattern.
+    fn any_f64() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            -10.0..10.0f64,
+            -3e6..3e6f64,
+            Just(0.0),
+            Just(-0.0),
+            Just(f64::INFINITY),
+            Just(f64::NEG_INFINITY),
+            Just(f64::NAN),
+            any::<u64>().prop_map(f64::from_bits),
+        ]
+    }
+
+    fn same(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || a.is_nan() && b.is_nan()
+    }
+
+    macro_rules! width_test {
+        ($name:ident, $t:ty, $n:expr) => {
+            proptest! {
+                #![proptest_config(ProptestConfig::with_cases(2000))]
+                #[test]
+                fn $name(x in proptest::array::uniform8(any_f64()), y in proptest::array::uniform8(any_f64())) {
+                    let (xs, ys) = (&x[..$n], &y[..$n]);
+                    let v = <$t>::from_array(xs.try_into().unwrap());
+                    let w = <$t>::from_array(ys.try_into().unwrap());
+                    let (s, c) = trig::sincos(v);
+                    let a = trig::atan2(w, v);
+                    for i in 0..$n {
+                        let (s1, c1) = trig::sincos(xs[i]);
+                        prop_assert!(same(s.lane(i), s1) && same(c.lane(i), c1), "sincos({}) lane {}", xs[i], i);
+                        prop_assert!(same(a.lane(i), trig::atan2(ys[i], xs[i])), "atan2({}, {}) lane {}", ys[i], xs[i], i);
+                    }
+                }
+            }
+        };
+    }
+    width_test!(two_lanes_give_the_scalar_bits, wide::f64x2, 2);
+    width_test!(four_lanes_give_the_scalar_bits, wide::f64x4, 4);
+    width_test!(eight_lanes_give_the_scalar_bits, wide::f64x8, 8);
+}

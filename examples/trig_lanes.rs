@@ -1,0 +1,144 @@
+//! What `lf_core::trig` costs a value: one lane at a time (the scalar path) and four at once
+//! (`wide::f64x4`, SSE2 on the baseline x86-64 target), beside the `libm` crate's, inputs
+//! varying. `cargo run --release --example trig_lanes` (BENCHMARKS.md, "One trigonometry").
+//!
+//! `Lanes` is lf-core's and `f64x4` is wide's, so the example wraps the vector (`W`, its mask
+//! `M`); lf-core's own test of the widths implements it directly.
+
+use lf_core::lanes::Lanes;
+use std::hint::black_box;
+use std::ops::*;
+use std::time::Instant;
+use wide::f64x4;
+/// Four lanes.
+#[derive(Clone, Copy)]
+struct W(f64x4);
+macro_rules! op {
+    ($tr:ident, $f:ident) => {
+        impl $tr for W {
+            type Output = W;
+            fn $f(self, o: W) -> W {
+                W(self.0.$f(o.0))
+            }
+        }
+    };
+}
+op!(Add, add);
+op!(Sub, sub);
+op!(Mul, mul);
+op!(Div, div);
+impl Neg for W {
+    type Output = W;
+    fn neg(self) -> W {
+        W(-self.0)
+    }
+}
+/// Their mask.
+#[derive(Clone, Copy)]
+struct M(f64x4);
+impl BitAnd for M {
+    type Output = M;
+    fn bitand(self, o: M) -> M {
+        M(self.0 & o.0)
+    }
+}
+impl BitOr for M {
+    type Output = M;
+    fn bitor(self, o: M) -> M {
+        M(self.0 | o.0)
+    }
+}
+impl Not for M {
+    type Output = M;
+    fn not(self) -> M {
+        M(!self.0)
+    }
+}
+impl Lanes for W {
+    type Mask = M;
+    const WIDTH: usize = 4;
+    #[inline(always)]
+    fn splat(x: f64) -> W {
+        W(f64x4::splat(x))
+    }
+    #[inline(always)]
+    fn abs(self) -> W {
+        W(self.0.abs())
+    }
+    #[inline(always)]
+    fn lt(self, o: W) -> M {
+        M(self.0.simd_lt(o.0))
+    }
+    #[inline(always)]
+    fn sign_bit(self) -> M {
+        M(self.0.is_sign_negative())
+    }
+    #[inline(always)]
+    fn select(m: M, a: W, b: W) -> W {
+        W(m.0.select(a.0, b.0))
+    }
+    #[inline(always)]
+    fn any(m: M) -> bool {
+        m.0.any()
+    }
+    fn lane(self, i: usize) -> f64 {
+        self.0.to_array()[i]
+    }
+    fn mask_lane(m: M, i: usize) -> bool {
+        m.0.to_array()[i].to_bits() != 0
+    }
+    fn with_lane(self, i: usize, x: f64) -> W {
+        let mut a = self.0.to_array();
+        a[i] = x;
+        W(f64x4::from_array(a))
+    }
+}
+fn main() {
+    let n = 2_000_000usize;
+    let xs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin() * 3.0).collect();
+    let ys: Vec<f64> = (0..n).map(|i| (i as f64 * 0.91).cos() * 2.0).collect();
+    for round in 0..3 {
+        let mut acc = 0.0;
+        let t = Instant::now();
+        for &x in &xs {
+            let (s, c) = libm::sincos(black_box(x));
+            acc += s + c;
+        }
+        let b = t.elapsed().as_nanos() as f64 / n as f64;
+        let t = Instant::now();
+        for &x in &xs {
+            let (s, c) = lf_core::trig::sincos(black_box(x));
+            acc += s + c;
+        }
+        let a = t.elapsed().as_nanos() as f64 / n as f64;
+        let t = Instant::now();
+        for ch in xs.chunks_exact(4) {
+            let (s, c) =
+                lf_core::trig::sincos(black_box(W(f64x4::from_array(ch.try_into().unwrap()))));
+            acc += (s.0 + c.0).to_array()[0];
+        }
+        let w = t.elapsed().as_nanos() as f64 / n as f64;
+        let t = Instant::now();
+        for (&y, &x) in ys.iter().zip(&xs) {
+            acc += libm::atan2(black_box(y), black_box(x));
+        }
+        let d = t.elapsed().as_nanos() as f64 / n as f64;
+        let t = Instant::now();
+        for (&y, &x) in ys.iter().zip(&xs) {
+            acc += lf_core::trig::atan2(black_box(y), black_box(x));
+        }
+        let c = t.elapsed().as_nanos() as f64 / n as f64;
+        let t = Instant::now();
+        for (cy, cx) in ys.chunks_exact(4).zip(xs.chunks_exact(4)) {
+            let r = lf_core::trig::atan2(
+                black_box(W(f64x4::from_array(cy.try_into().unwrap()))),
+                W(f64x4::from_array(cx.try_into().unwrap())),
+            );
+            acc += r.0.to_array()[0];
+        }
+        let e = t.elapsed().as_nanos() as f64 / n as f64;
+        println!(
+            "round {round}: per value, sincos libm {b:.1} ns, trig x1 {a:.1}, trig x4 (SSE2) {w:.1}; atan2 libm {d:.1}, trig x1 {c:.1}, trig x4 {e:.1} ({acc:.3})"
+        );
+    }
+}
