@@ -312,11 +312,11 @@ def leader_law(
     velocity `[vx, vy, omega]` (N, 3) each, gains `(k_x, k_y, k_theta)`. Returns u_L (N, 3)."""
 
 def sincos(x: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """`(sin x, cos x)` of a float64 array (N,) as the control laws compute them
-    (`lf_core::trig`: one text for one robot and for lanes of many, within 1 ulp)."""
+    """`(sin x, cos x)` of a float64 array (N,) by `lf_core::trig` (one text for one
+    robot and for lanes of many, within 1 ulp; not yet the laws', which use libm's)."""
 
 def atan2(y: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """`atan2(y, x)` of float64 arrays (N,) as the control laws compute it (`lf_core::trig`)."""
+    """`atan2(y, x)` of float64 arrays (N,) by `lf_core::trig`."""
 
 def wheel_speeds(
     twist: NDArray[np.float64], *, geometry: tuple[float, float, float] = (0.10, 0.05, 0.0275)

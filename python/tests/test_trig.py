@@ -1,4 +1,4 @@
-"""The control laws' sin, cos and atan2 (``lf_core::trig``) against correctly rounded values
+"""The shared sin, cos and atan2 (``lf_core::trig``, written for SIMD lanes) against correctly rounded values
 from mpmath: within 1 ulp (``SINCOS_MAX_ULP``, ``ATAN2_MAX_ULP``) over random arguments of
 every size the reduction handles itself, huge ones (handed to libm's exact reduction), the
 hard cases near multiples of pi/2, and the special values, whose bits are libm's.

@@ -344,8 +344,8 @@ pub fn safety_filter<'py>(
 /// Two float64 arrays (N,).
 type Columns<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 
-/// `(sin x, cos x)` of a float64 array (N,) as the control laws compute them
-/// (`lf_core::trig`: one text for one robot and for lanes of many, within 1 ulp).
+/// `(sin x, cos x)` of a float64 array (N,) by `lf_core::trig` (one text for one
+/// robot and for lanes of many, within 1 ulp; not yet the laws', which use libm's).
 #[pyfunction]
 pub fn sincos<'py>(py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Columns<'py>> {
     let x = column("x", x)?;
@@ -353,7 +353,7 @@ pub fn sincos<'py>(py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Columns<'
     Ok((s.into_pyarray(py), c.into_pyarray(py)))
 }
 
-/// `atan2(y, x)` of float64 arrays (N,) as the control laws compute it (`lf_core::trig`).
+/// `atan2(y, x)` of float64 arrays (N,) by `lf_core::trig`.
 #[pyfunction]
 pub fn atan2<'py>(
     py: Python<'py>,
