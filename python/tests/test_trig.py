@@ -1,7 +1,8 @@
-"""The shared sin, cos and atan2 (``lf_core::trig``, written for SIMD lanes) against correctly rounded values
-from mpmath: within 1 ulp (``SINCOS_MAX_ULP``, ``ATAN2_MAX_ULP``) over random arguments of
-every size the reduction handles itself, huge ones (handed to libm's exact reduction), the
-hard cases near multiples of pi/2, and the special values, whose bits are libm's.
+"""The shared sin, cos and atan2 (``lf_core::trig``, written for SIMD lanes) against correctly
+rounded values from mpmath: within 1 ulp (``SINCOS_MAX_ULP``, ``ATAN2_MAX_ULP``) over random
+arguments of every size the reduction handles itself, huge ones (handed to libm's exact
+reduction), the hard cases near multiples of pi/2, and the special values, whose bits are
+libm's.
 
 Run as a script for more points: ``python python/tests/test_trig.py --points 4000000``."""
 
