@@ -189,6 +189,20 @@ fn parked_soon(capture: &Path) -> bool {
     true
 }
 
+/// A `Duration` as `{:?}` prints it (`61.2ms`, `1.5s`, `800µs`), in seconds.
+fn debug_secs(text: &str) -> Option<f64> {
+    let split = text.find(|c: char| !(c.is_ascii_digit() || c == '.'))?;
+    let (value, unit) = text.split_at(split);
+    let scale = match unit {
+        "s" => 1.0,
+        "ms" => 1e-3,
+        "µs" => 1e-6,
+        "ns" => 1e-9,
+        _ => return None,
+    };
+    value.parse::<f64>().ok().map(|v| v * scale)
+}
+
 fn number(line: &str, key: &str) -> f64 {
     line.split_whitespace()
         .find_map(|w| w.strip_prefix(&format!("{key}=")))
@@ -421,13 +435,26 @@ fn stale_motion_capture_stops_every_robot_and_ends_the_run() {
     // The plant sends its frames elsewhere: this test is the Tracker, and stops after 1 s.
     let plant = Plant::start(&pair(), nobody, &["--capture", d.to_str().unwrap()]);
     let tracker = std::thread::spawn(move || track(port, 1, Duration::from_millis(1000)));
-    let out = drive(&pair(), port, &plant.bus_flags(), &["--stale-exit", "1"])
-        .output()
-        .unwrap();
+    let out = drive(
+        &pair(),
+        port,
+        &plant.bus_flags(),
+        &["--stale-exit", "1", "--stale", "0.05"],
+    )
+    .output()
+    .unwrap();
     tracker.join().unwrap();
     let (stdout, stderr) = text(&out);
     assert_eq!(out.status.code(), Some(1), "{stdout}{stderr}");
     assert!(stderr.contains("lf: stale motion capture:"), "{stderr}");
+    // The age it gives is what stopped the robots: past --stale at the first stale tick.
+    let age = stderr
+        .split("the newest frame was ")
+        .nth(1)
+        .and_then(|rest| rest.split(" old at the first stale tick").next())
+        .and_then(debug_secs)
+        .unwrap_or_else(|| panic!("no age in {stderr}"));
+    assert!((0.05..1.0).contains(&age), "{age} s: {stderr}");
     let timing = stdout.lines().find(|l| l.starts_with("timing: ")).unwrap();
     assert_eq!(number(timing, "stale_stops"), 1.0, "{timing}");
     // The wheels were commanded while frames came, then held at zero: every packet after the

@@ -52,7 +52,8 @@ pub enum Ending {
     NoFrame,
     /// Stopped for stale motion capture longer than `stale_exit`.
     Stale {
-        /// The age of the newest frame when the run ended (`None`: there was none).
+        /// The age of the newest frame at the first stale tick, what stopped the robots
+        /// (`None`: there was none).
         age: Option<Duration>,
     },
     /// A link failed.
@@ -140,9 +141,9 @@ impl Ending {
                 c.stale_exit, c.awaited
             ),
             Ending::Stale { age } => format!(
-                "stale motion capture: {} for longer than {:?}; every robot was stopped at the first stale tick, and {}",
-                age.map_or("no frame".to_string(), |a| format!(
-                    "the newest frame is {a:?} old"
+                "stale motion capture: {}; every robot was stopped then and the run ended {:?} later (--resume goes on when fresh frames return), and {}",
+                age.map_or("no frame at the first stale tick".to_string(), |a| format!(
+                    "the newest frame was {a:?} old at the first stale tick"
                 )),
                 c.stale_exit,
                 if c.parked == PARKED_SERVOS {
@@ -336,7 +337,8 @@ impl Drive<'_> {
             }
             None => (Ticks::start(period), 0),
         };
-        let mut stale_since: Option<Instant> = None;
+        // The first stale tick's wake and its newest frame's age, until fresh poses resume.
+        let mut stale_since: Option<(Instant, Option<Duration>)> = None;
         while k < count {
             let wake = clock.sleep_until(k, self.stop);
             if (self.stop)() {
@@ -362,7 +364,7 @@ impl Drive<'_> {
                 }
             } else {
                 if stale_since.is_none() {
-                    stale_since = Some(wake);
+                    stale_since = Some((wake, age));
                     self.timing.stale_stops += 1;
                 }
                 self.sinks.iter_mut().for_each(|sink| sink.zero());
@@ -385,7 +387,7 @@ impl Drive<'_> {
                 self.observer.control(&sample, &tick, &self.records);
             }
             self.observer.tick(&tick, &self.records);
-            if let Some(since) = stale_since
+            if let Some((since, age)) = stale_since
                 && !self.options.resume
                 && wake.saturating_duration_since(since) > self.options.stale_exit
             {
