@@ -340,7 +340,8 @@ impl Summarizer {
             parents: self.parents.clone(),
             samples: self.samples,
             end_secs: self.end_secs,
-            window_secs: (self.any_rigid && self.samples > 0).then_some(self.window_secs),
+            window_secs: (self.any_rigid && self.samples > 0)
+                .then_some(self.window_secs.min(self.end_secs)),
             edges,
             formation_spread_mm,
             closest: self.closest,
@@ -393,6 +394,22 @@ mod tests {
                 "{of} -> {child}"
             );
         }
+    }
+
+    #[test]
+    fn the_rigid_window_is_the_last_lap_or_the_whole_of_a_shorter_run() {
+        // Experiment 1's lap is 20 s: a 60 s run's window is it, a 10 s run's the 10 s it has.
+        let mut s = crate::Scenario::load("experiment1").expect("built in");
+        let long = Summary::of(&crate::simulate(&s, 0));
+        assert_eq!(long.window_secs, Some(20.0));
+        s.duration_secs = 10.0;
+        let short = Summary::of(&crate::simulate(&s, 0));
+        assert_eq!(short.window_secs, Some(short.end_secs));
+        assert!(
+            short.end_secs < 10.0 && short.end_secs > 9.8,
+            "{}",
+            short.end_secs
+        );
     }
 
     #[test]

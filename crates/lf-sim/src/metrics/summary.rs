@@ -54,7 +54,8 @@ pub struct Summary {
     pub samples: usize,
     /// Time of the last sample, s.
     pub end_secs: f64,
-    /// The window of the rigid-body statistics, s (the last lap), when any edge is rigid.
+    /// The window of the rigid-body statistics, s, when any edge is rigid: the last lap, or
+    /// the whole run when it is shorter.
     pub window_secs: Option<f64>,
     /// Per follower, in index order.
     pub edges: Vec<EdgeSummary>,
