@@ -324,6 +324,45 @@ def test_bad_ros2_flags_are_refused_before_anything_starts():
         assert says in p.stderr, (args, p.stderr)
 
 
+def test_the_safety_filter_keeps_the_crossing_robots_apart_over_dds(tmp_path):
+    # [safety] on ROS 2: lf drive --ros2 against lf plant --ros2 on the crossing that, unfiltered,
+    # brings the two followers within 6 cm (crates/lf-cli/tests/drive.rs holds the Vicon path
+    # to the same bound). The plant's true poses, a row per robot and mocap frame, must stay the
+    # separation apart, less the 2 mm the Vicon path allows and 1 mm for DDS's added pose delay
+    # (near the barrier the filter's rate, 4/s, leaves a closing speed of 4 h: millimetres a
+    # second, a few microns over a millisecond's delay).
+    import csv as csv_module
+
+    cross = ROOT / "crates" / "lf-cli" / "tests" / "data" / "drive_cross.toml"
+    domain = new_domain()
+    table = tmp_path / "plant.csv"
+    plant = subprocess.Popen(
+        [str(lf_binary()), "plant", str(cross), "--ros2", "--no-noise", "--csv", str(table)],
+        env=ros_env(domain),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert plant.stdout is not None
+        assert plant.stdout.readline().startswith(f"ros2 domain={domain}")
+        code, out, err = finished(drive(domain, *LAB_STALE, scenario=cross), 8 + SLACK_S)
+        assert code == 0, f"exit {code}\n{out}\n{err}"
+    finally:
+        plant.send_signal(signal.SIGINT)
+        plant.communicate(timeout=10)
+    assert any(line.startswith("safety: active in ") for line in out.splitlines()), out
+    at: dict[str, dict[str, tuple[float, float]]] = {}
+    with open(table) as f:
+        for row in csv_module.DictReader(f):
+            if row["robot"] in ("left", "right"):
+                at.setdefault(row["t"], {})[row["robot"]] = (float(row["x"]), float(row["y"]))
+    gaps = [math.dist(p["left"], p["right"]) for p in at.values() if len(p) == 2]
+    assert len(gaps) > 200, len(gaps)
+    assert min(gaps) >= 0.3 - 0.003, min(gaps)
+    assert min(gaps) < 0.34, f"they never met: {min(gaps)}"
+
+
 def test_an_lf_without_dds_runs_lf_ros2_beside_it_for_ros2_and_says_how_to_build_one_if_none(tmp_path):
     # The README's first command builds lf without DDS (conftest builds it so too); --ros2
     # runs the lf-ros2 beside it in its place, with the same arguments and exit code.
