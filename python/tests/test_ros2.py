@@ -52,6 +52,21 @@ LATE_MATCH_S = 0.5
 LAB_STALE = ("--stale", "0.5")
 
 
+def lab(domain: int, scenario: Path, *args: str) -> subprocess.Popen:
+    """lf plant --ros2 on `domain`, its first line (where its node is) read."""
+    plant = subprocess.Popen(
+        [str(lf_binary()), "plant", str(scenario), "--ros2", *args],
+        env=ros_env(domain),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert plant.stdout is not None
+    ready = plant.stdout.readline()
+    assert ready.startswith(f"ros2 domain={domain} poses=pose:/vrpn_mocap/{{robot}}/pose cmd=twist:/{{robot}}/cmd_vel"), ready
+    return plant
+
+
 def drive(domain: int, *args: str, scenario: Path = PAIR) -> subprocess.Popen:
     return subprocess.Popen(
         [str(lf_binary()), "drive", str(scenario), "--ros2", *args],
@@ -197,17 +212,8 @@ def test_lf_drive_against_lf_plant_over_dds_and_the_bag_holds_what_cyclone_recei
     domain = new_domain()
     peer = Peer(domain)
     watch = CmdVel(peer, list(STARTS))
-    plant = subprocess.Popen(
-        [str(lf_binary()), "plant", str(PAIR), "--ros2", "--no-noise"],
-        env=ros_env(domain),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    plant = lab(domain, PAIR, "--no-noise")
     try:
-        assert plant.stdout is not None
-        ready = plant.stdout.readline()
-        assert ready.startswith(f"ros2 domain={domain} poses=pose:/vrpn_mocap/{{robot}}/pose cmd=twist:/{{robot}}/cmd_vel"), ready
         bag, log = tmp_path / "bag", tmp_path / "drive.mcap"
         code, out, err = finished(drive(domain, "--ros2-bag", str(bag), "--mcap", str(log), *LAB_STALE), 12 + SLACK_S)
         assert code == 0, f"exit {code}\n{out}\n{err}"
@@ -336,16 +342,8 @@ def test_the_safety_filter_keeps_the_crossing_robots_apart_over_dds(tmp_path):
     cross = ROOT / "crates" / "lf-cli" / "tests" / "data" / "drive_cross.toml"
     domain = new_domain()
     table = tmp_path / "plant.csv"
-    plant = subprocess.Popen(
-        [str(lf_binary()), "plant", str(cross), "--ros2", "--no-noise", "--csv", str(table)],
-        env=ros_env(domain),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    plant = lab(domain, cross, "--no-noise", "--csv", str(table))
     try:
-        assert plant.stdout is not None
-        assert plant.stdout.readline().startswith(f"ros2 domain={domain}")
         code, out, err = finished(drive(domain, *LAB_STALE, scenario=cross), 8 + SLACK_S)
         assert code == 0, f"exit {code}\n{out}\n{err}"
     finally:
