@@ -77,58 +77,61 @@ class Run:
     def __repr__(self) -> str:
         return _repr(self)
 
-    def _pair(self, name: str, array: NDArray[Any]) -> NDArray[Any]:
+    def _pair(self, name: str, field: str, robot: int) -> NDArray[Any]:
+        """Robot `robot`'s part of the array `field`, the pair's view `name`: checked first,
+        so that a formation's refusal builds nothing."""
         if not self.is_pair:
             raise AttributeError(
                 f"{name}: one of the paper's pair's arrays; this run has {self.robots} robots "
                 "(poses[:, i], measured[:, i], twists[:, i], wheels[:, i] are robot i's)"
             )
-        return array
+        array: NDArray[Any] = getattr(self, field)
+        return array[:, robot]
 
     @property
     def leader(self) -> NDArray[np.float64]:
         """The pair's true leader pose (samples, 3): ``poses[:, 0]``."""
-        return self._pair("leader", self.poses[:, 0])
+        return self._pair("leader", "poses", 0)
 
     @property
     def follower(self) -> NDArray[np.float64]:
         """The pair's true follower pose (samples, 3): ``poses[:, 1]``."""
-        return self._pair("follower", self.poses[:, 1])
+        return self._pair("follower", "poses", 1)
 
     @property
     def measured_leader(self) -> NDArray[np.float64]:
         """The leader's pose as the motion capture gave it (samples, 3): ``measured[:, 0]``."""
-        return self._pair("measured_leader", self.measured[:, 0])
+        return self._pair("measured_leader", "measured", 0)
 
     @property
     def measured_follower(self) -> NDArray[np.float64]:
         """The follower's pose as the motion capture gave it (samples, 3): ``measured[:, 1]``."""
-        return self._pair("measured_follower", self.measured[:, 1])
+        return self._pair("measured_follower", "measured", 1)
 
     @property
     def follower_desired(self) -> NDArray[np.float64]:
         """Where the formation wants the follower (samples, 3): ``desired[:, 0]``."""
-        return self._pair("follower_desired", self.desired[:, 0])
+        return self._pair("follower_desired", "desired", 0)
 
     @property
     def u_leader(self) -> NDArray[np.float64]:
         """The leader's twist held over ``[t_k, t_{k+1})`` (samples, 3): ``twists[:, 0]``."""
-        return self._pair("u_leader", self.twists[:, 0])
+        return self._pair("u_leader", "twists", 0)
 
     @property
     def u_follower(self) -> NDArray[np.float64]:
         """The follower's twist held over ``[t_k, t_{k+1})`` (samples, 3): ``twists[:, 1]``."""
-        return self._pair("u_follower", self.twists[:, 1])
+        return self._pair("u_follower", "twists", 1)
 
     @property
     def wheels_leader(self) -> NDArray[np.float64]:
         """The leader's wheel speeds, rad/s (samples, 4): ``wheels[:, 0]``."""
-        return self._pair("wheels_leader", self.wheels[:, 0])
+        return self._pair("wheels_leader", "wheels", 0)
 
     @property
     def wheels_follower(self) -> NDArray[np.float64]:
         """The follower's wheel speeds, rad/s (samples, 4): ``wheels[:, 1]``."""
-        return self._pair("wheels_follower", self.wheels[:, 1])
+        return self._pair("wheels_follower", "wheels", 1)
 
     def csv_table(self) -> NDArray[np.float64]:
         """The pair as the CLI's wide CSV: (samples, 18) in the order of ``CSV_COLUMNS``

@@ -12,11 +12,10 @@ import argparse
 import math
 import sys
 
+import mpmath
 import numpy as np
 
-mpmath = __import__("pytest").importorskip("mpmath") if __name__ != "__main__" else __import__("mpmath")
-
-import leader_follower._native as native  # noqa: E402
+import leader_follower._native as native
 
 #: The stated bound (crates/lf-core/src/trig.rs).
 MAX_ULP = 1.0
