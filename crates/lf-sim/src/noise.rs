@@ -81,8 +81,29 @@ impl MotionCapture {
     /// Rounds a position to the nearest grid point.
     fn quantize(&self, v: f64) -> f64 {
         let q = self.noise.quantum;
-        if q > 0.0 { (v / q).round() * q } else { v }
+        if q > 0.0 { round(v / q) * q } else { v }
     }
+}
+
+/// `x.round()` (halves away from zero), bit for bit, without a call: the x86-64 baseline has
+/// no rounding instruction, so `f64::round` is a call into the C library there, and the
+/// capture rounds two coordinates of every robot in every sample. Beyond 2^52 every double
+/// is an integer already; below, the truncation `t` is exact and so is `x − t`.
+#[inline]
+fn round(x: f64) -> f64 {
+    if x.is_nan() || x.abs() >= 4_503_599_627_370_496.0 {
+        return x; // NaN, ≥ 2^52 or infinite
+    }
+    let t = (x as i64) as f64;
+    let d = x - t;
+    let r = if d >= 0.5 {
+        t + 1.0
+    } else if d <= -0.5 {
+        t - 1.0
+    } else {
+        t
+    };
+    r.copysign(x)
 }
 
 #[cfg(test)]
@@ -104,6 +125,24 @@ mod tests {
         let mut out = [Pose::default(); 2];
         m.measure(&truth, &mut out);
         out
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(20_000))]
+        /// The capture's rounding is `f64::round`, bit for bit, for any double: halves,
+        /// signed zeros, the neighbours of 2^52, infinities and NaN among them.
+        #[test]
+        fn round_is_the_standard_librarys(bits in proptest::prelude::any::<u64>(), k in -1e6..1e6f64, pick in 0..4u8) {
+            let x = match pick {
+                0 => f64::from_bits(bits),
+                1 => (k * 2.0).round() / 2.0, // a half, or an integer
+                2 => f64::from_bits(4_503_599_627_370_496f64.to_bits().wrapping_add(bits % 64).wrapping_sub(32)),
+                _ => k,
+            };
+            let (ours, std) = (round(x), x.round());
+            proptest::prop_assert!(ours.to_bits() == std.to_bits() || ours.is_nan() && std.is_nan(), "{x}: {ours} vs {std}");
+            proptest::prop_assert_eq!(round(-0.0).to_bits(), (-0.0f64).to_bits());
+        }
     }
 
     #[test]
