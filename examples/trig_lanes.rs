@@ -74,6 +74,13 @@ impl Lanes for W {
         M(self.0.is_sign_negative())
     }
     #[inline(always)]
+    fn bit(self, k: u32) -> M {
+        let ones = f64::from_bits(u64::MAX);
+        M(f64x4::from_array(self.0.to_array().map(|v| {
+            if v.to_bits() >> k & 1 == 1 { ones } else { 0.0 }
+        })))
+    }
+    #[inline(always)]
     fn select(m: M, a: W, b: W) -> W {
         W(m.0.select(a.0, b.0))
     }
@@ -118,6 +125,23 @@ fn main() {
             acc += (s.0 + c.0).to_array()[0];
         }
         let w = t.elapsed().as_nanos() as f64 / n as f64;
+        let t = Instant::now();
+        for ch in xs.chunks_exact(4) {
+            let (s, c) =
+                lf_core::trig::sincos(black_box(lf_core::lanes::F64x4(ch.try_into().unwrap())));
+            acc += (s + c).0[0];
+        }
+        let f = t.elapsed().as_nanos() as f64 / n as f64;
+        let t = Instant::now();
+        for (cy, cx) in ys.chunks_exact(4).zip(xs.chunks_exact(4)) {
+            let r = lf_core::trig::atan2(
+                black_box(lf_core::lanes::F64x4(cy.try_into().unwrap())),
+                lf_core::lanes::F64x4(cx.try_into().unwrap()),
+            );
+            acc += r.0[0];
+        }
+        let g = t.elapsed().as_nanos() as f64 / n as f64;
+        println!("F64x4 sincos {f:.1} ns, atan2 {g:.1}");
         let t = Instant::now();
         for (&y, &x) in ys.iter().zip(&xs) {
             acc += libm::atan2(black_box(y), black_box(x));

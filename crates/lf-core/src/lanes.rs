@@ -30,6 +30,8 @@ pub trait Lanes:
     fn lt(self, other: Self) -> Self::Mask;
     /// Whether the sign bit is set (true for `−0`).
     fn sign_bit(self) -> Self::Mask;
+    /// Whether bit `k` of the lane's IEEE representation is set (`k < 64`).
+    fn bit(self, k: u32) -> Self::Mask;
     /// `a` where `mask`, else `b`.
     fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
     /// Whether any lane of `mask` is set.
@@ -64,6 +66,10 @@ impl Lanes for f64 {
         self.to_bits() >> 63 == 1
     }
     #[inline(always)]
+    fn bit(self, k: u32) -> bool {
+        self.to_bits() >> k & 1 == 1
+    }
+    #[inline(always)]
     fn select(mask: bool, a: f64, b: f64) -> f64 {
         // By bits, not `if`: the compiler keeps it free of branches, which the quadrants and
         // intervals of varying inputs would mispredict.
@@ -85,6 +91,126 @@ impl Lanes for f64 {
     #[inline(always)]
     fn with_lane(self, _: usize, x: f64) -> f64 {
         x
+    }
+}
+
+/// Four lanes of `f64` without a dependency: plain arrays whose lane-by-lane operations the
+/// compiler vectorizes (two SSE2 registers on the x86-64 baseline, one AVX register in code
+/// compiled for AVX2). IEEE operations lane by lane and no fused multiply-add, so they give
+/// the scalar path's bits (the width tests below hold it to them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(32))]
+pub struct F64x4(pub [f64; 4]);
+
+/// A mask of four lanes: all ones or all zeros in each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(C, align(32))]
+pub struct Mask4([u64; 4]);
+
+macro_rules! lanewise {
+    ($ty:ident, $tr:ident, $f:ident, $op:tt) => {
+        impl $tr for $ty {
+            type Output = $ty;
+            #[inline(always)]
+            fn $f(self, o: $ty) -> $ty {
+                let ([a0, a1, a2, a3], [b0, b1, b2, b3]) = (self.0, o.0);
+                $ty([a0 $op b0, a1 $op b1, a2 $op b2, a3 $op b3])
+            }
+        }
+    };
+}
+lanewise!(F64x4, Add, add, +);
+lanewise!(F64x4, Sub, sub, -);
+lanewise!(F64x4, Mul, mul, *);
+lanewise!(F64x4, Div, div, /);
+lanewise!(Mask4, BitAnd, bitand, &);
+lanewise!(Mask4, BitOr, bitor, |);
+
+impl Neg for F64x4 {
+    type Output = F64x4;
+    #[inline(always)]
+    fn neg(self) -> F64x4 {
+        F64x4(self.0.map(|a| -a))
+    }
+}
+
+impl Not for Mask4 {
+    type Output = Mask4;
+    #[inline(always)]
+    fn not(self) -> Mask4 {
+        Mask4(self.0.map(|m| !m))
+    }
+}
+
+impl F64x4 {
+    /// The four values as lanes.
+    #[inline(always)]
+    pub const fn from_array(v: [f64; 4]) -> F64x4 {
+        F64x4(v)
+    }
+
+    /// The lanes as four values.
+    #[inline(always)]
+    pub const fn to_array(self) -> [f64; 4] {
+        self.0
+    }
+
+    #[inline(always)]
+    fn mask(self, f: impl Fn(f64) -> bool) -> Mask4 {
+        Mask4(self.0.map(|a| u64::from(f(a)).wrapping_neg()))
+    }
+}
+
+impl Lanes for F64x4 {
+    type Mask = Mask4;
+    const WIDTH: usize = 4;
+    #[inline(always)]
+    fn splat(x: f64) -> F64x4 {
+        F64x4([x; 4])
+    }
+    #[inline(always)]
+    fn abs(self) -> F64x4 {
+        F64x4(self.0.map(|a| f64::from_bits(a.to_bits() & !(1 << 63))))
+    }
+    #[inline(always)]
+    fn lt(self, other: F64x4) -> Mask4 {
+        let ([a0, a1, a2, a3], [b0, b1, b2, b3]) = (self.0, other.0);
+        let m = |t: bool| u64::from(t).wrapping_neg();
+        Mask4([m(a0 < b0), m(a1 < b1), m(a2 < b2), m(a3 < b3)])
+    }
+    #[inline(always)]
+    fn sign_bit(self) -> Mask4 {
+        self.mask(|a| a.to_bits() >> 63 == 1)
+    }
+    #[inline(always)]
+    fn bit(self, k: u32) -> Mask4 {
+        self.mask(|a| a.to_bits() >> k & 1 == 1)
+    }
+    #[inline(always)]
+    fn select(mask: Mask4, a: F64x4, b: F64x4) -> F64x4 {
+        let ([m0, m1, m2, m3], [a0, a1, a2, a3], [b0, b1, b2, b3]) = (mask.0, a.0, b.0);
+        let s = |m: u64, a: f64, b: f64| f64::from_bits((a.to_bits() & m) | (b.to_bits() & !m));
+        F64x4([s(m0, a0, b0), s(m1, a1, b1), s(m2, a2, b2), s(m3, a3, b3)])
+    }
+    #[inline(always)]
+    fn any(mask: Mask4) -> bool {
+        let [m0, m1, m2, m3] = mask.0;
+        (m0 | m1 | m2 | m3) != 0
+    }
+    #[inline(always)]
+    fn lane(self, i: usize) -> f64 {
+        self.0.get(i).copied().unwrap_or(f64::NAN)
+    }
+    #[inline(always)]
+    fn mask_lane(mask: Mask4, i: usize) -> bool {
+        mask.0.get(i).is_some_and(|&m| m != 0)
+    }
+    #[inline(always)]
+    fn with_lane(mut self, i: usize, x: f64) -> F64x4 {
+        if let Some(v) = self.0.get_mut(i) {
+            *v = x;
+        }
+        self
     }
 }
 
@@ -112,6 +238,13 @@ mod tests {
                 }
                 fn sign_bit(self) -> Self {
                     self.is_sign_negative()
+                }
+                fn bit(self, k: u32) -> Self {
+                    let ones = f64::from_bits(u64::MAX);
+                    <$t>::from_array(
+                        self.to_array()
+                            .map(|v| if v.to_bits() >> k & 1 == 1 { ones } else { 0.0 }),
+                    )
                 }
                 fn select(mask: Self, a: Self, b: Self) -> Self {
                     mask.select(a, b)
@@ -142,6 +275,12 @@ mod tests {
         prop_oneof![
             -10.0..10.0f64,
             -3e6..3e6f64,
+            // Next to a multiple of π/2, where the reduction cancels and takes its second and
+            // third rounds: a vector with some lanes there and some not.
+            (-700_000i32..700_000, -4i64..4).prop_map(|(k, ulp)| {
+                let x = f64::from(k) * core::f64::consts::FRAC_PI_2;
+                f64::from_bits(x.to_bits().wrapping_add_signed(ulp))
+            }),
             Just(0.0),
             Just(-0.0),
             Just(f64::INFINITY),
@@ -178,4 +317,5 @@ mod tests {
     width_test!(two_lanes_give_the_scalar_bits, wide::f64x2, 2);
     width_test!(four_lanes_give_the_scalar_bits, wide::f64x4, 4);
     width_test!(eight_lanes_give_the_scalar_bits, wide::f64x8, 8);
+    width_test!(f64x4_gives_the_scalar_bits, super::F64x4, 4);
 }

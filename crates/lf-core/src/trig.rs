@@ -2,20 +2,22 @@
 //! robot, the pair, Python's laws) and a path over many robots at once run the same
 //! operations lane by lane, so they give the same bits.
 //!
-//! Not yet the control path's ([`crate::Real`] for `f64` is still `libm`'s): one lane at a
-//! time, branch-free, these cost about twice libm's (BENCHMARKS.md, "One trigonometry"),
-//! which would slow the follower law; they are the groundwork of the N-robot sample in SIMD
-//! lanes, where every lane shares the work.
+//! Not yet the control path's ([`crate::Real`] for `f64` is still `libm`'s): one lane's
+//! `sincos` costs about libm's, its `atan2` 1.4× (BENCHMARKS.md, "One trigonometry"), and
+//! four edges at a time at the x86-64 baseline did not make the N-robot sample faster. They
+//! are the groundwork of that sample in SIMD lanes.
 //!
 //! The algorithms are fdlibm's, as musl (and the `libm` crate) carry them, made branch-free so
-//! that every lane takes one path:
+//! that every lane takes one path, except where a vector computes a step for the lanes that
+//! need it (then every lane's bits are still the scalar path's):
 //!
-//! - `sincos`: `x = n π/2 + r` with `π/2` in three 33-bit parts and a tail (152 bits), every
-//!   subtraction's rounding error kept (where fdlibm takes a second and third round only when
-//!   the first cancelled), `r` a double-double `y0 + y1`; fdlibm's kernels `__sin`, `__cos` on
-//!   `|r| ≤ π/4`; the quadrant `n mod 4` picks and negates. Lanes with `|x| ≥ 2^20` (or not
-//!   finite) are handed to `libm::sincos`, whose reduction is exact for any size: a heading
-//!   of 2^20 rad is 166,000 turns.
+//! - `sincos`: `x = n π/2 + r` by fdlibm's medium reduction (`__rem_pio2`): `π/2` to 86
+//!   bits, a second round to 119 bits where the first cancelled more than 16 bits and a third
+//!   (152) past 49, `r` a double-double `y0 + y1`; a vector takes a round when any lane needs
+//!   it and keeps it in those lanes. fdlibm's kernels `__sin`, `__cos` on `|r| ≤ π/4`; the
+//!   quadrant `n mod 4` (the low bits of the rounding sum) picks and negates. Lanes with
+//!   `|x| ≥ 2^20` (or not finite) are handed to `libm::sincos`, whose reduction is exact for
+//!   any size: a heading of 2^20 rad is 166,000 turns.
 //! - `atan2`: `atan(|y| / |x|)` by fdlibm's four intervals (the breakpoints 7/16, 11/16,
 //!   19/16, 39/16), each interval's reduced argument formed from `|y|` and `|x|` with one
 //!   division (fdlibm divides `y / x`, then again) and its rounding error kept, its odd
@@ -26,7 +28,7 @@
 //! `no_std` crate gives these for any lane width with a stated bound. Measured against
 //! correctly rounded values (mpmath, `python/tests/test_trig.py`, millions of arguments incl.
 //! large ones and the special values): within [`SINCOS_MAX_ULP`] and [`ATAN2_MAX_ULP`] units
-//! in the last place (worst seen: 0.77 and 0.82); libm's `sincos` is too, its `atan2` reaches
+//! in the last place (worst seen over 2,000,000: 0.77 and 0.88); libm's `sincos` is too, its `atan2` reaches
 //! 1.28 (it rounds `y / x` before the reduction).
 
 // fdlibm's constants, written with their digits: the bit patterns are in the comments.
@@ -48,7 +50,9 @@ const TO_INT: f64 = 6_755_399_441_055_744.0;
 // 2/π and π/2 in three 33-bit parts with their tails (fdlibm's __rem_pio2).
 const INV_PIO2: f64 = core::f64::consts::FRAC_2_PI; // 0x3FE45F30_6DC9C883
 const PIO2_1: f64 = 1.57079632673412561417e+00; // 0x3FF921FB_54400000
+const PIO2_1T: f64 = 6.07710050650619224932e-11; // 0x3DD0B461_1A626331
 const PIO2_2: f64 = 6.07710050630396597660e-11; // 0x3DD0B461_1A600000
+const PIO2_2T: f64 = 2.02226624879595063154e-21; // 0x3BA3198A_2E037073
 const PIO2_3: f64 = 2.02226624871116645580e-21; // 0x3BA3198A_2E000000
 const PIO2_3T: f64 = 8.47842766036889956997e-32; // 0x397B839A_252049C1
 
@@ -102,31 +106,20 @@ fn cos_kernel<L: Lanes>(x: L, y: L) -> L {
 pub fn sincos<L: Lanes>(x: L) -> (L, L) {
     let s = L::splat;
     let by_libm = !x.abs().lt(s(REDUCED_HERE));
-    // n = round(x · 2/π), |n| < 2^20: each n · PIO2_k below is exact.
-    let n = (x * s(INV_PIO2) + s(TO_INT)) - s(TO_INT);
-    // x − n π/2 as a double-double: π/2 = PIO2_1 + PIO2_2 + PIO2_3 + PIO2_3T to 152 bits,
-    // each subtraction's rounding error kept (Knuth's two-difference) instead of fdlibm's
-    // early exits, so that every lane takes every step.
-    let a = x - n * s(PIO2_1); // exact: PIO2_1 has 33 bits, n 20
-    let (r2, e2) = two_diff(a, n * s(PIO2_2));
-    let (r3, e3) = two_diff(r2, n * s(PIO2_3));
-    let tail = (e2 + e3) - n * s(PIO2_3T);
-    let y0 = r3 + tail;
-    let y1 = (r3 - y0) + tail;
+    // n = round(x · 2/π), |n| < 2^20: each n · PIO2_k below is exact. The biased sum's low
+    // bits are n's two's complement: its two lowest are the quadrant n mod 4.
+    let biased = x * s(INV_PIO2) + s(TO_INT);
+    let n = biased - s(TO_INT);
+    let (y0, y1) = reduce(x, n);
     let (sin_r, cos_r) = (sin_kernel(y0, y1), cos_kernel(y0, y1));
-    // The quadrant n mod 4, as floats: q = n − 4 ⌊n / 4⌋ ∈ {0, 1, 2, 3}.
-    let quarter = n * s(0.25);
-    let rounded = (quarter + s(TO_INT)) - s(TO_INT);
-    let floor = rounded - L::select(quarter.lt(rounded), s(1.0), s(0.0));
-    let q = n - s(4.0) * floor;
-    let odd = s(0.5).lt(q) & q.lt(s(1.5)) | s(2.5).lt(q);
-    let sin_neg = s(1.5).lt(q);
-    let cos_neg = s(0.5).lt(q) & q.lt(s(2.5));
+    let (odd, half) = (biased.bit(0), biased.bit(1));
     let (sv, cv) = (L::select(odd, cos_r, sin_r), L::select(odd, sin_r, cos_r));
+    // Quadrants 2 and 3 negate the sine, 1 and 2 the cosine.
+    let cos_neg = (odd & !half) | (half & !odd);
     // sin(±0) = ±0: the reduction's sums would round −0 to +0.
     let zero = !s(0.0).lt(x.abs());
     let mut out = (
-        L::select(zero, x, L::select(sin_neg, -sv, sv)),
+        L::select(zero, x, L::select(half, -sv, sv)),
         L::select(cos_neg, -cv, cv),
     );
     if L::any(by_libm) {
@@ -138,6 +131,47 @@ pub fn sincos<L: Lanes>(x: L) -> (L, L) {
         }
     }
     out
+}
+
+/// `x − n π/2` as a double-double `y0 + y1`, fdlibm's medium reduction (`__rem_pio2` for
+/// `|n| < 2^20`): one round with `π/2` to 86 bits, a second (119 bits) where the first
+/// cancelled more than 16 bits, a third (152) past 49. A lane takes a round only if it
+/// needs it, as fdlibm's branches do; a vector computes a round when any lane needs it and
+/// keeps it in those lanes, so every width gives every lane the scalar path's bits.
+#[inline(always)]
+fn reduce<L: Lanes>(x: L, n: L) -> (L, L) {
+    let s = L::splat;
+    let r = x - n * s(PIO2_1); // exact: PIO2_1 has 33 bits, n 20
+    let w = n * s(PIO2_1T);
+    let (mut r, mut w, mut y0) = (r, w, r - w);
+    // Cancellation past 16 bits (fdlibm: the exponents of x and y0 16 apart).
+    let second = y0.abs().lt(x.abs() * s(1.0 / 65_536.0));
+    if L::any(second) {
+        let t = r;
+        let w2 = n * s(PIO2_2);
+        let r2 = t - w2;
+        let w2 = n * s(PIO2_2T) - ((t - r2) - w2);
+        let y2 = r2 - w2;
+        let third = second & y2.abs().lt(x.abs() * s(1.0 / 562_949_953_421_312.0)); // 2^49
+        let (mut r2, mut w2, mut y2) = (r2, w2, y2);
+        if L::any(third) {
+            let t = r2;
+            let w3 = n * s(PIO2_3);
+            let r3 = t - w3;
+            let w3 = n * s(PIO2_3T) - ((t - r3) - w3);
+            (r2, w2, y2) = (
+                L::select(third, r3, r2),
+                L::select(third, w3, w2),
+                L::select(third, r3 - w3, y2),
+            );
+        }
+        (r, w, y0) = (
+            L::select(second, r2, r),
+            L::select(second, w2, w),
+            L::select(second, y2, y0),
+        );
+    }
+    (y0, (r - y0) - w)
 }
 
 // atan's values at 1/2, 1, 3/2 and ∞ in two parts, and its odd polynomial (fdlibm's atan).
