@@ -1,0 +1,90 @@
+//! What one core of this machine can do per second in `f64`: additions and multiplications
+//! (no fused multiply-add: the control path has none) and divisions, each as many independent
+//! chains as keep every port busy, four lanes at a time in `lf_core::lanes::F64x4`, compiled
+//! for the x86-64 baseline (SSE2, two lanes a register) and, where the processor has it, for
+//! AVX2 (four). BENCHMARKS.md, "The floor", divides a robot-sample's operations by these.
+//!
+//!     cargo run --release --example flops_floor
+use lf_core::lanes::F64x4;
+use std::hint::black_box;
+use std::time::Instant;
+
+/// `steps` rounds of `x = x·a + b` on `N` independent chains of four lanes: 2 flops a lane.
+#[inline(always)]
+fn mul_add<const N: usize>(steps: usize, seed: f64) -> f64 {
+    let (a, b) = (F64x4([0.999_999_9; 4]), F64x4([1e-9; 4]));
+    let mut acc = [F64x4([seed; 4]); N];
+    for _ in 0..steps {
+        for v in acc.iter_mut() {
+            *v = *v * a + b;
+        }
+    }
+    acc.iter().map(|v| v.0.iter().sum::<f64>()).sum()
+}
+
+/// `steps` rounds of `x = c / x` on `N` independent chains of four lanes: 1 division a lane.
+#[inline(always)]
+fn divide<const N: usize>(steps: usize, seed: f64) -> f64 {
+    let c = F64x4([1.000_000_1; 4]);
+    let mut acc = [F64x4([seed; 4]); N];
+    for _ in 0..steps {
+        for v in acc.iter_mut() {
+            *v = c / *v;
+        }
+    }
+    acc.iter().map(|v| v.0.iter().sum::<f64>()).sum()
+}
+
+/// Kernel `which` at the baseline: mul-add (0) and division (1) on 6 chains (12 of the 16
+/// SSE registers), mul-add on 3 (2).
+fn baseline(which: u8, steps: usize) -> f64 {
+    let s = black_box(1.5);
+    match which {
+        0 => mul_add::<6>(steps, s),
+        1 => divide::<6>(steps, s),
+        _ => mul_add::<3>(steps, s),
+    }
+}
+
+/// The same kernels compiled for AVX2, on 12 chains (and 6).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn avx2(which: u8, steps: usize) -> f64 {
+    let s = black_box(1.5);
+    match which {
+        0 => mul_add::<12>(steps, s),
+        1 => divide::<12>(steps, s),
+        _ => mul_add::<6>(steps, s),
+    }
+}
+
+/// Giga-operations a second of `run`'s kernel `which` (`per_lane` operations a lane a
+/// step): the median of five timed runs.
+fn rate(run: &dyn Fn(u8, usize) -> f64, which: u8, per_lane: f64, chains: usize) -> f64 {
+    let steps = 1_000_000;
+    let mut rates: Vec<f64> = (0..5)
+        .map(|_| {
+            let t = Instant::now();
+            black_box(run(which, steps));
+            per_lane * (chains * 4 * steps) as f64 / t.elapsed().as_secs_f64() / 1e9
+        })
+        .collect();
+    rates.sort_by(f64::total_cmp);
+    rates[2]
+}
+
+fn main() {
+    let show = |name: &str, run: &dyn Fn(u8, usize) -> f64, chains: usize| {
+        let f = rate(run, 0, 2.0, chains).max(rate(run, 2, 2.0, chains / 2));
+        let d = rate(run, 1, 1.0, chains);
+        println!("{name}: {f:.2} GFLOP/s (additions and multiplications), {d:.3} G divisions/s");
+    };
+    show("baseline (SSE2)", &baseline, 6);
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2 (checked on the line above), the one condition of
+        // calling a `target_feature(enable = "avx2")` function.
+        #[allow(unsafe_code)]
+        show("AVX2", &|w, n| unsafe { avx2(w, n) }, 12);
+    }
+}
