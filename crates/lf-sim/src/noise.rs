@@ -7,7 +7,6 @@ use lf_core::Pose;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
-use std::collections::VecDeque;
 
 /// A simulated motion-capture system for the robots of a formation.
 #[derive(Debug, Clone)]
@@ -15,9 +14,15 @@ pub struct MotionCapture {
     noise: Noise,
     rng: ChaCha8Rng,
     robots: usize,
-    /// The true poses of the last `delay + 1` samples, sample after sample (robots in index
-    /// order within one), oldest first; sized once, never grows.
-    history: VecDeque<Pose<f64>>,
+    /// The true poses of the last `delay + 1` samples, a ring of samples (robots in index
+    /// order within one) whose oldest is `oldest`; sized once, never grows. A ring of slots
+    /// rather than a `VecDeque` of poses: extending a deque pose by pose cost the pair's
+    /// sample 146 instructions (callgrind), 3 % of a sweep's run.
+    history: Vec<Pose<f64>>,
+    /// Samples in `history` (at most `delay + 1`).
+    stored: usize,
+    /// The slot of the oldest sample in `history`.
+    oldest: usize,
     /// The previous measurement of every robot, for dropped frames.
     last: Vec<Pose<f64>>,
 }
@@ -35,7 +40,9 @@ impl MotionCapture {
             noise,
             rng: ChaCha8Rng::seed_from_u64(seed),
             robots,
-            history: VecDeque::with_capacity(capacity),
+            history: Vec::with_capacity(capacity),
+            stored: 0,
+            oldest: 0,
             last: Vec::with_capacity(if noise.enabled { robots } else { 0 }),
         }
     }
@@ -54,13 +61,24 @@ impl MotionCapture {
             return;
         }
         let n = self.robots;
-        if self.history.len() > self.noise.delay_samples as usize * n {
-            self.history.drain(..n);
+        let slots = self.noise.delay_samples as usize + 1;
+        // This sample's truth replaces the oldest once the ring is full; the measurement is of
+        // the oldest held then (`delay` samples ago, or the first sample before that).
+        let poses = (0..n).map(|i| truth.get(i).copied().unwrap_or_default());
+        if self.stored < slots {
+            self.history.extend(poses);
+            self.stored += 1;
+        } else {
+            let start = self.oldest * n;
+            for (slot, pose) in self.history.iter_mut().skip(start).take(n).zip(poses) {
+                *slot = pose;
+            }
+            self.oldest = (self.oldest + 1) % slots;
         }
-        self.history.extend(truth.iter().take(n).copied());
+        let front = self.oldest * n;
         let held = self.last.len() == n;
         for (i, slot) in out.iter_mut().enumerate().take(n) {
-            let pose = self.history.get(i).copied().unwrap_or_default();
+            let pose = self.history.get(front + i).copied().unwrap_or_default();
             let dropped = self.rng.random::<f64>() < self.noise.dropout_probability;
             let jx: f64 = self.rng.sample(StandardNormal);
             let jy: f64 = self.rng.sample(StandardNormal);
@@ -142,6 +160,41 @@ mod tests {
             let (ours, std) = (round(x), x.round());
             proptest::prop_assert!(ours.to_bits() == std.to_bits() || ours.is_nan() && std.is_nan(), "{x}: {ours} vs {std}");
             proptest::prop_assert_eq!(round(-0.0).to_bits(), (-0.0f64).to_bits());
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(300))]
+        /// The ring of past samples delays as a queue of poses does (what it replaced): for
+        /// any delay, robot count and dropout rate, the same measurements from the same seed.
+        #[test]
+        fn the_ring_delays_as_a_queue_does(delay in 0u32..5, n in 1usize..6, drop in 0.0..0.5f64, seed in 0u64..1000) {
+            let mut model = noise();
+            (model.delay_samples, model.dropout_probability, model.sigma_xy) = (delay, drop, 0.01);
+            let mut ring = MotionCapture::new(model, n, seed);
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut queue = std::collections::VecDeque::new();
+            let mut last: Vec<Pose<f64>> = Vec::new();
+            for k in 0..25 {
+                let truth: Vec<Pose<f64>> = (0..n).map(|i| Pose::new(k as f64, i as f64, 0.1 * k as f64)).collect();
+                let mut out = vec![Pose::default(); n];
+                ring.measure(&truth, &mut out);
+                if queue.len() > delay as usize * n {
+                    queue.drain(..n);
+                }
+                queue.extend(truth.iter().copied());
+                let held = last.len() == n;
+                let want: Vec<Pose<f64>> = (0..n).map(|i| {
+                    let pose = queue[i];
+                    let dropped = rng.random::<f64>() < drop;
+                    let j: [f64; 3] = [rng.sample(StandardNormal), rng.sample(StandardNormal), rng.sample(StandardNormal)];
+                    if dropped && held { last[i] } else {
+                        Pose::new(ring.quantize(pose.x + 0.01 * j[0]), ring.quantize(pose.y + 0.01 * j[1]), pose.theta)
+                    }
+                }).collect();
+                proptest::prop_assert_eq!(&out, &want, "sample {}", k);
+                last = want;
+            }
         }
     }
 
