@@ -1,6 +1,7 @@
 //! What `lf_core::trig` costs a value: one lane at a time (the scalar path) and four at once
 //! (`wide::f64x4`, SSE2 on the baseline x86-64 target), beside the `libm` crate's, inputs
-//! varying. `cargo run --release --example trig_lanes` (BENCHMARKS.md, "One trigonometry").
+//! varying, or moving slowly as a robot's heading does (`-- --slow`).
+//! `cargo run --release --example trig_lanes [-- --slow]` (BENCHMARKS.md, "One trigonometry").
 //!
 //! `Lanes` is lf-core's and `f64x4` is wide's, so the example wraps the vector (`W`, its mask
 //! `M`); lf-core's own test of the widths implements it directly.
@@ -102,8 +103,36 @@ impl Lanes for W {
 }
 fn main() {
     let n = 2_000_000usize;
-    let xs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin() * 3.0).collect();
-    let ys: Vec<f64> = (0..n).map(|i| (i as f64 * 0.91).cos() * 2.0).collect();
+    // Varying from one call to the next (every branch on the argument mispredicted half the
+    // time), and as in the control loop (`--slow`): a heading and a bearing that move a
+    // little each call, through every quadrant and interval over the run.
+    let slow = std::env::args().any(|a| a == "--slow");
+    let xs: Vec<f64> = (0..n)
+        .map(|i| {
+            if slow {
+                (i as f64 * 3e-6).cos() * (1.0 + i as f64 * 2e-5)
+            } else {
+                (i as f64 * 0.37).sin() * 3.0
+            }
+        })
+        .collect();
+    let ys: Vec<f64> = (0..n)
+        .map(|i| {
+            if slow {
+                (i as f64 * 3e-6).sin() * 2.0
+            } else {
+                (i as f64 * 0.91).cos() * 2.0
+            }
+        })
+        .collect();
+    println!(
+        "{}",
+        if slow {
+            "arguments moving slowly (--slow)"
+        } else {
+            "arguments varying"
+        }
+    );
     for round in 0..3 {
         let mut acc = 0.0;
         let t = Instant::now();

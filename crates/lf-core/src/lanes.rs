@@ -34,6 +34,22 @@ pub trait Lanes:
     fn bit(self, k: u32) -> Self::Mask;
     /// `a` where `mask`, else `b`.
     fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
+    /// `a()` where `mask`, else `b()`, for each of `K` values. A vector computes both and
+    /// selects lane by lane; one lane computes only the one it takes, a branch that the
+    /// control loop predicts (a heading's quadrant and a bearing's interval seldom change
+    /// from one sample to the next). Either way each lane gets the same values.
+    #[inline(always)]
+    fn choose<const K: usize>(
+        mask: Self::Mask,
+        a: impl FnOnce() -> [Self; K],
+        b: impl FnOnce() -> [Self; K],
+    ) -> [Self; K] {
+        let mut out = a();
+        for (o, b) in out.iter_mut().zip(b()) {
+            *o = Self::select(mask, *o, b);
+        }
+        out
+    }
     /// Whether any lane of `mask` is set.
     fn any(mask: Self::Mask) -> bool;
     /// Lane `i` (`i < WIDTH`).
@@ -75,6 +91,14 @@ impl Lanes for f64 {
         // intervals of varying inputs would mispredict.
         let m = u64::from(mask).wrapping_neg();
         f64::from_bits((a.to_bits() & m) | (b.to_bits() & !m))
+    }
+    #[inline(always)]
+    fn choose<const K: usize>(
+        mask: bool,
+        a: impl FnOnce() -> [f64; K],
+        b: impl FnOnce() -> [f64; K],
+    ) -> [f64; K] {
+        if mask { a() } else { b() }
     }
     #[inline(always)]
     fn any(mask: bool) -> bool {

@@ -112,16 +112,17 @@ pub fn sincos<L: Lanes>(x: L) -> (L, L) {
     let n = biased - s(TO_INT);
     let (y0, y1) = reduce(x, n);
     let (sin_r, cos_r) = (sin_kernel(y0, y1), cos_kernel(y0, y1));
+    // The quadrant q = n mod 4 = 2 half + odd: (sin r, cos r), (cos r, −sin r),
+    // (−sin r, −cos r), (−cos r, sin r).
     let (odd, half) = (biased.bit(0), biased.bit(1));
-    let (sv, cv) = (L::select(odd, cos_r, sin_r), L::select(odd, sin_r, cos_r));
-    // Quadrants 2 and 3 negate the sine, 1 and 2 the cosine.
-    let cos_neg = (odd & !half) | (half & !odd);
+    let [sv, cv] = L::choose(
+        odd,
+        || L::choose(half, || [-cos_r, sin_r], || [cos_r, -sin_r]),
+        || L::choose(half, || [-sin_r, -cos_r], || [sin_r, cos_r]),
+    );
     // sin(±0) = ±0: the reduction's sums would round −0 to +0.
     let zero = !s(0.0).lt(x.abs());
-    let mut out = (
-        L::select(zero, x, L::select(half, -sv, sv)),
-        L::select(cos_neg, -cv, cv),
-    );
+    let mut out = (L::select(zero, x, sv), cv);
     if L::any(by_libm) {
         for i in 0..L::WIDTH {
             if L::mask_lane(by_libm, i) {
@@ -243,18 +244,46 @@ fn atan_of_ratio<L: Lanes>(ay: L, ax: L) -> (L, L) {
         ay.lt(s(1.1875) * ax),
         ay.lt(s(2.4375) * ax),
     );
-    let pick = |v: [L; 5]| {
-        L::select(
-            i0,
-            v[0],
-            L::select(i1, v[1], L::select(i2, v[2], L::select(i3, v[3], v[4]))),
-        )
+    // Each interval's argument num / den and atan's value at its centre, hi + lo: a, then
+    // (2a − 1) / (2 + a), (a − 1) / (a + 1), (a − 1.5) / (1 + 1.5 a), −1 / a. One lane
+    // computes its own interval's; a vector all five, each lane keeping its own.
+    let k = |num: L, den: L, i: usize| {
+        let at = |v: &[f64; 4]| {
+            s(i.checked_sub(1)
+                .and_then(|j| v.get(j))
+                .copied()
+                .unwrap_or(0.0))
+        };
+        [num, den, at(&ATAN_HI), at(&ATAN_LO)]
     };
-    // a, (2a − 1) / (2 + a), (a − 1) / (a + 1), (a − 1.5) / (1 + 1.5 a), −1 / a.
-    // 1.5 ax needs a bit more than a double: exactly h + l, so that ay − h is exact too.
-    let (h, l) = fast_two_sum(ax, s(0.5) * ax);
-    let num = pick([ay, s(2.0) * ay - ax, ay - ax, (ay - h) - l, -ax]);
-    let den = pick([ax, s(2.0) * ax + ay, ay + ax, ax + s(1.5) * ay, ay]);
+    let [num, den, hi, lo] = L::choose(
+        i0,
+        || k(ay, ax, 0),
+        || {
+            L::choose(
+                i1,
+                || k(s(2.0) * ay - ax, s(2.0) * ax + ay, 1),
+                || {
+                    L::choose(
+                        i2,
+                        || k(ay - ax, ay + ax, 2),
+                        || {
+                            L::choose(
+                                i3,
+                                || {
+                                    // 1.5 ax needs a bit more than a double: exactly h + l, so
+                                    // that ay − h is exact too.
+                                    let (h, l) = fast_two_sum(ax, s(0.5) * ax);
+                                    k((ay - h) - l, ax + s(1.5) * ay, 3)
+                                },
+                                || k(-ax, ay, 4),
+                            )
+                        },
+                    )
+                },
+            )
+        },
+    );
     // t and what its rounding left, tl = (num − t den) / den: num − t den is exact with
     // t den as Dekker's two-product. Without tl, a quotient just above 1/4 (whose atan is
     // just below, an ulp half as large) came out 1.4 ulp off.
@@ -267,13 +296,11 @@ fn atan_of_ratio<L: Lanes>(ay: L, ax: L) -> (L, L) {
         * (s(AT[0])
             + w * (s(AT[2]) + w * (s(AT[4]) + w * (s(AT[6]) + w * (s(AT[8]) + w * s(AT[10]))))));
     let s2 = w * (s(AT[1]) + w * (s(AT[3]) + w * (s(AT[5]) + w * (s(AT[7]) + w * s(AT[9])))));
-    let c = |v: [f64; 5]| pick(v.map(s));
-    let hi = c([0.0, ATAN_HI[0], ATAN_HI[1], ATAN_HI[2], ATAN_HI[3]]);
-    let lo = c([0.0, ATAN_LO[0], ATAN_LO[1], ATAN_LO[2], ATAN_LO[3]]);
     // fdlibm's t − t (s1 + s2) and hi − ((t (s1 + s2) − lo) − t), with t's tail.
-    let (head, rest) = (
-        L::select(i0, t, hi),
-        L::select(i0, tl - t * (s1 + s2), tl - ((t * (s1 + s2) - lo) - t)),
+    let [head, rest] = L::choose(
+        i0,
+        || [t, tl - t * (s1 + s2)],
+        || [hi, tl - ((t * (s1 + s2) - lo) - t)],
     );
     fast_two_sum(head, rest)
 }
