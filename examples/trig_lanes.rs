@@ -1,106 +1,115 @@
-//! What `lf_core::trig` costs a value: one lane at a time (the scalar path) and four at once
-//! (`wide::f64x4`, SSE2 on the baseline x86-64 target), beside the `libm` crate's, inputs
+//! What `lf_core::trig` costs a value: one lane at a time (the scalar path), two and four at
+//! once (`wide::f64x2`, `wide::f64x4` and lf-core's `F64x4`, SSE2 on the baseline x86-64
+//! target), beside the `libm` crate's, inputs
 //! varying, or moving slowly as a robot's heading does (`-- --slow`).
 //! `cargo run --release --example trig_lanes [-- --slow]` (BENCHMARKS.md, "One trigonometry").
 //!
-//! `Lanes` is lf-core's and `f64x4` is wide's, so the example wraps the vector (`W`, its mask
-//! `M`); lf-core's own test of the widths implements it directly.
+//! `Lanes` is lf-core's and `f64x4` is wide's, so the example wraps the vectors (`W` and `W2`,
+//! their masks `M` and `M2`); lf-core's own test of the widths implements it directly.
 
 use lf_core::lanes::Lanes;
 use std::hint::black_box;
 use std::ops::*;
 use std::time::Instant;
-use wide::f64x4;
-/// Four lanes.
-#[derive(Clone, Copy)]
-struct W(f64x4);
+use wide::{f64x2, f64x4};
+
 macro_rules! op {
-    ($tr:ident, $f:ident) => {
-        impl $tr for W {
-            type Output = W;
-            fn $f(self, o: W) -> W {
-                W(self.0.$f(o.0))
+    ($tr:ident, $f:ident, $W:ident) => {
+        impl $tr for $W {
+            type Output = $W;
+            fn $f(self, o: $W) -> $W {
+                $W(self.0.$f(o.0))
             }
         }
     };
 }
-op!(Add, add);
-op!(Sub, sub);
-op!(Mul, mul);
-op!(Div, div);
-impl Neg for W {
-    type Output = W;
-    fn neg(self) -> W {
-        W(-self.0)
-    }
+
+/// A wide vector as `Lanes` (`W` for four, `W2` for two), with its mask.
+macro_rules! lanes_of {
+    ($W:ident, $M:ident, $t:ty, $n:expr) => {
+        #[derive(Clone, Copy)]
+        struct $W($t);
+        op!(Add, add, $W);
+        op!(Sub, sub, $W);
+        op!(Mul, mul, $W);
+        op!(Div, div, $W);
+        impl Neg for $W {
+            type Output = $W;
+            fn neg(self) -> $W {
+                $W(-self.0)
+            }
+        }
+        #[derive(Clone, Copy)]
+        struct $M($t);
+        impl BitAnd for $M {
+            type Output = $M;
+            fn bitand(self, o: $M) -> $M {
+                $M(self.0 & o.0)
+            }
+        }
+        impl BitOr for $M {
+            type Output = $M;
+            fn bitor(self, o: $M) -> $M {
+                $M(self.0 | o.0)
+            }
+        }
+        impl Not for $M {
+            type Output = $M;
+            fn not(self) -> $M {
+                $M(!self.0)
+            }
+        }
+        impl Lanes for $W {
+            type Mask = $M;
+            const WIDTH: usize = $n;
+            #[inline(always)]
+            fn splat(x: f64) -> $W {
+                $W(<$t>::splat(x))
+            }
+            #[inline(always)]
+            fn abs(self) -> $W {
+                $W(self.0.abs())
+            }
+            #[inline(always)]
+            fn lt(self, o: $W) -> $M {
+                $M(self.0.simd_lt(o.0))
+            }
+            #[inline(always)]
+            fn sign_bit(self) -> $M {
+                $M(self.0.is_sign_negative())
+            }
+            #[inline(always)]
+            fn bit(self, k: u32) -> $M {
+                let ones = f64::from_bits(u64::MAX);
+                $M(<$t>::from_array(self.0.to_array().map(|v| {
+                    if v.to_bits() >> k & 1 == 1 { ones } else { 0.0 }
+                })))
+            }
+            #[inline(always)]
+            fn select(m: $M, a: $W, b: $W) -> $W {
+                $W(m.0.select(a.0, b.0))
+            }
+            #[inline(always)]
+            fn any(m: $M) -> bool {
+                m.0.any()
+            }
+            fn lane(self, i: usize) -> f64 {
+                self.0.to_array()[i]
+            }
+            fn mask_lane(m: $M, i: usize) -> bool {
+                m.0.to_array()[i].to_bits() != 0
+            }
+            fn with_lane(self, i: usize, x: f64) -> $W {
+                let mut a = self.0.to_array();
+                a[i] = x;
+                $W(<$t>::from_array(a))
+            }
+        }
+    };
 }
-/// Their mask.
-#[derive(Clone, Copy)]
-struct M(f64x4);
-impl BitAnd for M {
-    type Output = M;
-    fn bitand(self, o: M) -> M {
-        M(self.0 & o.0)
-    }
-}
-impl BitOr for M {
-    type Output = M;
-    fn bitor(self, o: M) -> M {
-        M(self.0 | o.0)
-    }
-}
-impl Not for M {
-    type Output = M;
-    fn not(self) -> M {
-        M(!self.0)
-    }
-}
-impl Lanes for W {
-    type Mask = M;
-    const WIDTH: usize = 4;
-    #[inline(always)]
-    fn splat(x: f64) -> W {
-        W(f64x4::splat(x))
-    }
-    #[inline(always)]
-    fn abs(self) -> W {
-        W(self.0.abs())
-    }
-    #[inline(always)]
-    fn lt(self, o: W) -> M {
-        M(self.0.simd_lt(o.0))
-    }
-    #[inline(always)]
-    fn sign_bit(self) -> M {
-        M(self.0.is_sign_negative())
-    }
-    #[inline(always)]
-    fn bit(self, k: u32) -> M {
-        let ones = f64::from_bits(u64::MAX);
-        M(f64x4::from_array(self.0.to_array().map(|v| {
-            if v.to_bits() >> k & 1 == 1 { ones } else { 0.0 }
-        })))
-    }
-    #[inline(always)]
-    fn select(m: M, a: W, b: W) -> W {
-        W(m.0.select(a.0, b.0))
-    }
-    #[inline(always)]
-    fn any(m: M) -> bool {
-        m.0.any()
-    }
-    fn lane(self, i: usize) -> f64 {
-        self.0.to_array()[i]
-    }
-    fn mask_lane(m: M, i: usize) -> bool {
-        m.0.to_array()[i].to_bits() != 0
-    }
-    fn with_lane(self, i: usize, x: f64) -> W {
-        let mut a = self.0.to_array();
-        a[i] = x;
-        W(f64x4::from_array(a))
-    }
-}
+lanes_of!(W, M, f64x4, 4);
+lanes_of!(W2, M2, f64x2, 2);
+
 fn main() {
     let n = 2_000_000usize;
     // Varying from one call to the next (every branch on the argument mispredicted half the
@@ -170,7 +179,26 @@ fn main() {
             acc += r.0[0];
         }
         let g = t.elapsed().as_nanos() as f64 / n as f64;
-        println!("F64x4 sincos {f:.1} ns, atan2 {g:.1}");
+        let t = Instant::now();
+        for ch in xs.chunks_exact(2) {
+            let (s, c) = lf_core::trig::sincos(black_box(W2(f64x2::from(
+                <[f64; 2]>::try_from(ch).unwrap(),
+            ))));
+            acc += (s.0 + c.0).to_array()[0];
+        }
+        let f2 = t.elapsed().as_nanos() as f64 / n as f64;
+        let t = Instant::now();
+        for (cy, cx) in ys.chunks_exact(2).zip(xs.chunks_exact(2)) {
+            let r = lf_core::trig::atan2(
+                black_box(W2(f64x2::from(<[f64; 2]>::try_from(cy).unwrap()))),
+                W2(f64x2::from(<[f64; 2]>::try_from(cx).unwrap())),
+            );
+            acc += r.0.to_array()[0];
+        }
+        let g2 = t.elapsed().as_nanos() as f64 / n as f64;
+        println!(
+            "F64x4 sincos {f:.1} ns, atan2 {g:.1}; two lanes (wide::f64x2) sincos {f2:.1}, atan2 {g2:.1}"
+        );
         let t = Instant::now();
         for (&y, &x) in ys.iter().zip(&xs) {
             acc += libm::atan2(black_box(y), black_box(x));

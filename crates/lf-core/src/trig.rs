@@ -3,9 +3,10 @@
 //! operations lane by lane, so they give the same bits.
 //!
 //! Not yet the control path's ([`crate::Real`] for `f64` is still `libm`'s): one lane's
-//! `sincos` costs about libm's, its `atan2` 1.4× (BENCHMARKS.md, "One trigonometry"), and
-//! four edges at a time at the x86-64 baseline did not make the N-robot sample faster. They
-//! are the groundwork of that sample in SIMD lanes.
+//! `sincos` costs about libm's, its `atan2` 1.3–1.6× with arguments that move slowly as a
+//! heading does (BENCHMARKS.md, "One trigonometry"), and four robots at a time at the x86-64
+//! baseline did not make the N-robot sample faster. They are the groundwork of that sample
+//! in SIMD lanes.
 //!
 //! The algorithms are fdlibm's, as musl (and the `libm` crate) carry them, made branch-free so
 //! that every lane takes one path, except where a vector computes a step for the lanes that
