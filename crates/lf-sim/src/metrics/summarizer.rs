@@ -44,6 +44,10 @@ fn settle(slot: &mut [Option<f64>; 3], e: &Relative<f64>, t: f64) {
 /// Robot-samples kept for the rigid-body statistics before the window is thinned.
 const TAIL_BUDGET: usize = 1 << 22;
 
+/// Up to this many robots the closest pair is computed every sample, without the motion
+/// bound ([`crate::closest::MotionBound`]) that would skip most samples.
+const DIRECT_PAIRS_MAX: usize = 3;
+
 /// Builds a [`Summary`] one sample at a time, in memory bounded by one lap (the CLI streams
 /// long runs through it; [`Summary::of`] feeds it a finished run).
 #[derive(Debug, Clone)]
@@ -190,11 +194,16 @@ impl Summarizer {
             *c += usize::from(u.acted);
         }
         // A sample whose pairs are all provably at least the closest approach so far apart
-        // cannot change it (a later equal distance does not replace an earlier one).
-        let cannot_beat = |c: &Approach| self.motion.lower_bound(f.truth) >= c.distance;
+        // cannot change it (a later equal distance does not replace an earlier one). Up to
+        // three robots the pairs themselves cost less than the bound (a pair's one distance
+        // against the bound's three passes), so every sample computes them.
+        let bounded = n > DIRECT_PAIRS_MAX;
+        let cannot_beat = |c: &Approach| bounded && self.motion.lower_bound(f.truth) >= c.distance;
         let beaten = !self.closest.as_ref().is_some_and(cannot_beat);
         if beaten && let Some((distance, i, j)) = self.pairs.closest(f.truth) {
-            self.motion.reset(f.truth, distance);
+            if bounded {
+                self.motion.reset(f.truth, distance);
+            }
             if self.closest.is_none_or(|c| distance < c.distance) {
                 self.closest = Some(Approach {
                     distance,
