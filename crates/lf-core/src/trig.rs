@@ -29,8 +29,8 @@
 //! `no_std` crate gives these for any lane width with a stated bound. Measured against
 //! correctly rounded values (mpmath, `python/tests/test_trig.py`, millions of arguments incl.
 //! large ones and the special values): within [`SINCOS_MAX_ULP`] and [`ATAN2_MAX_ULP`] units
-//! in the last place (worst seen over 2,000,000: 0.77 and 0.88); libm's `sincos` is too, its `atan2` reaches
-//! 1.28 (it rounds `y / x` before the reduction).
+//! in the last place (worst seen over 2,000,000: 0.77 and 0.88); libm's `sincos` is too, its
+//! `atan2` reaches 1.28 (it rounds `y / x` before the reduction).
 
 // fdlibm's constants, written with their digits: the bit patterns are in the comments.
 #![allow(clippy::excessive_precision)]

@@ -145,21 +145,71 @@ mod tests {
         out
     }
 
+    /// `round(x)` against `f64::round(x)`, bit for bit.
+    fn same_round(x: f64) -> Result<(), proptest::test_runner::TestCaseError> {
+        let (ours, std) = (round(x), x.round());
+        proptest::prop_assert!(
+            ours.to_bits() == std.to_bits() || ours.is_nan() && std.is_nan(),
+            "{x}: {ours} vs {std}"
+        );
+        Ok(())
+    }
+
+    /// What the capture measured before its delay line was a ring: a queue of poses, the
+    /// same draws in the same order.
+    fn queued(
+        n: usize,
+        delay: u32,
+        drop: f64,
+        seed: u64,
+        truths: &[Vec<Pose<f64>>],
+    ) -> Vec<Vec<Pose<f64>>> {
+        let m = MotionCapture::new(noise(), n, seed);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut queue = std::collections::VecDeque::new();
+        let mut last: Vec<Pose<f64>> = Vec::new();
+        let mut all = Vec::new();
+        for truth in truths {
+            if queue.len() > delay as usize * n {
+                queue.drain(..n);
+            }
+            queue.extend(truth.iter().copied());
+            let held = last.len() == n;
+            let want: Vec<Pose<f64>> = (0..n)
+                .map(|i| {
+                    let pose = queue[i];
+                    let dropped = rng.random::<f64>() < drop;
+                    let j: [f64; 3] = [(); 3].map(|()| rng.sample(StandardNormal));
+                    if dropped && held {
+                        last[i]
+                    } else {
+                        Pose::new(
+                            m.quantize(pose.x + 0.01 * j[0]),
+                            m.quantize(pose.y + 0.01 * j[1]),
+                            pose.theta,
+                        )
+                    }
+                })
+                .collect();
+            last = want.clone();
+            all.push(want);
+        }
+        all
+    }
+
     proptest::proptest! {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(20_000))]
         /// The capture's rounding is `f64::round`, bit for bit, for any double: halves,
         /// signed zeros, the neighbours of 2^52, infinities and NaN among them.
         #[test]
-        fn round_is_the_standard_librarys(bits in proptest::prelude::any::<u64>(), k in -1e6..1e6f64, pick in 0..4u8) {
-            let x = match pick {
-                0 => f64::from_bits(bits),
-                1 => (k * 2.0).round() / 2.0, // a half, or an integer
-                2 => f64::from_bits(4_503_599_627_370_496f64.to_bits().wrapping_add(bits % 64).wrapping_sub(32)),
-                _ => k,
-            };
-            let (ours, std) = (round(x), x.round());
-            proptest::prop_assert!(ours.to_bits() == std.to_bits() || ours.is_nan() && std.is_nan(), "{x}: {ours} vs {std}");
-            proptest::prop_assert_eq!(round(-0.0).to_bits(), (-0.0f64).to_bits());
+        fn round_is_the_standard_librarys(
+            bits in proptest::prelude::any::<u64>(),
+            k in -1e6..1e6f64,
+        ) {
+            let near = 4_503_599_627_370_496f64.to_bits().wrapping_add(bits % 64).wrapping_sub(32);
+            for x in [f64::from_bits(bits), (k * 2.0).round() / 2.0, f64::from_bits(near), k, -0.0] {
+                same_round(x)?;
+            }
         }
     }
 
@@ -168,32 +218,22 @@ mod tests {
         /// The ring of past samples delays as a queue of poses does (what it replaced): for
         /// any delay, robot count and dropout rate, the same measurements from the same seed.
         #[test]
-        fn the_ring_delays_as_a_queue_does(delay in 0u32..5, n in 1usize..6, drop in 0.0..0.5f64, seed in 0u64..1000) {
+        fn the_ring_delays_as_a_queue_does(
+            delay in 0u32..5,
+            n in 1usize..6,
+            drop in 0.0..0.5f64,
+            seed in 0u64..1000,
+        ) {
             let mut model = noise();
             (model.delay_samples, model.dropout_probability, model.sigma_xy) = (delay, drop, 0.01);
             let mut ring = MotionCapture::new(model, n, seed);
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let mut queue = std::collections::VecDeque::new();
-            let mut last: Vec<Pose<f64>> = Vec::new();
-            for k in 0..25 {
-                let truth: Vec<Pose<f64>> = (0..n).map(|i| Pose::new(k as f64, i as f64, 0.1 * k as f64)).collect();
+            let truths: Vec<Vec<Pose<f64>>> = (0..25)
+                .map(|k| (0..n).map(|i| Pose::new(k as f64, i as f64, 0.1 * k as f64)).collect())
+                .collect();
+            for (k, (truth, want)) in truths.iter().zip(queued(n, delay, drop, seed, &truths)).enumerate() {
                 let mut out = vec![Pose::default(); n];
-                ring.measure(&truth, &mut out);
-                if queue.len() > delay as usize * n {
-                    queue.drain(..n);
-                }
-                queue.extend(truth.iter().copied());
-                let held = last.len() == n;
-                let want: Vec<Pose<f64>> = (0..n).map(|i| {
-                    let pose = queue[i];
-                    let dropped = rng.random::<f64>() < drop;
-                    let j: [f64; 3] = [rng.sample(StandardNormal), rng.sample(StandardNormal), rng.sample(StandardNormal)];
-                    if dropped && held { last[i] } else {
-                        Pose::new(ring.quantize(pose.x + 0.01 * j[0]), ring.quantize(pose.y + 0.01 * j[1]), pose.theta)
-                    }
-                }).collect();
+                ring.measure(truth, &mut out);
                 proptest::prop_assert_eq!(&out, &want, "sample {}", k);
-                last = want;
             }
         }
     }
