@@ -47,8 +47,8 @@ LATE_MATCH_S = 0.5
 # The stale guard for the formation runs against the Python lab: its thread shares the GIL
 # with Cyclone's listener threads, and on a loaded 2-core machine it can publish nothing for
 # longer than the drive's default of 3 periods (60 ms): a CI run here took a stale stop at
-# 7.6 s of 12. Half a second covers such a hold-up; the stale stop itself is tested with a
-# silent robot below.
+# 7.6 s of 12 (and another at 2.7 s of the silent parent's 6). Half a second covers such a
+# hold-up; the stale stop itself is tested with a silent robot below.
 LAB_STALE = ("--stale", "0.5")
 
 
@@ -527,7 +527,7 @@ def test_a_follower_whose_parent_is_silent_feeds_forward_the_twist_of_its_poses_
     try:
         ns = time.time_ns() + 1_000_000_000
         start.write(Time(ns // 1_000_000_000, ns % 1_000_000_000))
-        code, out, err = finished(drive(domain, "--only", "follower", "--duration", "6"), 6 + SLACK_S)
+        code, out, err = finished(drive(domain, "--only", "follower", "--duration", "6", *LAB_STALE), 6 + SLACK_S)
         time.sleep(0.2)
     finally:
         lab.stop()
