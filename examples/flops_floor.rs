@@ -1,8 +1,8 @@
 //! What one core of this machine can do per second in `f64`: additions and multiplications
 //! (no fused multiply-add: the control path has none) and divisions, each as many independent
-//! chains as keep every port busy, four lanes at a time in `lf_core::lanes::F64x4`, compiled
-//! for the x86-64 baseline (SSE2, two lanes a register) and, where the processor has it, for
-//! AVX2 (four). BENCHMARKS.md, "The floor", divides a robot-sample's operations by these.
+//! chains as keep every port busy: `lf_core::lanes::F64x4` at the x86-64 baseline (SSE2, two
+//! lanes a register) and, where the processor has it, `__m256d` at AVX2 (four lanes a
+//! register). BENCHMARKS.md, "The floor", divides a robot-sample's operations by these.
 //!
 //!     cargo run --release --example flops_floor
 use lf_core::lanes::F64x4;
@@ -35,8 +35,8 @@ fn divide<const N: usize>(steps: usize, seed: f64) -> f64 {
     acc.iter().map(|v| v.0.iter().sum::<f64>()).sum()
 }
 
-/// Kernel `which` at the baseline: mul-add (0) and division (1) on 6 chains (12 of the 16
-/// SSE registers), mul-add on 3 (2).
+/// The kernels at the baseline: mul-add (0) and division (1) on 6 chains (12 of the 16 SSE
+/// registers), mul-add on 3 (2).
 fn baseline(which: u8, steps: usize) -> f64 {
     let s = black_box(1.5);
     match which {
@@ -46,16 +46,43 @@ fn baseline(which: u8, steps: usize) -> f64 {
     }
 }
 
-/// The same kernels compiled for AVX2, on 12 chains (and 6).
+/// The same kernels in AVX registers of four lanes, on 12 chains (and 6). Written with
+/// `__m256d` because compiled for AVX2 from the arrays, the compiler kept two-lane registers.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn avx2(which: u8, steps: usize) -> f64 {
-    let s = black_box(1.5);
     match which {
-        0 => mul_add::<12>(steps, s),
-        1 => divide::<12>(steps, s),
-        _ => mul_add::<6>(steps, s),
+        0 => ymm::<12>(steps, false),
+        1 => ymm::<12>(steps, true),
+        _ => ymm::<6>(steps, false),
     }
+}
+
+/// `steps` rounds of `x = x·a + b` (or `x = c / x`) on `N` chains of `__m256d`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn ymm<const N: usize>(steps: usize, divide: bool) -> f64 {
+    use std::arch::x86_64::*;
+    let (a, b, c) = (
+        _mm256_set1_pd(0.999_999_9),
+        _mm256_set1_pd(1e-9),
+        _mm256_set1_pd(1.000_000_1),
+    );
+    let mut acc = [_mm256_set1_pd(black_box(1.5)); N];
+    for _ in 0..steps {
+        for v in acc.iter_mut() {
+            *v = if divide {
+                _mm256_div_pd(c, *v)
+            } else {
+                _mm256_add_pd(_mm256_mul_pd(*v, a), b)
+            };
+        }
+    }
+    let sum = acc
+        .iter()
+        .fold(_mm256_setzero_pd(), |s, v| _mm256_add_pd(s, *v));
+    let (lo, hi) = (_mm256_castpd256_pd128(sum), _mm256_extractf128_pd::<1>(sum));
+    _mm_cvtsd_f64(_mm_add_pd(lo, hi))
 }
 
 /// Giga-operations a second of `run`'s kernel `which` (`per_lane` operations a lane a

@@ -110,30 +110,136 @@ macro_rules! lanes_of {
 lanes_of!(W, M, f64x4, 4);
 lanes_of!(W2, M2, f64x2, 2);
 
+/// Nanoseconds a value of `run` over `n` values, and the sum it returns (kept, so that
+/// nothing is optimized away).
+fn per_value(n: usize, run: impl FnOnce() -> f64) -> (f64, f64) {
+    let t = Instant::now();
+    let acc = run();
+    (t.elapsed().as_nanos() as f64 / n as f64, acc)
+}
+
+/// The arguments: varying from one call to the next (every branch on the argument
+/// mispredicted half the time), or as in the control loop (`slow`): a heading and a bearing
+/// that move a little each call, through every quadrant and interval over the run.
+fn arguments(n: usize, slow: bool) -> (Vec<f64>, Vec<f64>) {
+    let f = |i: usize| i as f64;
+    let xs = (0..n)
+        .map(|i| {
+            if slow {
+                (f(i) * 3e-6).cos() * (1.0 + f(i) * 2e-5)
+            } else {
+                (f(i) * 0.37).sin() * 3.0
+            }
+        })
+        .collect();
+    let ys = (0..n)
+        .map(|i| {
+            if slow {
+                (f(i) * 3e-6).sin() * 2.0
+            } else {
+                (f(i) * 0.91).cos() * 2.0
+            }
+        })
+        .collect();
+    (xs, ys)
+}
+
+/// `sincos` of `xs`: libm, one lane, wide's four, `F64x4`, wide's two (ns a value each).
+fn sincos_row(xs: &[f64]) -> ([f64; 5], f64) {
+    let n = xs.len();
+    let (libm, a) = per_value(n, || {
+        xs.iter()
+            .map(|&x| libm::sincos(black_box(x)))
+            .map(|(s, c)| s + c)
+            .sum()
+    });
+    let (one, b) = per_value(n, || {
+        xs.iter()
+            .map(|&x| lf_core::trig::sincos(black_box(x)))
+            .map(|(s, c)| s + c)
+            .sum()
+    });
+    let (four, c) = per_value(n, || {
+        xs.chunks_exact(4)
+            .map(|ch| {
+                let (s, c) =
+                    lf_core::trig::sincos(black_box(W(f64x4::from_array(ch.try_into().unwrap()))));
+                (s.0 + c.0).to_array()[0]
+            })
+            .sum()
+    });
+    let (ours, d) = per_value(n, || {
+        xs.chunks_exact(4)
+            .map(|ch| {
+                let (s, c) =
+                    lf_core::trig::sincos(black_box(lf_core::lanes::F64x4(ch.try_into().unwrap())));
+                (s + c).0[0]
+            })
+            .sum()
+    });
+    let (two, e) = per_value(n, || {
+        xs.chunks_exact(2)
+            .map(|ch| {
+                let (s, c) = lf_core::trig::sincos(black_box(W2(f64x2::from(
+                    <[f64; 2]>::try_from(ch).unwrap(),
+                ))));
+                (s.0 + c.0).to_array()[0]
+            })
+            .sum()
+    });
+    ([libm, one, four, ours, two], a + b + c + d + e)
+}
+
+/// `atan2(ys, xs)`, the same five.
+fn atan2_row(ys: &[f64], xs: &[f64]) -> ([f64; 5], f64) {
+    let n = xs.len();
+    let pairs = || ys.iter().zip(xs);
+    let (libm, a) = per_value(n, || {
+        pairs()
+            .map(|(&y, &x)| libm::atan2(black_box(y), black_box(x)))
+            .sum()
+    });
+    let (one, b) = per_value(n, || {
+        pairs()
+            .map(|(&y, &x)| lf_core::trig::atan2(black_box(y), black_box(x)))
+            .sum()
+    });
+    let fours = || ys.chunks_exact(4).zip(xs.chunks_exact(4));
+    let (four, c) = per_value(n, || {
+        fours()
+            .map(|(cy, cx)| {
+                let y = black_box(W(f64x4::from_array(cy.try_into().unwrap())));
+                lf_core::trig::atan2(y, W(f64x4::from_array(cx.try_into().unwrap())))
+                    .0
+                    .to_array()[0]
+            })
+            .sum()
+    });
+    let (ours, d) = per_value(n, || {
+        fours()
+            .map(|(cy, cx)| {
+                let y = black_box(lf_core::lanes::F64x4(cy.try_into().unwrap()));
+                lf_core::trig::atan2(y, lf_core::lanes::F64x4(cx.try_into().unwrap())).0[0]
+            })
+            .sum()
+    });
+    let (two, e) = per_value(n, || {
+        ys.chunks_exact(2)
+            .zip(xs.chunks_exact(2))
+            .map(|(cy, cx)| {
+                let y = black_box(W2(f64x2::from(<[f64; 2]>::try_from(cy).unwrap())));
+                let x = W2(f64x2::from(<[f64; 2]>::try_from(cx).unwrap()));
+                lf_core::trig::atan2(y, x).0.to_array()[0]
+            })
+            .sum()
+    });
+    ([libm, one, four, ours, two], a + b + c + d + e)
+}
+
 fn main() {
     let n = 2_000_000usize;
-    // Varying from one call to the next (every branch on the argument mispredicted half the
-    // time), and as in the control loop (`--slow`): a heading and a bearing that move a
-    // little each call, through every quadrant and interval over the run.
     let slow = std::env::args().any(|a| a == "--slow");
-    let xs: Vec<f64> = (0..n)
-        .map(|i| {
-            if slow {
-                (i as f64 * 3e-6).cos() * (1.0 + i as f64 * 2e-5)
-            } else {
-                (i as f64 * 0.37).sin() * 3.0
-            }
-        })
-        .collect();
-    let ys: Vec<f64> = (0..n)
-        .map(|i| {
-            if slow {
-                (i as f64 * 3e-6).sin() * 2.0
-            } else {
-                (i as f64 * 0.91).cos() * 2.0
-            }
-        })
-        .collect();
+    let (xs, ys) = arguments(n, slow);
     println!(
         "{}",
         if slow {
@@ -143,83 +249,14 @@ fn main() {
         }
     );
     for round in 0..3 {
-        let mut acc = 0.0;
-        let t = Instant::now();
-        for &x in &xs {
-            let (s, c) = libm::sincos(black_box(x));
-            acc += s + c;
-        }
-        let b = t.elapsed().as_nanos() as f64 / n as f64;
-        let t = Instant::now();
-        for &x in &xs {
-            let (s, c) = lf_core::trig::sincos(black_box(x));
-            acc += s + c;
-        }
-        let a = t.elapsed().as_nanos() as f64 / n as f64;
-        let t = Instant::now();
-        for ch in xs.chunks_exact(4) {
-            let (s, c) =
-                lf_core::trig::sincos(black_box(W(f64x4::from_array(ch.try_into().unwrap()))));
-            acc += (s.0 + c.0).to_array()[0];
-        }
-        let w = t.elapsed().as_nanos() as f64 / n as f64;
-        let t = Instant::now();
-        for ch in xs.chunks_exact(4) {
-            let (s, c) =
-                lf_core::trig::sincos(black_box(lf_core::lanes::F64x4(ch.try_into().unwrap())));
-            acc += (s + c).0[0];
-        }
-        let f = t.elapsed().as_nanos() as f64 / n as f64;
-        let t = Instant::now();
-        for (cy, cx) in ys.chunks_exact(4).zip(xs.chunks_exact(4)) {
-            let r = lf_core::trig::atan2(
-                black_box(lf_core::lanes::F64x4(cy.try_into().unwrap())),
-                lf_core::lanes::F64x4(cx.try_into().unwrap()),
-            );
-            acc += r.0[0];
-        }
-        let g = t.elapsed().as_nanos() as f64 / n as f64;
-        let t = Instant::now();
-        for ch in xs.chunks_exact(2) {
-            let (s, c) = lf_core::trig::sincos(black_box(W2(f64x2::from(
-                <[f64; 2]>::try_from(ch).unwrap(),
-            ))));
-            acc += (s.0 + c.0).to_array()[0];
-        }
-        let f2 = t.elapsed().as_nanos() as f64 / n as f64;
-        let t = Instant::now();
-        for (cy, cx) in ys.chunks_exact(2).zip(xs.chunks_exact(2)) {
-            let r = lf_core::trig::atan2(
-                black_box(W2(f64x2::from(<[f64; 2]>::try_from(cy).unwrap()))),
-                W2(f64x2::from(<[f64; 2]>::try_from(cx).unwrap())),
-            );
-            acc += r.0.to_array()[0];
-        }
-        let g2 = t.elapsed().as_nanos() as f64 / n as f64;
+        let ([b, a, w, f, f2], s) = sincos_row(&xs);
+        let ([d, c, e, g, g2], t) = atan2_row(&ys, &xs);
         println!(
             "F64x4 sincos {f:.1} ns, atan2 {g:.1}; two lanes (wide::f64x2) sincos {f2:.1}, atan2 {g2:.1}"
         );
-        let t = Instant::now();
-        for (&y, &x) in ys.iter().zip(&xs) {
-            acc += libm::atan2(black_box(y), black_box(x));
-        }
-        let d = t.elapsed().as_nanos() as f64 / n as f64;
-        let t = Instant::now();
-        for (&y, &x) in ys.iter().zip(&xs) {
-            acc += lf_core::trig::atan2(black_box(y), black_box(x));
-        }
-        let c = t.elapsed().as_nanos() as f64 / n as f64;
-        let t = Instant::now();
-        for (cy, cx) in ys.chunks_exact(4).zip(xs.chunks_exact(4)) {
-            let r = lf_core::trig::atan2(
-                black_box(W(f64x4::from_array(cy.try_into().unwrap()))),
-                W(f64x4::from_array(cx.try_into().unwrap())),
-            );
-            acc += r.0.to_array()[0];
-        }
-        let e = t.elapsed().as_nanos() as f64 / n as f64;
         println!(
-            "round {round}: per value, sincos libm {b:.1} ns, trig x1 {a:.1}, trig x4 (SSE2) {w:.1}; atan2 libm {d:.1}, trig x1 {c:.1}, trig x4 {e:.1} ({acc:.3})"
+            "round {round}: per value, sincos libm {b:.1} ns, trig x1 {a:.1}, trig x4 (SSE2) {w:.1}; atan2 libm {d:.1}, trig x1 {c:.1}, trig x4 {e:.1} ({:.3})",
+            s + t
         );
     }
 }
