@@ -119,8 +119,9 @@ impl Lanes for f64 {
 }
 
 /// Four lanes of `f64` without a dependency: plain arrays whose lane-by-lane operations the
-/// compiler vectorizes (two SSE2 registers on the x86-64 baseline, one AVX register in code
-/// compiled for AVX2). IEEE operations lane by lane and no fused multiply-add, so they give
+/// compiler vectorizes (two SSE2 registers on the x86-64 baseline; in code compiled for AVX2
+/// one AVX register where the compiler chooses it, which `examples/flops_floor.rs` found it
+/// did not). IEEE operations lane by lane and no fused multiply-add, so they give
 /// the scalar path's bits (the width tests below hold it to them).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C, align(32))]
