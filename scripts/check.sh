@@ -10,7 +10,9 @@ cd "$(dirname "$0")/.."
 # What the checkout looks like before: the checks must leave it as they found it.
 tree_before=$(git status --porcelain 2>/dev/null || true)
 
-step() { printf '\n== %s\n' "$*"; }
+# Each step's header says how long the checks have run so far (bash's SECONDS), so that a
+# slow step shows in the log.
+step() { printf '\n== [%dm%02ds] %s\n' $((SECONDS / 60)) $((SECONDS % 60)) "$*"; }
 
 step "toolchain: rustfmt, clippy, thumbv7m-none-eabi (board m3), thumbv7em-none-eabihf (board m4f)"
 rustup component list --installed | grep -q '^rustfmt' || rustup component add rustfmt
@@ -67,3 +69,4 @@ if [ "$tree_before" != "$tree_after" ]; then
   exit 1
 fi
 echo "unchanged"
+printf '\n== [%dm%02ds] done\n' $((SECONDS / 60)) $((SECONDS % 60))
