@@ -62,45 +62,65 @@ impl MotionCapture {
         }
         let n = self.robots;
         let slots = self.noise.delay_samples as usize + 1;
-        // This sample's truth replaces the oldest once the ring is full; the measurement is of
-        // the oldest held then (`delay` samples ago, or the first sample before that).
+        let Self {
+            noise,
+            rng,
+            history,
+            stored,
+            oldest,
+            last,
+            ..
+        } = self;
+        // Without delay the measurement is of this sample's truth, read where it is; with a
+        // delay, this sample's truth replaces the oldest once the ring is full and the
+        // measurement is of the oldest held then (`delay` samples ago, or the first sample
+        // before that).
         let poses = (0..n).map(|i| truth.get(i).copied().unwrap_or_default());
-        if self.stored < slots {
-            self.history.extend(poses);
-            self.stored += 1;
+        let seen: &[Pose<f64>] = if slots == 1 {
+            truth
         } else {
-            let start = self.oldest * n;
-            for (slot, pose) in self.history.iter_mut().skip(start).take(n).zip(poses) {
-                *slot = pose;
+            if *stored < slots {
+                history.extend(poses);
+                *stored += 1;
+            } else {
+                let start = *oldest * n;
+                for (slot, pose) in history.iter_mut().skip(start).take(n).zip(poses) {
+                    *slot = pose;
+                }
+                *oldest = (*oldest + 1) % slots;
             }
-            self.oldest = (self.oldest + 1) % slots;
-        }
-        let front = self.oldest * n;
-        let held = self.last.len() == n;
+            history.get(*oldest * n..).unwrap_or_default()
+        };
+        // A frame is held only where one can be dropped: with no dropouts the last
+        // measurements are not kept (the draw is still made, for the stream's order).
+        let holds = noise.dropout_probability > 0.0;
+        let held = holds && last.len() == n;
         for (i, slot) in out.iter_mut().enumerate().take(n) {
-            let pose = self.history.get(front + i).copied().unwrap_or_default();
-            let dropped = self.rng.random::<f64>() < self.noise.dropout_probability;
-            let jx: f64 = self.rng.sample(StandardNormal);
-            let jy: f64 = self.rng.sample(StandardNormal);
-            let jt: f64 = self.rng.sample(StandardNormal);
-            *slot = match (dropped && held, self.last.get(i)) {
+            let pose = seen.get(i).copied().unwrap_or_default();
+            let dropped = rng.random::<f64>() < noise.dropout_probability;
+            let jx: f64 = rng.sample(StandardNormal);
+            let jy: f64 = rng.sample(StandardNormal);
+            let jt: f64 = rng.sample(StandardNormal);
+            *slot = match (dropped && held, last.get(i)) {
                 (true, Some(h)) => *h,
                 _ => Pose::new(
-                    self.quantize(pose.x + self.noise.sigma_xy * jx),
-                    self.quantize(pose.y + self.noise.sigma_xy * jy),
-                    pose.theta + self.noise.sigma_theta * jt,
+                    quantize(noise.quantum, pose.x + noise.sigma_xy * jx),
+                    quantize(noise.quantum, pose.y + noise.sigma_xy * jy),
+                    pose.theta + noise.sigma_theta * jt,
                 ),
             };
         }
-        self.last.clear();
-        self.last.extend(out.iter().take(n).copied());
+        if holds {
+            last.clear();
+            last.extend(out.iter().take(n).copied());
+        }
     }
+}
 
-    /// Rounds a position to the nearest grid point.
-    fn quantize(&self, v: f64) -> f64 {
-        let q = self.noise.quantum;
-        if q > 0.0 { round(v / q) * q } else { v }
-    }
+/// Rounds a position to the nearest point of the grid `q` (m; 0 leaves it).
+#[inline]
+fn quantize(q: f64, v: f64) -> f64 {
+    if q > 0.0 { round(v / q) * q } else { v }
 }
 
 /// `x.round()` (halves away from zero), bit for bit, without a call: the x86-64 baseline has
@@ -114,14 +134,11 @@ fn round(x: f64) -> f64 {
     }
     let t = (x as i64) as f64;
     let d = x - t;
-    let r = if d >= 0.5 {
-        t + 1.0
-    } else if d <= -0.5 {
-        t - 1.0
-    } else {
-        t
-    };
-    r.copysign(x)
+    // Selected rather than branched on: which way a noisy coordinate rounds is a coin toss,
+    // and a mispredicted branch costs more than both sums (each exact, |t| < 2^52).
+    let up = if d >= 0.5 { 1.0 } else { 0.0 };
+    let down = if d <= -0.5 { 1.0 } else { 0.0 };
+    ((t + up) - down).copysign(x)
 }
 
 #[cfg(test)]
@@ -164,7 +181,6 @@ mod tests {
         seed: u64,
         truths: &[Vec<Pose<f64>>],
     ) -> Vec<Vec<Pose<f64>>> {
-        let m = MotionCapture::new(noise(), n, seed);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut queue = std::collections::VecDeque::new();
         let mut last: Vec<Pose<f64>> = Vec::new();
@@ -184,8 +200,8 @@ mod tests {
                         last[i]
                     } else {
                         Pose::new(
-                            m.quantize(pose.x + 0.01 * j[0]),
-                            m.quantize(pose.y + 0.01 * j[1]),
+                            quantize(0.005, pose.x + 0.01 * j[0]),
+                            quantize(0.005, pose.y + 0.01 * j[1]),
                             pose.theta,
                         )
                     }
@@ -216,12 +232,13 @@ mod tests {
     proptest::proptest! {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(300))]
         /// The ring of past samples delays as a queue of poses does (what it replaced): for
-        /// any delay, robot count and dropout rate, the same measurements from the same seed.
+        /// any delay, robot count and dropout rate (none among them), the same measurements from
+        /// the same seed.
         #[test]
         fn the_ring_delays_as_a_queue_does(
             delay in 0u32..5,
             n in 1usize..6,
-            drop in 0.0..0.5f64,
+            drop in proptest::prop_oneof![proptest::strategy::Just(0.0), 0.0..0.5f64],
             seed in 0u64..1000,
         ) {
             let mut model = noise();
