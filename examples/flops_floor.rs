@@ -4,8 +4,18 @@
 //! lanes a register) and, where the processor has it, `__m256d` at AVX2 (four lanes a
 //! register). BENCHMARKS.md, "The floor", divides a robot-sample's operations by these.
 //!
+//! Then what the simulated motion capture costs a robot-sample, a part of the floor that is
+//! not arithmetic: the whole `MotionCapture::measure` of 1,000 robots with the lattice's noise,
+//! and its random stream alone (one uniform and three Gaussian draws from one ChaCha8 stream,
+//! robot after robot, in the order the capture draws them; the outputs depend on that order).
+//!
 //!     cargo run --release --example flops_floor
+use leader_follower::sim::{MotionCapture, Scenario, formations::lattice};
+use lf_core::Pose;
 use lf_core::lanes::F64x4;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -100,6 +110,50 @@ fn rate(run: &dyn Fn(u8, usize) -> f64, which: u8, per_lane: f64, chains: usize)
     rates[2]
 }
 
+/// Nanoseconds a robot-sample of `run(robots, samples)`: the median of five timed runs.
+fn ns_per_robot_sample(run: &dyn Fn(usize, usize) -> f64) -> f64 {
+    let (robots, samples) = (1_000, 2_000);
+    let mut ns: Vec<f64> = (0..5)
+        .map(|_| {
+            let t = Instant::now();
+            black_box(run(robots, samples));
+            t.elapsed().as_secs_f64() * 1e9 / (robots * samples) as f64
+        })
+        .collect();
+    ns.sort_by(f64::total_cmp);
+    ns[2]
+}
+
+/// The capture of a 25 × 40 lattice at rest, noise on (its scenario's model).
+fn capture(robots: usize, samples: usize) -> f64 {
+    let s: Scenario = lattice(25, robots / 25, 0.4)
+        .and_then(|f| f.validate())
+        .expect("a valid lattice");
+    let truth: Vec<Pose<f64>> = s.starts.clone();
+    let mut out = vec![Pose::default(); robots];
+    let mut mocap = MotionCapture::new(s.noise, robots, 7);
+    for _ in 0..samples {
+        mocap.measure(&truth, &mut out);
+    }
+    out.iter().map(|p| p.x).sum()
+}
+
+/// The capture's draws alone: per robot a uniform (the dropout) and three Gaussians.
+fn draws(robots: usize, samples: usize) -> f64 {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut acc = 0.0;
+    for _ in 0..robots * samples {
+        let u: f64 = rng.random();
+        let (x, y, t): (f64, f64, f64) = (
+            rng.sample(StandardNormal),
+            rng.sample(StandardNormal),
+            rng.sample(StandardNormal),
+        );
+        acc += u + x + y + t;
+    }
+    acc
+}
+
 fn main() {
     let show = |name: &str, run: &dyn Fn(u8, usize) -> f64, chains: usize| {
         let f = rate(run, 0, 2.0, chains).max(rate(run, 2, 2.0, chains / 2));
@@ -114,4 +168,9 @@ fn main() {
         #[allow(unsafe_code)]
         show("AVX2", &|w, n| unsafe { avx2(w, n) }, 12);
     }
+    println!(
+        "the capture, 1,000 robots: {:.1} ns a robot-sample, of which its random stream {:.1} ns",
+        ns_per_robot_sample(&capture),
+        ns_per_robot_sample(&draws)
+    );
 }
