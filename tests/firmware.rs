@@ -209,14 +209,14 @@ struct Limits {
     stack: usize,
 }
 
-/// The Cortex-M3: 23,324 instructions a sample in soft float (BENCHMARKS.md), held under
-/// 24,000; flash within the LPC1768-class budget of 32 KB.
+/// The Cortex-M3: 20,169 instructions a sample in soft float (BENCHMARKS.md), held under
+/// 21,000; flash within the LPC1768-class budget of 32 KB.
 const M3: Limits = Limits {
-    instructions: 24_000,
+    instructions: 21_000,
     flash: 32 * 1024,
     stack: 2 * 1024,
 };
-/// The Cortex-M4F: 2,910 with the FPU at opt-level 3, held under the 4,000 aimed at.
+/// The Cortex-M4F: 2,892 with the FPU at opt-level 3, held under the 4,000 aimed at.
 const M4F: Limits = Limits {
     instructions: 4_000,
     flash: 64 * 1024,

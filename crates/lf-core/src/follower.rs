@@ -4,7 +4,6 @@ use crate::error::{Error, positive};
 use crate::model::Geometry;
 use crate::reference::Reference;
 use crate::types::{Pose, Real, Relative, Twist, lit};
-use nalgebra::Vector3;
 
 /// The gains `K = diag(k_d, k_α, k_θ)` of eq. (7) and (9) (1/s), each finite and `> 0`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -165,14 +164,21 @@ impl<T: Real> Follower<T> {
         let eta = g.relative;
         let error = eta.error_from(&reference.eta);
         // p_d of eq. (7).
-        let p_d = Vector3::new(
-            reference.eta_rate.distance - self.gains.k_distance * error.distance,
-            reference.eta_rate.alpha - self.gains.k_alpha * error.alpha,
-            reference.eta_rate.theta_f - self.gains.k_theta * error.theta_f,
+        let rate = &reference.eta_rate;
+        let p_d = Relative::new(
+            rate.distance - self.gains.k_distance * error.distance,
+            rate.alpha - self.gains.k_alpha * error.alpha,
+            rate.theta_f - self.gains.k_theta * error.theta_f,
         );
-        let u = g.b_inverse() * (g.a() * u_leader.to_vector() - p_d);
+        // B⁻¹ (A u_L − p_d), the zeros of A and B⁻¹ left out (A's last row is zero).
+        let a_u = g.a_times(u_leader);
+        let v = Relative::new(
+            a_u.distance - p_d.distance,
+            a_u.alpha - p_d.alpha,
+            -p_d.theta_f,
+        );
         FollowerStep {
-            twist: Twist::from_vector(&u),
+            twist: g.b_inverse_times(&v),
             relative: eta,
             error,
         }
@@ -184,6 +190,7 @@ mod tests {
     use super::*;
     use crate::model::relative_rate;
     use approx::assert_abs_diff_eq;
+    use nalgebra::Vector3;
 
     const TOL: f64 = 1e-12;
 

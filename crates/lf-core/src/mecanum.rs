@@ -3,7 +3,7 @@
 
 use crate::error::{Error, positive};
 use crate::types::{Real, Twist, lit};
-use nalgebra::{Matrix4x3, Vector4};
+use nalgebra::Matrix4x3;
 
 /// Wheel angular speeds `[ω₁, ω₂, ω₃, ω₄]`, rad/s, in the order of eq. (14).
 pub type WheelSpeeds<T> = [T; 4];
@@ -17,6 +17,8 @@ pub struct Mecanum<T> {
     half_length: T,
     half_width: T,
     wheel_radius: T,
+    /// `1 / r`, for eq. (14) without a division a wheel.
+    inverse_radius: T,
 }
 
 /// A twist after saturation, with the wheel speeds it gives.
@@ -35,10 +37,12 @@ pub struct Saturated<T> {
 impl<T: Real> Mecanum<T> {
     /// A validated base: `L`, `l`, `r` finite and `> 0` (m).
     pub fn new(half_length: T, half_width: T, wheel_radius: T) -> Result<Self, Error> {
+        let wheel_radius = positive(wheel_radius, "wheel radius r")?;
         Ok(Self {
             half_length: positive(half_length, "half length L")?,
             half_width: positive(half_width, "half width l")?,
-            wheel_radius: positive(wheel_radius, "wheel radius r")?,
+            wheel_radius,
+            inverse_radius: T::one() / wheel_radius,
         })
     }
 
@@ -48,6 +52,7 @@ impl<T: Real> Mecanum<T> {
             half_length: lit(0.10),
             half_width: lit(0.05),
             wheel_radius: lit(0.0275),
+            inverse_radius: T::one() / lit(0.0275),
         }
     }
 
@@ -79,10 +84,14 @@ impl<T: Real> Mecanum<T> {
         )
     }
 
-    /// Wheel speeds of a body twist, eq. (14), rad/s.
+    /// Wheel speeds of a body twist, eq. (14), rad/s: `(1/r) M u` without the matrix, its
+    /// rows the sums `v_x + v_y` and `v_y − v_x` with `± (L + l) ω`.
+    #[inline]
     pub fn wheel_speeds(&self, twist: &Twist<T>) -> WheelSpeeds<T> {
-        let w: Vector4<T> = self.matrix() * twist.to_vector() / self.wheel_radius;
-        [w.x, w.y, w.z, w.w]
+        let along = twist.vx + twist.vy;
+        let across = twist.vy - twist.vx;
+        let turn = (self.half_length + self.half_width) * twist.omega;
+        [along - turn, across + turn, across - turn, along + turn].map(|w| w * self.inverse_radius)
     }
 
     /// The body twist of four wheel speeds: the least-squares inverse of eq. (14).

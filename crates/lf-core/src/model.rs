@@ -61,6 +61,8 @@ pub fn b_inverse<T: Real>(cos_alpha: T, sin_alpha: T, d: T) -> Matrix3<T> {
 pub struct Geometry<T> {
     /// `η = [d, α, θ_F]`, with `α` wrapped to `(−π, π]`.
     pub relative: Relative<T>,
+    /// `1 / d`, 1/m.
+    pub inverse_distance: T,
     /// `cos α`.
     pub cos_alpha: T,
     /// `sin α`.
@@ -113,8 +115,10 @@ impl<T: Real> Geometry<T> {
                 minimum: to_f64(min_distance),
             });
         }
-        // Bearing φ = atan2(d_y, d_x) as a unit vector.
-        let (cos_phi, sin_phi) = (dx / d, dy / d);
+        // Bearing φ = atan2(d_y, d_x) as a unit vector: one division, whose reciprocal the
+        // law's `A` uses again.
+        let inverse_distance = T::one() / d;
+        let (cos_phi, sin_phi) = (dx * inverse_distance, dy * inverse_distance);
         // α = θ_F − φ and γ = θ_L − φ by angle subtraction.
         let cos_alpha = cos_f * cos_phi + sin_f * sin_phi;
         let sin_alpha = sin_f * cos_phi - cos_f * sin_phi;
@@ -127,6 +131,7 @@ impl<T: Real> Geometry<T> {
         }
         Ok(Self {
             relative: Relative::new(d, alpha, follower.theta),
+            inverse_distance,
             cos_alpha,
             sin_alpha,
             cos_gamma,
@@ -147,6 +152,28 @@ impl<T: Real> Geometry<T> {
     /// `B⁻¹` in closed form at this geometry.
     pub fn b_inverse(&self) -> Matrix3<T> {
         b_inverse(self.cos_alpha, self.sin_alpha, self.relative.distance)
+    }
+
+    /// `A u` of eq. (5) without the matrix: its zeros left out and its `1/d` the geometry's,
+    /// `[cos γ u_x − sin γ u_y, −(sin γ u_x + cos γ u_y) / d, 0]`.
+    #[inline]
+    pub fn a_times(&self, u: &Twist<T>) -> Relative<T> {
+        let (c, s) = (self.cos_gamma, self.sin_gamma);
+        Relative::new(
+            c * u.vx - s * u.vy,
+            -(s * u.vx + c * u.vy) * self.inverse_distance,
+            T::zero(),
+        )
+    }
+
+    /// `B⁻¹ v` without the matrix: with `w = d (v_θ − v_α)`, `[cos α v_d + sin α w,
+    /// cos α w − sin α v_d, −v_θ]` (the closed form of [`b_inverse`], its zeros left out and
+    /// its two columns that differ only in sign taken together).
+    #[inline]
+    pub fn b_inverse_times(&self, v: &Relative<T>) -> Twist<T> {
+        let (c, s) = (self.cos_alpha, self.sin_alpha);
+        let w = self.relative.distance * (v.theta_f - v.alpha);
+        Twist::new(c * v.distance + s * w, c * w - s * v.distance, -v.theta_f)
     }
 }
 

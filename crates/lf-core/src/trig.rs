@@ -2,11 +2,10 @@
 //! robot, the pair, Python's laws) and a path over many robots at once run the same
 //! operations lane by lane, so they give the same bits.
 //!
-//! Not yet the control path's ([`crate::Real`] for `f64` is still `libm`'s): one lane's
-//! `sincos` costs about libm's, its `atan2` 1.3–1.6× with arguments that move slowly as a
-//! heading does (BENCHMARKS.md, "One trigonometry"), and four robots at a time at the x86-64
-//! baseline did not make the N-robot sample faster. They are the groundwork of that sample
-//! in SIMD lanes.
+//! The control path's for `f64` ([`crate::Real`]): the laws, the integration and every
+//! other path that computes a heading's trigonometry take it from here, so that a sample of
+//! many robots in lanes can reproduce one robot's bits. One lane costs about what `libm`'s
+//! functions cost (BENCHMARKS.md, "One trigonometry").
 //!
 //! The algorithms are fdlibm's, as musl (and the `libm` crate) carry them, made branch-free so
 //! that every lane takes one path, except where a vector computes a step for the lanes that
@@ -21,7 +20,7 @@
 //!   any size: a heading of 2^20 rad is 166,000 turns.
 //! - `atan2`: `atan(|y| / |x|)` by fdlibm's four intervals (the breakpoints 7/16, 11/16,
 //!   19/16, 39/16), each interval's reduced argument formed from `|y|` and `|x|` with one
-//!   division (fdlibm divides `y / x`, then again) and its rounding error kept, its odd
+//!   division, a reciprocal (fdlibm divides `y / x`, then again) and its rounding error kept, its odd
 //!   polynomial, then the quadrant with the tails of `π` and of `atan` kept. Lanes where `x` or `y` is zero, infinite, NaN
 //!   or beyond `2^±900` are handed to `libm::atan2`, which has every IEEE special case right.
 //!
@@ -285,12 +284,15 @@ fn atan_of_ratio<L: Lanes>(ay: L, ax: L) -> (L, L) {
             )
         },
     );
-    // t and what its rounding left, tl = (num − t den) / den: num − t den is exact with
-    // t den as Dekker's two-product. Without tl, a quotient just above 1/4 (whose atan is
-    // just below, an ulp half as large) came out 1.4 ulp off.
-    let t = num / den;
+    // t ≈ num / den and what it leaves, tl = (num − t den) / den: num − t den is exact with
+    // t den as Dekker's two-product, so t + tl is the quotient to twice a double's precision
+    // whether or not t is the rounded quotient, and one division (the reciprocal) serves
+    // both. Without tl, a quotient just above 1/4 (whose atan is just below, an ulp half as
+    // large) came out 1.4 ulp off.
+    let inverse = s(1.0) / den;
+    let t = num * inverse;
     let (p, pe) = two_product(t, den);
-    let tl = ((num - p) - pe) / den;
+    let tl = ((num - p) - pe) * inverse;
     let z = t * t;
     let w = z * z;
     let s1 = z

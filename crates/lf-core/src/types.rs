@@ -6,9 +6,11 @@ use nalgebra::{RealField, Vector3};
 
 /// The scalar of every type here: `f32` on a microcontroller, `f64` on a host.
 ///
-/// The transcendental functions of the control path are the same code on every target, so
-/// a host computes the Cortex-M3's bits: for `f64` the `libm` crate's (faster than glibc's on
-/// the bench machine, `BENCHMARKS.md`), for `f32` single-precision ones. The names differ from `RealField`'s so that calls are unambiguous.
+/// The transcendental functions of the control path are the same code on every target and
+/// every path of a type: for `f64` [`crate::trig`]'s, written once for one lane and for many,
+/// so that one robot and several at once get the same bits; for `f32` single-precision ones,
+/// so that a host computes the Cortex-M3's bits. The names differ from `RealField`'s so that
+/// calls are unambiguous.
 pub trait Real: RealField + Copy {
     /// `(sin x, cos x)`, sharing one argument reduction.
     fn sincos(self) -> (Self, Self);
@@ -18,18 +20,19 @@ pub trait Real: RealField + Copy {
     fn sine(self) -> Self;
 }
 
+/// `f64` takes its trigonometry from [`crate::trig`], within one ulp of the true value.
 impl Real for f64 {
     #[inline]
     fn sincos(self) -> (f64, f64) {
-        libm::sincos(self)
+        crate::trig::sincos(self)
     }
     #[inline]
     fn arctan2(self, x: f64) -> f64 {
-        libm::atan2(self, x)
+        crate::trig::atan2(self, x)
     }
     #[inline]
     fn sine(self) -> f64 {
-        libm::sin(self)
+        crate::trig::sincos(self).0
     }
 }
 

@@ -1,5 +1,5 @@
 //! Property tests of the paper's invariants over random states (`d` in [0.01, 10] m, any
-//! angles): `B·B⁻¹ = I`, eq. (5) against the derivative of eq. (2) along eq. (1), the closed
+//! angles): `B·B⁻¹ = I`, the law's products against the matrices of eq. (5), eq. (5) against the derivative of eq. (2) along eq. (1), the closed
 //! loop `ė = −K e` of eq. (9), the rigid-body identity (11) = (13), Corollary 4's marching,
 //! and the wheel kinematics of eq. (14) with its saturation.
 
@@ -15,6 +15,9 @@ use proptest::prelude::*;
 const INVERSE_TOL: f64 = 1e-12;
 /// `η̇ − η̇* = −K e` to this absolute tolerance (rad/s, m/s).
 const CLOSED_LOOP_TOL: f64 = 1e-9;
+/// The law's `A u` and `B⁻¹ v` against the matrices', relative to the size of their terms:
+/// a few roundings of each.
+const PRODUCT_TOL: f64 = 1e-15;
 /// Velocity identities at `e = 0`, m/s and rad/s.
 const VELOCITY_TOL: f64 = 1e-12;
 
@@ -55,6 +58,23 @@ proptest! {
         assert_abs_diff_eq!(product, Matrix3::identity(), epsilon = INVERSE_TOL);
         let product = b_inverse(c, s, d) * b_matrix(c, s, d);
         assert_abs_diff_eq!(product, Matrix3::identity(), epsilon = INVERSE_TOL);
+    }
+
+    #[test]
+    fn the_laws_products_are_the_matrices_of_eq_5((leader, follower) in pair(), u in twist(), v in twist()) {
+        // `A u` and `B⁻¹ v` as the law computes them (no matrix, one reciprocal of d) against
+        // the matrices of eq. (5) and the closed-form inverse, relative to the terms' size.
+        let g = Geometry::new(&leader, &follower, 0.0).unwrap();
+        let d = g.relative.distance;
+        let want = g.a() * u.to_vector();
+        let got = g.a_times(&u).to_vector();
+        let scale = (u.vx.abs() + u.vy.abs()) * (1.0 + 1.0 / d);
+        assert_abs_diff_eq!(got, want, epsilon = PRODUCT_TOL * scale);
+        let v = Relative::new(v.vx, v.vy, v.omega);
+        let want = g.b_inverse() * v.to_vector();
+        let got = g.b_inverse_times(&v).to_vector();
+        let scale = (v.distance.abs() + v.alpha.abs() + v.theta_f.abs()) * (1.0 + d);
+        assert_abs_diff_eq!(got, want, epsilon = PRODUCT_TOL * scale);
     }
 
     #[test]
@@ -143,10 +163,17 @@ proptest! {
     }
 
     #[test]
-    fn wheel_speeds_round_trip(u in twist(), big_l in 0.01..1.0_f64, small_l in 0.01..1.0_f64, r in 0.005..0.2_f64) {
+    fn wheel_speeds_are_eq_14_and_round_trip(u in twist(), big_l in 0.01..1.0_f64, small_l in 0.01..1.0_f64, r in 0.005..0.2_f64) {
         let m = Mecanum::new(big_l, small_l, r).unwrap();
-        let back = m.twist(&m.wheel_speeds(&u));
+        let wheels = m.wheel_speeds(&u);
+        let back = m.twist(&wheels);
         assert_abs_diff_eq!(back.to_vector(), u.to_vector(), epsilon = 1e-12);
+        // The sums the drive computes are eq. (14)'s matrix, (1/r) M u.
+        let by_matrix = m.matrix() * u.to_vector() / r;
+        let size = (u.vx.abs() + u.vy.abs() + (big_l + small_l) * u.omega.abs()) / r;
+        for (got, want) in wheels.iter().zip(by_matrix.iter()) {
+            assert_abs_diff_eq!(*got, *want, epsilon = PRODUCT_TOL * size);
+        }
     }
 
     #[test]
