@@ -27,6 +27,9 @@ from conftest import lf_binary
 
 SCHEMAS = Path(__file__).resolve().parents[3] / "shared" / "foxglove-schemas"
 TIMEOUT_S = 60.0
+# What the logs of the JSON writer may differ from today's run by: the control path's
+# trigonometry and operations changed once since, in the last bits (largest seen 3.6e-15).
+LAST_BITS = 1e-12
 
 
 def foxglove_json(message) -> object:
@@ -243,14 +246,15 @@ def test_speed_without_live_and_a_busy_port_are_refused(tmp_path):
     [("experiment1_6s_seed2_json.mcap", "experiment1", {"duration": 6.0, "seed": 2}), ("wedge5_3s_json.mcap", "wedge5", {"duration": 3.0})],
 )
 def test_logs_of_the_json_writer_still_read(file, scenario, kwargs):
-    """Logs written by `lf run` before the SDK (JSON messages, 7d6a74a) read to the same run."""
+    """Logs written by `lf run` before the SDK (JSON messages, 7d6a74a) read to the same run:
+    to the last bits, which moved once after they were written (tests/golden/README.md)."""
     path = Path(__file__).parent / "data" / file
     with open(path, "rb") as f:
         assert {c.message_encoding for c in make_reader(f).get_summary().channels.values()} == {"json"}
     back, run = lf.read_mcap(path), lf.simulate(scenario, **kwargs)
-    np.testing.assert_array_equal(back.poses, run.poses)
-    np.testing.assert_array_equal(back.errors, run.errors)
-    np.testing.assert_array_equal(back.twists, run.twists)
+    assert back.poses.shape == run.poses.shape and back.t.tolist() == run.t.tolist()
+    for got, want in [(back.poses, run.poses), (back.errors, run.errors), (back.twists, run.twists)]:
+        np.testing.assert_allclose(got, want, rtol=0, atol=LAST_BITS)
 
 
 @pytest.mark.parametrize("wait", [True, False])
