@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The one test command: installs what a fresh machine lacks, then runs every check.
-# Format, lints with -D warnings, all Rust tests (release) with the firmware run on both
+# Format, lints with -D warnings, all Rust tests (release: the fuzz targets' committed corpora
+# replayed among them) with the firmware run on both
 # emulated boards (QEMU: the Cortex-M3 and the Cortex-M4F), a 2-minute soak of lf drive against lf plant, the no_std crates
 # built for thumbv7m-none-eabi, then the Python
 # package built and installed into .venv, its type stubs checked against it (mypy's stubtest)
@@ -43,9 +44,6 @@ LF_REQUIRE_QEMU=1 cargo test --workspace --release --features lf-cli/ros2
 
 step "soak: lf drive against lf plant for 2 minutes, 10 robots at 100 Hz, its memory flat and its log replayed (scripts/soak.sh)"
 bash scripts/soak.sh --minutes 2
-
-step "fuzz smoke: every target 10 s on a copy of its committed corpus (scripts/fuzz.sh installs nightly and cargo-fuzz)"
-bash scripts/fuzz.sh 10 --smoke
 
 step "lf-core and lf-dynamixel for the Cortex-M3 (no_std, no allocator)"
 cargo build -p lf-core -p lf-dynamixel --release --target thumbv7m-none-eabi

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Coverage-guided fuzzing of every input surface (fuzz/fuzz_targets): each target for SECONDS
 # (default 60). The corpora live in fuzz/corpus/<target> and are kept small (-max_len, cmin),
-# so that every run replays what earlier ones found. With --smoke (what scripts/check.sh
-# runs) each target fuzzes a temporary copy of its corpus, so the checkout is left as it was.
+# so that every run replays what earlier ones found (tests/fuzz_corpus.rs replays them in
+# `cargo test` too). With --smoke each target fuzzes a temporary copy of its corpus, so the
+# checkout is left as it was.
 # Needs the nightly toolchain and cargo-fuzz: installed here when missing.
 #
 #     bash scripts/fuzz.sh [SECONDS] [--smoke]

@@ -1,24 +1,9 @@
-//! The Dynamixel status and packet parsers on any bytes: never a panic, never more consumed
-//! than given, and a packet they return is within the bytes and checks its own checksum.
+//! The `status_parser` target: `fuzz/bodies/status_parser.rs` (what it holds is said there) on every input
+//! libFuzzer makes; `tests/fuzz_corpus.rs` replays the committed corpus through the same body.
 #![no_main]
-use lf_dynamixel::{StatusError, checksum, parse_packet, parse_status};
-use libfuzzer_sys::fuzz_target;
+#[path = "../bodies/common.rs"]
+mod common;
+#[path = "../bodies/status_parser.rs"]
+mod body;
 
-fuzz_target!(|data: &[u8]| {
-    match parse_status(data) {
-        Ok((_, _, params, used)) => {
-            assert!(used <= data.len() && params.len() + 6 <= used);
-            let packet = &data[used - params.len() - 6..used];
-            assert_eq!(
-                checksum(&packet[2..packet.len() - 1]),
-                packet[packet.len() - 1]
-            );
-        }
-        Err(StatusError::Incomplete { skipped }) => assert!(skipped <= data.len()),
-        Err(StatusError::BadChecksum { consumed, .. }) => assert!(consumed <= data.len()),
-        Err(_) => {}
-    }
-    if let Ok((p, used)) = parse_packet(data) {
-        assert!(used <= data.len() && p.params.len() + 6 <= used);
-    }
-});
+libfuzzer_sys::fuzz_target!(|data: &[u8]| body::run(data));
