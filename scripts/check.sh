@@ -43,7 +43,15 @@ step "cargo test (release; tests/firmware.rs and hil.rs run the firmware on both
 LF_REQUIRE_QEMU=1 cargo test --workspace --release --features lf-cli/ros2
 
 step "soak: lf drive against lf plant for 2 minutes, 10 robots at 100 Hz, its memory flat and its log replayed (scripts/soak.sh)"
-bash scripts/soak.sh --minutes 2
+# lf as the README's first command builds it (without DDS), for the soak and for pytest. While
+# the soak runs (a loop at 100 Hz: two cores mostly idle for two minutes), lf-ros2, the binary
+# of lf's ROS 2 commands that pytest runs, builds beside it at the lowest priority; the checks
+# wait for it after the soak and stop if it failed.
+cargo build --release --quiet -p lf-cli
+nice -n 19 cargo build --release --quiet -p lf-cli --features ros2 --bin lf-ros2 &
+lf_ros2_build=$!
+LF_BIN=target/release/lf bash scripts/soak.sh --minutes 2
+wait "$lf_ros2_build"
 
 step "lf-core and lf-dynamixel for the Cortex-M3 (no_std, no allocator)"
 cargo build -p lf-core -p lf-dynamixel --release --target thumbv7m-none-eabi
