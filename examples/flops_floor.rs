@@ -129,11 +129,11 @@ fn capture(robots: usize, samples: usize) -> f64 {
     let s: Scenario = lattice(25, robots / 25, 0.4)
         .and_then(|f| f.validate())
         .expect("a valid lattice");
-    let truth: Vec<Pose<f64>> = s.starts.clone();
+    let truth = &s.starts;
     let mut out = vec![Pose::default(); robots];
     let mut mocap = MotionCapture::new(s.noise, robots, 7);
     for _ in 0..samples {
-        mocap.measure(&truth, &mut out);
+        mocap.measure(truth, &mut out);
     }
     out.iter().map(|p| p.x).sum()
 }

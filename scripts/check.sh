@@ -75,4 +75,4 @@ if [ "$tree_before" != "$tree_after" ]; then
   exit 1
 fi
 echo "unchanged"
-printf '\n== [%dm%02ds] done\n' $((SECONDS / 60)) $((SECONDS % 60))
+step "done"

@@ -20,9 +20,10 @@
 //!   any size: a heading of 2^20 rad is 166,000 turns.
 //! - `atan2`: `atan(|y| / |x|)` by fdlibm's four intervals (the breakpoints 7/16, 11/16,
 //!   19/16, 39/16), each interval's reduced argument formed from `|y|` and `|x|` with one
-//!   division, a reciprocal (fdlibm divides `y / x`, then again) and its rounding error kept, its odd
-//!   polynomial, then the quadrant with the tails of `π` and of `atan` kept. Lanes where `x` or `y` is zero, infinite, NaN
-//!   or beyond `2^±900` are handed to `libm::atan2`, which has every IEEE special case right.
+//!   division, a reciprocal (fdlibm divides `y / x`, then again), and its rounding error kept;
+//!   its odd polynomial, then the quadrant with the tails of `π` and of `atan` kept. Lanes
+//!   where `x` or `y` is zero, infinite, NaN or beyond `2^±900` are handed to `libm::atan2`,
+//!   which has every IEEE special case right.
 //!
 //! Why by hand: libm's functions branch on their argument and take one value at a time; no
 //! `no_std` crate gives these for any lane width with a stated bound. Measured against

@@ -1,7 +1,8 @@
 //! Property tests of the paper's invariants over random states (`d` in [0.01, 10] m, any
-//! angles): `B·B⁻¹ = I`, the law's products against the matrices of eq. (5), eq. (5) against the derivative of eq. (2) along eq. (1), the closed
-//! loop `ė = −K e` of eq. (9), the rigid-body identity (11) = (13), Corollary 4's marching,
-//! and the wheel kinematics of eq. (14) with its saturation.
+//! angles): `B·B⁻¹ = I`, the law's products against the matrices of eq. (5), eq. (5) against
+//! the derivative of eq. (2) along eq. (1), the closed loop `ė = −K e` of eq. (9), the
+//! rigid-body identity (11) = (13), Corollary 4's marching, and the wheel kinematics of
+//! eq. (14) (the drive's sums against the matrix) with its saturation.
 
 use approx::assert_abs_diff_eq;
 use lf_core::{

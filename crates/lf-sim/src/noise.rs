@@ -31,19 +31,22 @@ impl MotionCapture {
     /// A capture system with this model for `robots` robots, seeded (the seed is ignored with
     /// noise off).
     pub fn new(noise: Noise, robots: usize, seed: u64) -> Self {
-        let capacity = if noise.enabled {
-            (noise.delay_samples as usize + 1) * robots
-        } else {
-            0
-        };
+        // The ring only with a delay, the last frames only with dropouts (`measure` uses
+        // neither otherwise).
+        let delayed = noise.enabled && noise.delay_samples > 0;
+        let dropping = noise.enabled && noise.dropout_probability > 0.0;
         Self {
             noise,
             rng: ChaCha8Rng::seed_from_u64(seed),
             robots,
-            history: Vec::with_capacity(capacity),
+            history: Vec::with_capacity(if delayed {
+                (noise.delay_samples as usize + 1) * robots
+            } else {
+                0
+            }),
             stored: 0,
             oldest: 0,
-            last: Vec::with_capacity(if noise.enabled { robots } else { 0 }),
+            last: Vec::with_capacity(if dropping { robots } else { 0 }),
         }
     }
 
