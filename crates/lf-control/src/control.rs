@@ -1,6 +1,7 @@
 //! One control sample of a scenario's formation from measured poses: the leader law on the
 //! trajectory at `t`, then every follower's law in index order, all through
-//! `lf_core::FormationTree::step`, and with `[safety]` each robot's law's twist through the
+//! `lf_core::FormationTree::step_lanes` (every heading's trig first, at the SIMD level of
+//! `crate::simd`), and with `[safety]` each robot's law's twist through the
 //! safety filter between robots before it is saturated (docs/safety.md). The simulator calls
 //! it on its simulated measurements; a real-time loop calls it on the motion capture's. One
 //! code path, two clocks.
@@ -8,6 +9,7 @@
 use crate::filter::{Filter, SafetySample};
 use crate::sample::Sample;
 use crate::scenario::{ParentTwistFile, Scenario};
+use crate::simd;
 use lf_core::{
     EdgeState, FormationTree, Leader, ParentTwist, Pose, RobotError, SampleInput, SampleOutput,
     Saturated, Trajectory, Twist,
@@ -36,6 +38,8 @@ pub struct Controller<'a> {
     edges: Vec<EdgeState<f64>>,
     target: Pose<f64>,
     safety: Option<Filter>,
+    /// Room for each sample's heading trigs, computed first in lanes (`crate::simd`).
+    trig: Vec<(f64, f64)>,
 }
 
 impl<'a> Controller<'a> {
@@ -61,6 +65,7 @@ impl<'a> Controller<'a> {
             safety: scenario
                 .safety
                 .map(|safety| Filter::new(safety, scenario.period_secs, n)),
+            trig: vec![(0.0, 1.0); n],
         })
     }
 
@@ -96,7 +101,13 @@ impl<'a> Controller<'a> {
         };
         let (commands, states) = (&mut self.commands, &mut self.edges);
         let result = match &mut self.safety {
-            None => self.tree.step(&input, SampleOutput { commands, states }),
+            None => simd::step(
+                &self.tree,
+                &input,
+                &mut self.trig,
+                SampleOutput { commands, states },
+                |_, _, _, u| Ok(u),
+            ),
             Some(filter) => filter.step(&self.tree, &input, commands, states),
         };
         if estimated {
@@ -136,9 +147,13 @@ impl<'a> Controller<'a> {
             commands: &mut self.commands,
             states: &mut self.edges,
         };
-        self.tree.step_shaped(&input, output, |robot, _, _, law| {
-            Ok(given.get(robot).copied().flatten().unwrap_or(law))
-        })
+        simd::step(
+            &self.tree,
+            &input,
+            &mut self.trig,
+            output,
+            |robot, _, _, law| Ok(given.get(robot).copied().flatten().unwrap_or(law)),
+        )
     }
 
     /// Swaps the last sample's commands and edge states with `commands` and `edges` (resized

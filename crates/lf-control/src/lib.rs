@@ -13,6 +13,7 @@ mod observe;
 pub mod safety;
 mod sample;
 pub mod scenario;
+pub mod simd;
 
 pub use control::{Controller, STILL};
 pub use error::ScenarioError;

@@ -22,6 +22,7 @@
 extern crate std;
 
 mod angle;
+pub mod batch;
 mod error;
 mod follower;
 pub mod kernels;

@@ -5,6 +5,7 @@
 
 use crate::error::{Error, positive};
 use crate::follower::Follower;
+use crate::lanes::Lanes;
 use crate::leader::Leader;
 use crate::mecanum::{Drive, Saturated};
 use crate::model::sinc;
@@ -195,6 +196,20 @@ impl<'a, T: Real> FormationTree<'a, T> {
         &self,
         input: &SampleInput<'_, T>,
         output: SampleOutput<'_, T>,
+        shape: impl FnMut(usize, &Pose<T>, (T, T), Twist<T>) -> Result<Twist<T>, Error>,
+    ) -> Result<(), RobotError> {
+        self.walk(input, None, output, shape)
+    }
+
+    /// The sample, over the heading trigs of `prepared` where given. Not inlined: once a
+    /// sample, and so code that computes the trigs for AVX2 (`step_lanes` in a function with
+    /// that target feature) does not carry the walk with it, which ran slower so compiled.
+    #[inline(never)]
+    fn walk(
+        &self,
+        input: &SampleInput<'_, T>,
+        prepared: Option<&[(T, T)]>,
+        output: SampleOutput<'_, T>,
         mut shape: impl FnMut(usize, &Pose<T>, (T, T), Twist<T>) -> Result<Twist<T>, Error>,
     ) -> Result<(), RobotError> {
         let SampleOutput { commands, states } = output;
@@ -205,7 +220,10 @@ impl<'a, T: Real> FormationTree<'a, T> {
         // Each robot's heading trig is needed by its own edge and by its children's: kept for
         // the leader and for the robot just done (a chain's or a row's next parent), so the
         // pair computes two sincos a sample instead of three. The same calls, the same bits.
-        let leader_trig = leader_pose.theta.sincos();
+        let leader_trig = match prepared.and_then(|trig| trig.first()) {
+            Some(&trig) => trig,
+            None => leader_pose.theta.sincos(),
+        };
         let u0 = input
             .leader
             .control_trig(leader_pose, leader_trig, input.target)
@@ -220,6 +238,7 @@ impl<'a, T: Real> FormationTree<'a, T> {
             n,
             leader_trig,
             last: (0, leader_trig),
+            prepared,
         };
         for (i, (edge, state)) in self.edges.iter().zip(states.iter_mut()).enumerate() {
             let robot = i + 1;
@@ -232,6 +251,27 @@ impl<'a, T: Real> FormationTree<'a, T> {
             }
         }
         Ok(())
+    }
+}
+
+impl FormationTree<'_, f64> {
+    /// [`FormationTree::step_shaped`] with every measured heading's `(sin θ, cos θ)` computed
+    /// first, `L::WIDTH` robots at a time ([`crate::batch::heading_trig`]) into `trig` (N
+    /// entries, the caller's room), then the walk down the tree over them. The same bits and
+    /// the same refusals as `step_shaped` at every width; a caller that compiles this for a
+    /// wider instruction set (AVX2, chosen at run time) gets wider registers.
+    #[inline(always)]
+    pub fn step_lanes<L: Lanes>(
+        &self,
+        input: &SampleInput<'_, f64>,
+        trig: &mut [(f64, f64)],
+        output: SampleOutput<'_, f64>,
+        shape: impl FnMut(usize, &Pose<f64>, (f64, f64), Twist<f64>) -> Result<Twist<f64>, Error>,
+    ) -> Result<(), RobotError> {
+        length(trig, "heading trigs", self.robots())
+            .map_err(|error| RobotError { robot: 0, error })?;
+        crate::batch::heading_trig::<L>(input.measured, trig);
+        self.walk(input, Some(trig), output, shape)
     }
 }
 
@@ -292,6 +332,8 @@ struct Walk<'s, 'a, T> {
     n: usize,
     leader_trig: (T, T),
     last: (usize, (T, T)),
+    /// What [`FormationTree::step_lanes`] computed first: every heading's trig.
+    prepared: Option<&'s [(T, T)]>,
 }
 
 impl<T: Real> Walk<'_, '_, T> {
@@ -325,13 +367,22 @@ impl<T: Real> Walk<'_, '_, T> {
         let reference = edge
             .formation
             .reference(input.t, parent_pose.theta, u_parent.omega);
-        let parent_trig = match p {
-            0 => self.leader_trig,
-            _ if p == self.last.0 => self.last.1,
-            _ => parent_pose.theta.sincos(),
+        let (parent_trig, own_trig) = match self
+            .prepared
+            .and_then(|trig| Some((*trig.get(p)?, *trig.get(robot)?)))
+        {
+            Some(both) => both,
+            None => {
+                let parent_trig = match p {
+                    0 => self.leader_trig,
+                    _ if p == self.last.0 => self.last.1,
+                    _ => parent_pose.theta.sincos(),
+                };
+                let own_trig = own.theta.sincos();
+                self.last = (robot, own_trig);
+                (parent_trig, own_trig)
+            }
         };
-        let own_trig = own.theta.sincos();
-        self.last = (robot, own_trig);
         let step = edge.follower.step_trig(
             parent_pose,
             parent_trig,

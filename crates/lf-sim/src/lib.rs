@@ -12,7 +12,7 @@ pub mod sweep;
 
 // The control sample and the scenario are lf-control's, shared with the real-time loop; they
 // are re-exported here so that a user of the simulator needs one crate.
-pub use lf_control::{control, grid, safety, scenario};
+pub use lf_control::{control, grid, safety, scenario, simd};
 
 pub use crate::csv::{COLUMNS, CsvWriter, LONG_COLUMNS, LongCsvWriter, row, write_csv};
 pub use closest::Closest;

@@ -184,9 +184,8 @@ impl<'a> Simulator<'a> {
         if self.pending {
             // Step 4 of the sampled loop (docs/simulation.md) of the previous sample: hold each
             // twist and integrate exactly.
-            for (pose, u) in self.truth.iter_mut().zip(self.controller.commands()) {
-                *pose = pose.advance(&u.twist, s.period_secs);
-            }
+            // Four robots at a time in SIMD lanes, the bits of `Pose::advance`.
+            lf_control::simd::advance(&mut self.truth, self.controller.commands(), s.period_secs);
             self.k += 1;
             self.pending = false;
         }

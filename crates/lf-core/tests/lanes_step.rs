@@ -1,0 +1,188 @@
+//! `FormationTree::step_lanes` (every heading's trig computed first, `L::WIDTH` robots at a
+//! time) against `FormationTree::step_shaped` (robot after robot): for generated trees, poses
+//! (raw bit patterns, coincident robots, large headings among plausible ones), targets and both
+//! parent twists, the same outcome and the same bits, at one lane and at four; and
+//! `lf_core::batch::advance` against `Pose::advance`, the same way.
+use lf_core::lanes::F64x4;
+use lf_core::{
+    AX12W_NO_LOAD_SPEED, Drive, Edge, EdgeState, Follower, Formation, FormationTree, Gains, Leader,
+    LeaderGains, Mecanum, ParentTwist, Pose, SampleInput, SampleOutput, Saturated,
+    TrajectorySample, WorldVelocity,
+};
+use proptest::prelude::*;
+
+/// A coordinate: mostly plausible, sometimes a raw bit pattern or a heading far from zero.
+fn value(scale: f64) -> impl Strategy<Value = f64> {
+    prop_oneof![
+        12 => -scale..scale,
+        1 => any::<u64>().prop_map(f64::from_bits),
+        1 => -1e7..1e7_f64,
+        1 => Just(0.0),
+    ]
+}
+
+fn pose() -> impl Strategy<Value = Pose<f64>> {
+    (value(3.0), value(3.0), value(4.0)).prop_map(|(x, y, t)| Pose::new(x, y, t))
+}
+
+/// Parents (each before its robot), edge kinds, minimum distances and poses for N robots; one
+/// robot in five placed on its parent's spot (too close) unless the case has none.
+/// Each edge's parent, kind and minimum distance; the poses; which robots sit on their parent.
+type Case = (Vec<(usize, u8, f64)>, Vec<Pose<f64>>, Vec<bool>);
+
+fn case() -> impl Strategy<Value = Case> {
+    (1_usize..14).prop_flat_map(|n| {
+        let edges: Vec<_> = (1..n)
+            .map(|i| (0..i, 0_u8..3, prop_oneof![Just(0.05), 0.001..0.5_f64]))
+            .collect();
+        (
+            edges,
+            proptest::collection::vec(pose(), n),
+            proptest::collection::vec(proptest::bool::weighted(0.2), n),
+        )
+    })
+}
+
+fn edge((parent, kind, min): (usize, u8, f64)) -> Edge<f64> {
+    let formation = match kind {
+        0 => Formation::rigid_body(0.35, 0.3).unwrap(),
+        1 => Formation::marching(0.3).unwrap(),
+        _ => Formation::rigid_body(0.5, -2.0).unwrap(),
+    };
+    Edge::new(
+        parent,
+        Follower::new(Gains::paper(), min).unwrap(),
+        formation,
+    )
+}
+
+const STILL: Saturated<f64> = Saturated {
+    twist: lf_core::Twist {
+        vx: 0.0,
+        vy: 0.0,
+        omega: 0.0,
+    },
+    wheels: [0.0; 4],
+    scale: 1.0,
+    acted: false,
+};
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(3000))]
+
+    #[test]
+    fn every_width_advances_the_poses_to_pose_advances_bits(
+        poses in proptest::collection::vec(pose(), 0..11),
+        twists in proptest::collection::vec(
+            (value(1.0), value(1.0), prop_oneof![value(2.0), -1e-3..1e-3_f64, Just(-0.0)]),
+            11,
+        ),
+        h in prop_oneof![Just(0.117), 1e-4..0.5_f64],
+    ) {
+        let commands: Vec<_> = twists
+            .iter()
+            .map(|&(vx, vy, omega)| Saturated { twist: lf_core::Twist { vx, vy, omega }, ..STILL })
+            .collect();
+        let want: Vec<_> = poses
+            .iter()
+            .zip(&commands)
+            .map(|(p, u)| format!("{:?}", p.advance(&u.twist, h)))
+            .collect();
+        for width in [1, 4] {
+            let mut got = poses.clone();
+            match width {
+                1 => lf_core::batch::advance::<f64>(&mut got, &commands, h),
+                _ => lf_core::batch::advance::<F64x4>(&mut got, &commands, h),
+            }
+            let got: Vec<_> = got.iter().map(|p| format!("{p:?}")).collect();
+            prop_assert_eq!(&got, &want, "width {}", width);
+        }
+    }
+
+    #[test]
+    fn every_width_gives_the_robot_after_robot_bits(
+        (spec, mut measured, on_parent) in case(),
+        previous in proptest::collection::vec(pose(), 13),
+        target in (pose(), value(5.0), value(5.0), value(3.0)),
+        t in value(100.0),
+        estimated in any::<bool>(),
+    ) {
+        for (i, &(parent, _, _)) in spec.iter().enumerate() {
+            if on_parent[i + 1] {
+                measured[i + 1] = measured[parent];
+            }
+        }
+        let edges: Vec<_> = spec.iter().copied().map(edge).collect();
+        let tree = FormationTree::new(&edges).unwrap();
+        let n = tree.robots();
+        let leader = Leader::new(LeaderGains::paper());
+        let drive = Drive::new(Mecanum::paper(), Some(AX12W_NO_LOAD_SPEED)).unwrap();
+        let (pose, vx, vy, omega) = target;
+        let target = TrajectorySample { pose, velocity: WorldVelocity::new(vx, vy, omega) };
+        let input = SampleInput {
+            leader: &leader,
+            drive: &drive,
+            t,
+            target: &target,
+            measured: &measured,
+            parent_twist: if estimated {
+                ParentTwist::Estimated { previous: Some(&previous[..n]), period_secs: 0.117 }
+            } else {
+                ParentTwist::Commanded
+            },
+        };
+        let run = |width: usize| {
+            let (mut commands, mut states) = (vec![STILL; n], vec![EdgeState::default(); n - 1]);
+            let mut trig = vec![(0.0, 0.0); n];
+            let output = SampleOutput { commands: &mut commands, states: &mut states };
+            let identity = |_: usize, _: &Pose<f64>, _: (f64, f64), u| Ok(u);
+            let result = match width {
+                0 => tree.step_shaped(&input, output, identity),
+                1 => tree.step_lanes::<f64>(&input, &mut trig, output, identity),
+                _ => tree.step_lanes::<F64x4>(&input, &mut trig, output, identity),
+            };
+            // `{:?}` of an f64 is its shortest round trip: equal strings are equal bits (up to
+            // a NaN's payload, and the commands of an accepted sample are finite).
+            format!("{result:?} {commands:?} {states:?}")
+        };
+        let scalar = run(0);
+        prop_assert_eq!(&run(1), &scalar);
+        prop_assert_eq!(&run(4), &scalar);
+    }
+}
+
+#[test]
+fn room_for_the_wrong_number_of_heading_trigs_is_refused_by_name() {
+    let edges = [edge((0, 0, 0.05))];
+    let tree = FormationTree::new(&edges).unwrap();
+    let leader = Leader::new(LeaderGains::paper());
+    let drive = Drive::new(Mecanum::paper(), Some(AX12W_NO_LOAD_SPEED)).unwrap();
+    let target = TrajectorySample {
+        pose: Pose::default(),
+        velocity: WorldVelocity::new(0.0, 0.0, 0.0),
+    };
+    let measured = [Pose::new(0.35, 0.0, 0.0), Pose::default()];
+    let input = SampleInput {
+        leader: &leader,
+        drive: &drive,
+        t: 0.0,
+        target: &target,
+        measured: &measured,
+        parent_twist: ParentTwist::Commanded,
+    };
+    let (mut commands, mut states) = ([STILL; 2], [EdgeState::default()]);
+    let mut trig = [(0.0, 0.0); 1];
+    let e = tree
+        .step_lanes::<F64x4>(
+            &input,
+            &mut trig,
+            SampleOutput {
+                commands: &mut commands,
+                states: &mut states,
+            },
+            |_, _, _, u| Ok(u),
+        )
+        .unwrap_err();
+    assert_eq!(e.robot, 0);
+    assert!(e.to_string().contains("heading trigs"), "{e}");
+}
