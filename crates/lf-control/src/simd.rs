@@ -130,11 +130,26 @@ pub(crate) fn step(
     if tree.robots() < LANES_FROM {
         return tree.step_shaped(input, output, shape);
     }
+    step_at_level(tree, input, trig, output, shape)
+}
+
+/// `step`'s lanes, out of line so that the pair's sample compiles as it did without them
+/// (inlined, they moved the compiler's other inlining choices: +2 % instructions for
+/// experiment 1).
+#[inline(never)]
+fn step_at_level(
+    tree: &FormationTree<'_, f64>,
+    input: &SampleInput<'_, f64>,
+    trig: &mut [(f64, f64)],
+    output: SampleOutput<'_, f64>,
+    shape: impl FnMut(usize, &Pose<f64>, (f64, f64), Twist<f64>) -> Result<Twist<f64>, Error>,
+) -> Result<(), RobotError> {
     match level() {
         #[cfg(target_arch = "x86_64")]
         Level::Avx2 => {
-            // The one call into code compiled for more than the baseline: a function with a
-            // target feature may be called safely only from one with the same feature.
+            // A call into code compiled for more than the baseline (this and `advance`'s are
+            // the two): a function with a target feature may be called safely only from one
+            // with the same feature, so each kernel has a twin of its signature below.
             #[allow(unsafe_code)]
             // SAFETY: `level()` is `Avx2` only where `Level::available` found AVX2 on this
             // processor (`force` and `parse` refuse it otherwise, `widest` skips it).
@@ -170,6 +185,12 @@ pub fn advance(poses: &mut [Pose<f64>], commands: &[Saturated<f64>], h: f64) {
         }
         return;
     }
+    advance_at_level(poses, commands, h);
+}
+
+/// `advance`'s lanes, out of line as `step_at_level` is.
+#[inline(never)]
+fn advance_at_level(poses: &mut [Pose<f64>], commands: &[Saturated<f64>], h: f64) {
     match level() {
         #[cfg(target_arch = "x86_64")]
         Level::Avx2 => {

@@ -201,10 +201,8 @@ impl<'a, T: Real> FormationTree<'a, T> {
         self.walk(input, None, output, shape)
     }
 
-    /// The sample, over the heading trigs of `prepared` where given. Not inlined: once a
-    /// sample, and so code that computes the trigs for AVX2 (`step_lanes` in a function with
-    /// that target feature) does not carry the walk with it, which ran slower so compiled.
-    #[inline(never)]
+    /// The sample, over the heading trigs of `prepared` where given.
+    #[inline(always)]
     fn walk(
         &self,
         input: &SampleInput<'_, T>,
@@ -271,6 +269,20 @@ impl FormationTree<'_, f64> {
         length(trig, "heading trigs", self.robots())
             .map_err(|error| RobotError { robot: 0, error })?;
         crate::batch::heading_trig::<L>(input.measured, trig);
+        self.walk_over(input, trig, output, shape)
+    }
+
+    /// The walk over computed heading trigs. Not inlined: once a sample, and so a caller that
+    /// compiles `step_lanes` for AVX2 (in a function with that target feature) does not carry
+    /// the walk with it, which ran slower so compiled.
+    #[inline(never)]
+    fn walk_over(
+        &self,
+        input: &SampleInput<'_, f64>,
+        trig: &[(f64, f64)],
+        output: SampleOutput<'_, f64>,
+        shape: impl FnMut(usize, &Pose<f64>, (f64, f64), Twist<f64>) -> Result<Twist<f64>, Error>,
+    ) -> Result<(), RobotError> {
         self.walk(input, Some(trig), output, shape)
     }
 }
@@ -338,7 +350,9 @@ struct Walk<'s, 'a, T> {
 
 impl<T: Real> Walk<'_, '_, T> {
     /// Robot `robot`'s edge: the reference, the law's twist shaped and driven, the edge state.
-    #[inline]
+    /// Always inlined: with a walk for one robot at a time and one over computed trigs, the
+    /// compiler stopped inlining it into the pair's sample (+2 % instructions).
+    #[inline(always)]
     fn edge(
         &mut self,
         robot: usize,
