@@ -335,3 +335,58 @@ fn a_large_formation_runs_in_two_stages_to_the_same_bytes() {
         "the summary:\n{text}\nwant:\n{summary}"
     );
 }
+
+#[test]
+fn lf_simd_picks_the_level_and_every_level_writes_the_same_bytes() {
+    // A chain of 20 robots: at least `lf_control::simd::LANES_FROM` (16), so the sample runs
+    // in lanes. Noise on (seed 0).
+    let mut toml = String::from(
+        "name = \"chain20\"\nperiod_secs = 0.117\nduration_secs = 20.0\n\n[leader]\n\
+         initial_pose = [0.445, -0.032, -0.02]\n\n[leader.trajectory]\ntype = \"circle\"\n\
+         radius = 0.7\nperiod_secs = 20.0\n",
+    );
+    for i in 1..20 {
+        let parent = if i == 1 {
+            "leader".to_string()
+        } else {
+            format!("m{}", i - 1)
+        };
+        let (x, y) = (0.069 - 0.4 * (i - 1) as f64, 0.03 * (i % 3) as f64);
+        toml += &format!(
+            "\n[[followers]]\nname = \"m{i}\"\nfollows = \"{parent}\"\ninitial_pose = [{x}, {y}, 0.1]\n\
+             gains = {{ k_d = 0.25, k_alpha = 0.07, k_theta = 0.07 }}\n\
+             formation = {{ mode = \"marching\", distance = 0.4 }}\nmin_distance = 0.1\n"
+        );
+    }
+    let scenario = tmp("chain20.toml");
+    std::fs::write(&scenario, toml).unwrap();
+    let run = |level: &str| {
+        let csv = tmp(&format!("chain20-{level}.csv"));
+        let out = Command::new(env!("CARGO_BIN_EXE_lf"))
+            .env("LF_SIMD", level)
+            .args(["run", scenario.to_str().unwrap(), "--no-mcap", "--csv"])
+            .arg(&csv)
+            .output()
+            .expect("lf runs");
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(out.status.success(), "LF_SIMD={level}: {stderr}");
+        (std::fs::read(&csv).unwrap(), stderr)
+    };
+    let (baseline, quiet) = run("baseline");
+    assert!(!quiet.contains("LF_SIMD"), "{quiet}");
+    // 20 robots a sample, 171 samples, and a header.
+    assert_eq!(
+        baseline.iter().filter(|&&b| b == b'\n').count(),
+        20 * 171 + 1
+    );
+    // AVX2 where the processor has it; elsewhere the name is refused and the widest (the
+    // baseline) runs. Either way the same bytes.
+    let (avx2, _) = run("avx2");
+    assert!(avx2 == baseline, "LF_SIMD=avx2 wrote other bytes");
+    let (unknown, said) = run("sse9");
+    assert!(
+        said.contains("LF_SIMD=\"sse9\" is not one of baseline, avx2"),
+        "{said}"
+    );
+    assert!(unknown == baseline, "an unknown LF_SIMD wrote other bytes");
+}
