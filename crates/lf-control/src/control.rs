@@ -1,8 +1,8 @@
 //! One control sample of a scenario's formation from measured poses: the leader law on the
 //! trajectory at `t`, then every follower's law in index order, all through
-//! `lf_core::FormationTree::step_lanes` (every heading's trig first, at the SIMD level of
-//! `crate::simd`), and with `[safety]` each robot's law's twist through the
-//! safety filter between robots before it is saturated (docs/safety.md). The simulator calls
+//! `lf_core::FormationTree` (from `crate::simd::LANES_FROM` robots `step_lanes`, every
+//! heading's trig first at `crate::simd`'s level), and with `[safety]` each robot's law's
+//! twist through the safety filter between robots before it is saturated (docs/safety.md). The simulator calls
 //! it on its simulated measurements; a real-time loop calls it on the motion capture's. One
 //! code path, two clocks.
 

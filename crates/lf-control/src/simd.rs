@@ -2,8 +2,9 @@
 //! `(sin θ, cos θ)` (`lf_core::FormationTree::step_lanes`) four robots at a time, in two SSE2
 //! registers on any x86-64 (the baseline) or in one AVX2 register where the processor has it;
 //! and, for the simulator, every robot's pose advanced by its command ([`advance`]). Formations
-//! of fewer than [`LANES_FROM`] robots (the paper's pair) run one robot at a time. Every level computes the same bits (the same IEEE operations lane by lane, no fused
-//! multiply-add on any of them), so the level changes the time a sample takes and nothing else.
+//! of fewer than [`LANES_FROM`] robots (the paper's pair) run one robot at a time. Every level
+//! computes the same bits (the same IEEE operations lane by lane, no fused multiply-add on any
+//! of them), so the level changes the time a sample takes and nothing else.
 //!
 //! The level is the widest this processor has, unless `LF_SIMD` (`baseline` or `avx2`) names
 //! another at start-up or [`force`] does later; tests force each level to hold the bits equal.

@@ -1,9 +1,9 @@
 //! What a sample computes for many robots at once in SIMD lanes ([`crate::lanes`]): each
-//! measured heading's `(sin θ, cos θ)`, which a robot's own edge and its children's edges read,
-//! and, in a simulation, every robot's pose advanced by its command ([`advance`]). It needs no parent's command (only the reference
-//! and the law do), so it is computed before the walk down the tree, `L::WIDTH` robots at a
-//! time, and [`FormationTree::step_lanes`](crate::FormationTree::step_lanes) walks the tree
-//! over it. Every lane runs the scalar path's operations in its order with no fused
+//! measured heading's `(sin θ, cos θ)` ([`heading_trig`]), which a robot's own edge and its
+//! children's edges read, and, in a simulation, every robot's pose advanced by its command
+//! ([`advance`]). The trig needs no parent's command (only the reference and the law do), so
+//! it is computed before the walk down the tree, `L::WIDTH` robots at a time, and
+//! [`FormationTree::step_lanes`](crate::FormationTree::step_lanes) walks the tree over it. Every lane runs the scalar path's operations in its order with no fused
 //! multiply-add, so the results are the bits of [`Real::sincos`](crate::Real::sincos) and
 //! [`Pose::advance`] at every width.
 //!
@@ -13,6 +13,7 @@
 
 use crate::lanes::Lanes;
 use crate::mecanum::Saturated;
+use crate::model::SINC_SERIES_BELOW;
 use crate::trig;
 use crate::types::Pose;
 
@@ -63,7 +64,7 @@ pub fn advance<L: Lanes>(poses: &mut [Pose<f64>], commands: &[Saturated<f64>], h
         let x2 = half_turn * half_turn;
         let series = s(1.0) - x2 / s(6.0) * (s(1.0) - x2 / s(20.0));
         let sinc = L::select(
-            x2.lt(s(1e-6)),
+            x2.lt(s(SINC_SERIES_BELOW)),
             series,
             trig::sincos(half_turn).0 / half_turn,
         );

@@ -195,12 +195,16 @@ pub fn relative_rate<T: Real>(
     )
 }
 
+/// `x²` below which [`sinc`] takes its series (`lf_core::batch::advance`'s lanes select by it
+/// too).
+pub(crate) const SINC_SERIES_BELOW: f64 = 1e-6;
+
 /// `sin(x)/x`, exact at 0; the series below |x| < 1e-3, where it is already exact to the last
 /// bit of `f64`, so the integration needs no branch on `ω = 0`.
 #[inline]
 pub(crate) fn sinc<T: Real>(x: T) -> T {
     let x2 = x * x;
-    if x2 < lit(1e-6) {
+    if x2 < lit(SINC_SERIES_BELOW) {
         T::one() - x2 / lit(6.0) * (T::one() - x2 / lit(20.0))
     } else {
         x.sine() / x
