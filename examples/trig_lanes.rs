@@ -1,6 +1,7 @@
 //! What `lf_core::trig` costs a value: one lane at a time (the scalar path), two and four at
 //! once (`wide::f64x2`, `wide::f64x4` and lf-core's `F64x4`, SSE2 on the baseline x86-64
-//! target), beside the `libm` crate's, inputs
+//! target, and one AVX register, `lf_core::avx2`, where the processor has AVX2), beside the
+//! `libm` crate's, inputs
 //! varying, or moving slowly as a robot's heading does (`-- --slow`).
 //! `cargo run --release --example trig_lanes [-- --slow]` (BENCHMARKS.md, "One trigonometry").
 //!
@@ -71,6 +72,10 @@ macro_rules! lanes_of {
                 $W(self.0.abs())
             }
             #[inline(always)]
+            fn sqrt(self) -> $W {
+                $W(self.0.sqrt())
+            }
+            #[inline(always)]
             fn lt(self, o: $W) -> $M {
                 $M(self.0.simd_lt(o.0))
             }
@@ -110,6 +115,14 @@ macro_rules! lanes_of {
 lanes_of!(W, M, f64x4, 4);
 lanes_of!(W2, M2, f64x2, 2);
 
+/// Values a call into `lf_core::avx2` computes.
+const BLOCK: usize = 1000;
+
+/// Whether this processor has AVX2 (the row of `lf_core::avx2`; its times NaN without it).
+fn has_avx2() -> bool {
+    std::arch::is_x86_feature_detected!("avx2")
+}
+
 /// Nanoseconds a value of `run` over `n` values, and the sum it returns (kept, so that
 /// nothing is optimized away).
 fn per_value(n: usize, run: impl FnOnce() -> f64) -> (f64, f64) {
@@ -145,7 +158,7 @@ fn arguments(n: usize, slow: bool) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// `sincos` of `xs`: libm, one lane, wide's four, `F64x4`, wide's two (ns a value each).
-fn sincos_row(xs: &[f64]) -> ([f64; 5], f64) {
+fn sincos_row(xs: &[f64]) -> ([f64; 6], f64) {
     let n = xs.len();
     let (libm, a) = per_value(n, || {
         xs.iter()
@@ -187,11 +200,30 @@ fn sincos_row(xs: &[f64]) -> ([f64; 5], f64) {
             })
             .sum()
     });
-    ([libm, one, four, ours, two], a + b + c + d + e)
+    // One call for a block of values (the call into code compiled for AVX2 is not inlined),
+    // into a block that stays in the cache.
+    let mut out = [(0.0, 0.0); BLOCK];
+    let (avx, f) = per_value(n, || {
+        if !has_avx2() {
+            return 0.0;
+        }
+        let mut sum = 0.0;
+        for block in xs.chunks(BLOCK) {
+            #[allow(unsafe_code)]
+            // SAFETY: `has_avx2()` found AVX2 above.
+            unsafe {
+                lf_core::avx2::sincos_each(black_box(block), &mut out)
+            };
+            sum += out[0].0 + out[BLOCK - 1].1;
+        }
+        sum
+    });
+    let avx = if has_avx2() { avx } else { f64::NAN };
+    ([libm, one, four, ours, two, avx], a + b + c + d + e + f)
 }
 
-/// `atan2(ys, xs)`, the same five.
-fn atan2_row(ys: &[f64], xs: &[f64]) -> ([f64; 5], f64) {
+/// `atan2(ys, xs)`, the same six.
+fn atan2_row(ys: &[f64], xs: &[f64]) -> ([f64; 6], f64) {
     let n = xs.len();
     let pairs = || ys.iter().zip(xs);
     let (libm, a) = per_value(n, || {
@@ -233,7 +265,24 @@ fn atan2_row(ys: &[f64], xs: &[f64]) -> ([f64; 5], f64) {
             })
             .sum()
     });
-    ([libm, one, four, ours, two], a + b + c + d + e)
+    let mut out = [0.0; BLOCK];
+    let (avx, f) = per_value(n, || {
+        if !has_avx2() {
+            return 0.0;
+        }
+        let mut sum = 0.0;
+        for (y, x) in ys.chunks(BLOCK).zip(xs.chunks(BLOCK)) {
+            #[allow(unsafe_code)]
+            // SAFETY: `has_avx2()` found AVX2 above.
+            unsafe {
+                lf_core::avx2::atan2_each(black_box(y), x, &mut out)
+            };
+            sum += out[0] + out[BLOCK - 1];
+        }
+        sum
+    });
+    let avx = if has_avx2() { avx } else { f64::NAN };
+    ([libm, one, four, ours, two, avx], a + b + c + d + e + f)
 }
 
 fn main() {
@@ -249,8 +298,9 @@ fn main() {
         }
     );
     for round in 0..3 {
-        let ([b, a, w, f, f2], s) = sincos_row(&xs);
-        let ([d, c, e, g, g2], t) = atan2_row(&ys, &xs);
+        let ([b, a, w, f, f2, v], s) = sincos_row(&xs);
+        let ([d, c, e, g, g2, v2], t) = atan2_row(&ys, &xs);
+        println!("one AVX register (lf_core::avx2) sincos {v:.1} ns, atan2 {v2:.1}");
         println!(
             "F64x4 sincos {f:.1} ns, atan2 {g:.1}; two lanes (wide::f64x2) sincos {f2:.1}, atan2 {g2:.1}"
         );

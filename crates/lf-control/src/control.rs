@@ -11,8 +11,8 @@ use crate::sample::Sample;
 use crate::scenario::{ParentTwistFile, Scenario};
 use crate::simd;
 use lf_core::{
-    EdgeState, FormationTree, Leader, ParentTwist, Pose, RobotError, SampleInput, SampleOutput,
-    Saturated, Trajectory, Twist,
+    EdgeState, Error, FormationTree, Geometry, LaneRoom, Leader, ParentTwist, Pose, RobotError,
+    SampleInput, SampleOutput, Saturated, Trajectory, Twist,
 };
 
 pub use crate::filter::{Constraint, SafetyRecord};
@@ -38,8 +38,10 @@ pub struct Controller<'a> {
     edges: Vec<EdgeState<f64>>,
     target: Pose<f64>,
     safety: Option<Filter>,
-    /// Room for each sample's heading trigs, computed first in lanes (`crate::simd`).
+    /// Room for each sample's heading trigs and edge geometries, computed first in lanes
+    /// (`crate::simd`).
     trig: Vec<(f64, f64)>,
+    geometry: Vec<Result<Geometry<f64>, Error>>,
 }
 
 impl<'a> Controller<'a> {
@@ -66,6 +68,7 @@ impl<'a> Controller<'a> {
                 .safety
                 .map(|safety| Filter::new(safety, scenario.period_secs, n)),
             trig: vec![(0.0, 1.0); n],
+            geometry: vec![Err(Error::NonFinite("edge geometry")); n.saturating_sub(1)],
         })
     }
 
@@ -104,7 +107,10 @@ impl<'a> Controller<'a> {
             None => simd::step(
                 &self.tree,
                 &input,
-                &mut self.trig,
+                LaneRoom {
+                    trig: &mut self.trig,
+                    geometry: Some(&mut self.geometry),
+                },
                 SampleOutput { commands, states },
                 |_, _, _, u| Ok(u),
             ),
@@ -150,7 +156,10 @@ impl<'a> Controller<'a> {
         simd::step(
             &self.tree,
             &input,
-            &mut self.trig,
+            LaneRoom {
+                trig: &mut self.trig,
+                geometry: Some(&mut self.geometry),
+            },
             output,
             |robot, _, _, law| Ok(given.get(robot).copied().flatten().unwrap_or(law)),
         )

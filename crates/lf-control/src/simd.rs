@@ -1,17 +1,18 @@
 //! The instruction set the sample's lanes run at, chosen at run time: every measured heading's
-//! `(sin θ, cos θ)` (`lf_core::FormationTree::step_lanes`) four robots at a time, in two SSE2
-//! registers on any x86-64 (the baseline) or in one AVX2 register where the processor has it;
-//! and, for the simulator, every robot's pose advanced by its command ([`advance`]). Formations
-//! of fewer than [`LANES_FROM`] robots (the paper's pair) run one robot at a time. Every level
-//! computes the same bits (the same IEEE operations lane by lane, no fused multiply-add on any
-//! of them), so the level changes the time a sample takes and nothing else.
+//! `(sin θ, cos θ)` and, at AVX2, every edge's geometry (`lf_core::FormationTree::step_lanes`)
+//! four robots at a time, in two SSE2 registers on any x86-64 (the baseline) or in one AVX
+//! register where the processor has it (`lf_core::avx2`); and, for the simulator, every
+//! robot's pose advanced by its command ([`advance`]). Formations of fewer than [`LANES_FROM`]
+//! robots (the paper's pair) run one robot at a time. Every level computes the same bits (the
+//! same IEEE operations lane by lane, no fused multiply-add on any of them), so the level
+//! changes the time a sample takes and nothing else.
 //!
 //! The level is the widest this processor has, unless `LF_SIMD` (`baseline` or `avx2`) names
 //! another at start-up or [`force`] does later; tests force each level to hold the bits equal.
 
 use lf_core::lanes::F64x4;
 use lf_core::{
-    Error, FormationTree, Pose, RobotError, SampleInput, SampleOutput, Saturated, Twist,
+    Error, FormationTree, LaneRoom, Pose, RobotError, SampleInput, SampleOutput, Saturated, Twist,
 };
 use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU8, Ordering};
@@ -124,14 +125,14 @@ pub const LANES_FROM: usize = 16;
 pub(crate) fn step(
     tree: &FormationTree<'_, f64>,
     input: &SampleInput<'_, f64>,
-    trig: &mut [(f64, f64)],
+    room: LaneRoom<'_>,
     output: SampleOutput<'_, f64>,
     shape: impl FnMut(usize, &Pose<f64>, (f64, f64), Twist<f64>) -> Result<Twist<f64>, Error>,
 ) -> Result<(), RobotError> {
     if tree.robots() < LANES_FROM {
         return tree.step_shaped(input, output, shape);
     }
-    step_at_level(tree, input, trig, output, shape)
+    step_at_level(tree, input, room, output, shape)
 }
 
 /// `step`'s lanes, out of line so that the pair's sample compiles as it did without them
@@ -141,7 +142,7 @@ pub(crate) fn step(
 fn step_at_level(
     tree: &FormationTree<'_, f64>,
     input: &SampleInput<'_, f64>,
-    trig: &mut [(f64, f64)],
+    room: LaneRoom<'_>,
     output: SampleOutput<'_, f64>,
     shape: impl FnMut(usize, &Pose<f64>, (f64, f64), Twist<f64>) -> Result<Twist<f64>, Error>,
 ) -> Result<(), RobotError> {
@@ -149,31 +150,23 @@ fn step_at_level(
         #[cfg(target_arch = "x86_64")]
         Level::Avx2 => {
             // A call into code compiled for more than the baseline (this and `advance`'s are
-            // the two): a function with a target feature may be called safely only from one
-            // with the same feature, so each kernel has a twin of its signature below.
+            // the two): lf-core's AVX2 kernels are `unsafe fn`s whose caller promises AVX2.
             #[allow(unsafe_code)]
             // SAFETY: `level()` is `Avx2` only where `Level::available` found AVX2 on this
             // processor (`force` and `parse` refuse it otherwise, `widest` skips it).
             unsafe {
-                avx2(tree, input, trig, output, shape)
+                lf_core::avx2::step_lanes(tree, input, room, output, shape)
             }
         }
-        _ => tree.step_lanes::<F64x4>(input, trig, output, shape),
+        // In two-lane registers the edges' geometry is faster one edge at a time, in the walk.
+        _ => {
+            let room = LaneRoom {
+                geometry: None,
+                ..room
+            };
+            tree.step_lanes::<F64x4>(input, room, output, shape)
+        }
     }
-}
-
-/// `step_lanes` with AVX2 in reach: four lanes of `F64x4` in one register. No `fma`, so the
-/// compiler can contract nothing and the bits stay the baseline's.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn avx2(
-    tree: &FormationTree<'_, f64>,
-    input: &SampleInput<'_, f64>,
-    trig: &mut [(f64, f64)],
-    output: SampleOutput<'_, f64>,
-    shape: impl FnMut(usize, &Pose<f64>, (f64, f64), Twist<f64>) -> Result<Twist<f64>, Error>,
-) -> Result<(), RobotError> {
-    tree.step_lanes::<F64x4>(input, trig, output, shape)
 }
 
 /// `lf_core::batch::advance` at the current [`level`] (from [`LANES_FROM`] robots; below,
@@ -198,15 +191,9 @@ fn advance_at_level(poses: &mut [Pose<f64>], commands: &[Saturated<f64>], h: f64
             #[allow(unsafe_code)]
             // SAFETY: as in `step`, `Avx2` only where this processor has it.
             unsafe {
-                advance_avx2(poses, commands, h)
+                lf_core::avx2::advance(poses, commands, h)
             }
         }
         _ => lf_core::batch::advance::<F64x4>(poses, commands, h),
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn advance_avx2(poses: &mut [Pose<f64>], commands: &[Saturated<f64>], h: f64) {
-    lf_core::batch::advance::<F64x4>(poses, commands, h)
 }

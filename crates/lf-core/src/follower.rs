@@ -137,9 +137,7 @@ impl<T: Real> Follower<T> {
         u_leader: &Twist<T>,
         reference: &Reference<T>,
     ) -> Result<FollowerStep<T>, Error> {
-        u_leader.check_finite("leader twist")?;
-        reference.eta.check_finite("reference")?;
-        reference.eta_rate.check_finite("reference rate")?;
+        check_inputs(u_leader, reference)?;
         let g = Geometry::with_trig(
             leader,
             leader_trig,
@@ -147,14 +145,42 @@ impl<T: Real> Follower<T> {
             follower_trig,
             self.min_distance,
         )?;
-        let step = self.law(&g, u_leader, reference);
+        self.checked_law(&g, u_leader, reference)
+    }
+
+    /// [`Follower::step_trig`] over the edge's geometry computed before (many edges at once,
+    /// [`crate::batch::geometry`]), or its refusal: the same checks in the same order and the
+    /// same bits.
+    #[inline]
+    pub fn step_geometry(
+        &self,
+        geometry: &Result<Geometry<T>, Error>,
+        u_leader: &Twist<T>,
+        reference: &Reference<T>,
+    ) -> Result<FollowerStep<T>, Error> {
+        check_inputs(u_leader, reference)?;
+        let g = geometry.as_ref().map_err(|e| *e)?;
+        self.checked_law(g, u_leader, reference)
+    }
+
+    /// The law, its twist refused where not finite.
+    #[inline(always)]
+    fn checked_law(
+        &self,
+        g: &Geometry<T>,
+        u_leader: &Twist<T>,
+        reference: &Reference<T>,
+    ) -> Result<FollowerStep<T>, Error> {
+        let step = self.law(g, u_leader, reference);
         // Finite inputs of extreme size can overflow the law's products: refused, not passed on.
         step.twist.check_finite("follower twist")?;
         Ok(step)
     }
 
-    /// The law proper, on a geometry of finite poses.
-    #[inline]
+    /// The law proper, on a geometry of finite poses. Always inlined: with two callers
+    /// (`step_trig`, `step_geometry`) the Cortex-M3's build (`opt-level = "s"`) kept it out
+    /// of line, 80 instructions a sample more.
+    #[inline(always)]
     fn law(
         &self,
         g: &Geometry<T>,
@@ -183,6 +209,15 @@ impl<T: Real> Follower<T> {
             error,
         }
     }
+}
+
+/// What the law reads besides the poses, refused where not finite.
+#[inline(always)]
+fn check_inputs<T: Real>(u_leader: &Twist<T>, reference: &Reference<T>) -> Result<(), Error> {
+    u_leader.check_finite("leader twist")?;
+    reference.eta.check_finite("reference")?;
+    reference.eta_rate.check_finite("reference rate")?;
+    Ok(())
 }
 
 #[cfg(test)]

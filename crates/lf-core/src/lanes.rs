@@ -26,6 +26,8 @@ pub trait Lanes:
     fn splat(x: f64) -> Self;
     /// `|x|`, the sign bit cleared (so `|−0| = +0`, NaN stays NaN).
     fn abs(self) -> Self;
+    /// `√x`, correctly rounded (IEEE), as `libm::sqrt` of each lane.
+    fn sqrt(self) -> Self;
     /// `self < other` (false where either is NaN).
     fn lt(self, other: Self) -> Self::Mask;
     /// Whether the sign bit is set (true for `−0`).
@@ -58,6 +60,16 @@ pub trait Lanes:
     fn mask_lane(mask: Self::Mask, i: usize) -> bool;
     /// This vector with lane `i` replaced by `x`.
     fn with_lane(self, i: usize, x: f64) -> Self;
+    /// The vector whose lane `i` is `f(i)`, in lane order. Vectors build it in registers: lane
+    /// after lane through memory ([`Lanes::with_lane`]) stalls on every store a wider load reads.
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
+        let mut v = Self::splat(0.0);
+        for i in 0..Self::WIDTH {
+            v = v.with_lane(i, f(i));
+        }
+        v
+    }
 }
 
 /// One lane: the scalar path.
@@ -72,6 +84,10 @@ impl Lanes for f64 {
     #[inline(always)]
     fn abs(self) -> f64 {
         f64::from_bits(self.to_bits() & !(1 << 63))
+    }
+    #[inline(always)]
+    fn sqrt(self) -> f64 {
+        libm::sqrt(self)
     }
     #[inline(always)]
     fn lt(self, other: f64) -> bool {
@@ -198,6 +214,10 @@ impl Lanes for F64x4 {
         F64x4(self.0.map(|a| f64::from_bits(a.to_bits() & !(1 << 63))))
     }
     #[inline(always)]
+    fn sqrt(self) -> F64x4 {
+        F64x4(self.0.map(libm::sqrt))
+    }
+    #[inline(always)]
     fn lt(self, other: F64x4) -> Mask4 {
         let ([a0, a1, a2, a3], [b0, b1, b2, b3]) = (self.0, other.0);
         let m = |t: bool| u64::from(t).wrapping_neg();
@@ -237,12 +257,17 @@ impl Lanes for F64x4 {
         }
         self
     }
+    #[inline(always)]
+    fn from_fn(f: impl FnMut(usize) -> f64) -> F64x4 {
+        F64x4(core::array::from_fn(f))
+    }
 }
 
 #[cfg(test)]
 mod tests {
     //! Every lane width computes the scalar path's bits: `trig` over `wide`'s vectors of 2, 4
-    //! and 8 lanes against `trig` over `f64`, lane by lane, for generated arguments.
+    //! and 8 lanes, `F64x4` and one AVX register (`crate::avx2`, where this processor has AVX2)
+    //! against `trig` over `f64`, lane by lane, for generated arguments.
     use super::Lanes;
     use crate::trig;
     use proptest::prelude::*;
@@ -257,6 +282,9 @@ mod tests {
                 }
                 fn abs(self) -> Self {
                     <$t>::abs(self)
+                }
+                fn sqrt(self) -> Self {
+                    <$t>::sqrt(self)
                 }
                 fn lt(self, other: Self) -> Self {
                     self.simd_lt(other)
@@ -343,4 +371,31 @@ mod tests {
     width_test!(four_lanes_give_the_scalar_bits, wide::f64x4, 4);
     width_test!(eight_lanes_give_the_scalar_bits, wide::f64x8, 8);
     width_test!(f64x4_gives_the_scalar_bits, super::F64x4, 4);
+
+    #[cfg(target_arch = "x86_64")]
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(4000))]
+        #[test]
+        fn one_avx_register_gives_the_scalar_bits(
+            x in proptest::array::uniform5(any_f64()),
+            y in proptest::array::uniform5(any_f64()),
+        ) {
+            if !std::arch::is_x86_feature_detected!("avx2") {
+                return Ok(());
+            }
+            // Five values: one register and one lane of the next.
+            let (mut sc, mut a) = ([(0.0, 0.0); 5], [0.0; 5]);
+            // SAFETY: AVX2 found just above.
+            #[allow(unsafe_code)]
+            unsafe {
+                crate::avx2::sincos_each(&x, &mut sc);
+                crate::avx2::atan2_each(&y, &x, &mut a);
+            }
+            for i in 0..5 {
+                let (s1, c1) = trig::sincos(x[i]);
+                prop_assert!(same(sc[i].0, s1) && same(sc[i].1, c1), "sincos({}) lane {}", x[i], i);
+                prop_assert!(same(a[i], trig::atan2(y[i], x[i])), "atan2({}, {}) lane {}", y[i], x[i], i);
+            }
+        }
+    }
 }

@@ -22,6 +22,8 @@
 extern crate std;
 
 mod angle;
+#[cfg(target_arch = "x86_64")]
+pub mod avx2;
 pub mod batch;
 mod error;
 mod follower;
@@ -46,7 +48,7 @@ pub use model::{Geometry, a_matrix, b_inverse, b_matrix, relative, relative_rate
 pub use reference::{Formation, FormationKind, Profile, Reference, rigid_body_offset, true_error};
 pub use trajectory::{Circle, FigureEight, Line, Path, Trajectory, TrajectorySample};
 pub use tree::{
-    Edge, EdgeState, FormationTree, ParentTwist, RobotError, SampleInput, SampleOutput,
+    Edge, EdgeState, FormationTree, LaneRoom, ParentTwist, RobotError, SampleInput, SampleOutput,
     twist_estimate,
 };
 pub use types::{Pose, Real, Relative, Twist, WorldVelocity};

@@ -8,7 +8,7 @@ use crate::follower::Follower;
 use crate::lanes::Lanes;
 use crate::leader::Leader;
 use crate::mecanum::{Drive, Saturated};
-use crate::model::sinc;
+use crate::model::{Geometry, sinc};
 use crate::reference::{Formation, Reference};
 use crate::trajectory::TrajectorySample;
 use crate::types::{Pose, Real, Relative, Twist, WorldVelocity, lit};
@@ -201,12 +201,12 @@ impl<'a, T: Real> FormationTree<'a, T> {
         self.walk(input, None, output, shape)
     }
 
-    /// The sample, over the heading trigs of `prepared` where given.
+    /// The sample, over the heading trigs and edge geometries of `prepared` where given.
     #[inline(always)]
     fn walk(
         &self,
         input: &SampleInput<'_, T>,
-        prepared: Option<&[(T, T)]>,
+        prepared: Option<Prepared<'_, T>>,
         output: SampleOutput<'_, T>,
         mut shape: impl FnMut(usize, &Pose<T>, (T, T), Twist<T>) -> Result<Twist<T>, Error>,
     ) -> Result<(), RobotError> {
@@ -218,7 +218,7 @@ impl<'a, T: Real> FormationTree<'a, T> {
         // Each robot's heading trig is needed by its own edge and by its children's: kept for
         // the leader and for the robot just done (a chain's or a row's next parent), so the
         // pair computes two sincos a sample instead of three. The same calls, the same bits.
-        let leader_trig = match prepared.and_then(|trig| trig.first()) {
+        let leader_trig = match prepared.and_then(|p| p.trig.first()) {
             Some(&trig) => trig,
             None => leader_pose.theta.sincos(),
         };
@@ -252,24 +252,54 @@ impl<'a, T: Real> FormationTree<'a, T> {
     }
 }
 
+/// What [`FormationTree::step_lanes`] computes before the walk: every measured heading's
+/// `(sin θ, cos θ)` and every edge's geometry (or its refusal).
+#[derive(Debug, Clone, Copy)]
+struct Prepared<'s, T> {
+    trig: &'s [(T, T)],
+    geometry: Option<&'s [Result<Geometry<T>, Error>]>,
+}
+
+/// The caller's room for what [`FormationTree::step_lanes`] computes before the walk.
+#[derive(Debug)]
+pub struct LaneRoom<'a> {
+    /// N entries: each measured heading's `(sin θ, cos θ)`.
+    pub trig: &'a mut [(f64, f64)],
+    /// N − 1 entries: `geometry[i − 1]` for robot `i` and its parent. `None`: the walk
+    /// computes each edge's geometry itself, one at a time (faster in two-lane registers:
+    /// BENCHMARKS.md, "Lanes chosen at run time").
+    pub geometry: Option<&'a mut [Result<Geometry<f64>, Error>]>,
+}
+
 impl FormationTree<'_, f64> {
-    /// [`FormationTree::step_shaped`] with every measured heading's `(sin θ, cos θ)` computed
-    /// first, `L::WIDTH` robots at a time ([`crate::batch::heading_trig`]) into `trig` (N
-    /// entries, the caller's room), then the walk down the tree over them. The same bits and
-    /// the same refusals as `step_shaped` at every width; a caller that compiles this for a
-    /// wider instruction set (AVX2, chosen at run time) gets wider registers.
+    /// [`FormationTree::step_shaped`] with every measured heading's `(sin θ, cos θ)` and then
+    /// every edge's geometry, eq. (2), computed first, `L::WIDTH` robots at a time
+    /// ([`crate::batch::heading_trig`], [`crate::batch::geometry`]) into the caller's `room`,
+    /// then the walk down the tree over them. The same bits and the same refusals as
+    /// `step_shaped` at every width; a caller that compiles this for a wider instruction set
+    /// (AVX2, chosen at run time) gets wider registers.
     #[inline(always)]
     pub fn step_lanes<L: Lanes>(
         &self,
         input: &SampleInput<'_, f64>,
-        trig: &mut [(f64, f64)],
+        room: LaneRoom<'_>,
         output: SampleOutput<'_, f64>,
         shape: impl FnMut(usize, &Pose<f64>, (f64, f64), Twist<f64>) -> Result<Twist<f64>, Error>,
     ) -> Result<(), RobotError> {
-        length(trig, "heading trigs", self.robots())
-            .map_err(|error| RobotError { robot: 0, error })?;
+        let on_0 = |error| RobotError { robot: 0, error };
+        let LaneRoom { trig, geometry } = room;
+        length(trig, "heading trigs", self.robots()).map_err(on_0)?;
         crate::batch::heading_trig::<L>(input.measured, trig);
-        self.walk_over(input, trig, output, shape)
+        let geometry = match geometry {
+            Some(g) => {
+                length(g, "edge geometries", self.robots() - 1).map_err(on_0)?;
+                crate::batch::geometry::<L>(self.edges, input.measured, trig, g);
+                Some(&*g)
+            }
+            None => None,
+        };
+        let prepared = Prepared { trig, geometry };
+        self.walk_over(input, prepared, output, shape)
     }
 
     /// The walk over computed heading trigs. Not inlined: once a sample, and so a caller that
@@ -279,11 +309,11 @@ impl FormationTree<'_, f64> {
     fn walk_over(
         &self,
         input: &SampleInput<'_, f64>,
-        trig: &[(f64, f64)],
+        prepared: Prepared<'_, f64>,
         output: SampleOutput<'_, f64>,
         shape: impl FnMut(usize, &Pose<f64>, (f64, f64), Twist<f64>) -> Result<Twist<f64>, Error>,
     ) -> Result<(), RobotError> {
-        self.walk(input, Some(trig), output, shape)
+        self.walk(input, Some(prepared), output, shape)
     }
 }
 
@@ -344,8 +374,8 @@ struct Walk<'s, 'a, T> {
     n: usize,
     leader_trig: (T, T),
     last: (usize, (T, T)),
-    /// What [`FormationTree::step_lanes`] computed first: every heading's trig.
-    prepared: Option<&'s [(T, T)]>,
+    /// What [`FormationTree::step_lanes`] computed first.
+    prepared: Option<Prepared<'s, T>>,
 }
 
 impl<T: Real> Walk<'_, '_, T> {
@@ -381,11 +411,14 @@ impl<T: Real> Walk<'_, '_, T> {
         let reference = edge
             .formation
             .reference(input.t, parent_pose.theta, u_parent.omega);
-        let (parent_trig, own_trig) = match self
-            .prepared
-            .and_then(|trig| Some((*trig.get(p)?, *trig.get(robot)?)))
-        {
-            Some(both) => both,
+        // One test of `prepared` an edge: the firmware's walk (without) compiles as before.
+        let prepared = self.prepared.and_then(|prepared| {
+            let trig = (*prepared.trig.get(p)?, *prepared.trig.get(robot)?);
+            Some((trig, prepared.geometry.and_then(|g| g.get(robot - 1))))
+        });
+        let prepared_geometry = prepared.and_then(|(_, geometry)| geometry);
+        let (parent_trig, own_trig) = match prepared {
+            Some((both, _)) => both,
             None => {
                 let parent_trig = match p {
                     0 => self.leader_trig,
@@ -397,14 +430,19 @@ impl<T: Real> Walk<'_, '_, T> {
                 (parent_trig, own_trig)
             }
         };
-        let step = edge.follower.step_trig(
-            parent_pose,
-            parent_trig,
-            own,
-            own_trig,
-            &u_parent,
-            &reference,
-        )?;
+        let step = match prepared_geometry {
+            Some(geometry) => edge
+                .follower
+                .step_geometry(geometry, &u_parent, &reference)?,
+            None => edge.follower.step_trig(
+                parent_pose,
+                parent_trig,
+                own,
+                own_trig,
+                &u_parent,
+                &reference,
+            )?,
+        };
         let u = input
             .drive
             .apply(&shape(robot, own, own_trig, step.twist)?)?;

@@ -113,13 +113,23 @@ pub fn sincos<L: Lanes>(x: L) -> (L, L) {
     let n = biased - s(TO_INT);
     let (y0, y1) = reduce(x, n);
     let (sin_r, cos_r) = (sin_kernel(y0, y1), cos_kernel(y0, y1));
-    // The quadrant q = n mod 4 = 2 half + odd: (sin r, cos r), (cos r, −sin r),
-    // (−sin r, −cos r), (−cos r, sin r).
+    // The quadrant q = n mod 4 = 2 half + odd: (sin r, cos r), (cos r, −sin r), and the
+    // two negated for q = 2, 3. Two choices in turn, not one inside the other: a vector's
+    // nested closures were left out of line (the note on `veltkamp`).
     let (odd, half) = (biased.bit(0), biased.bit(1));
-    let [sv, cv] = L::choose(
+    let [a, b] = L::choose(
         odd,
-        || L::choose(half, || [-cos_r, sin_r], || [cos_r, -sin_r]),
-        || L::choose(half, || [-sin_r, -cos_r], || [sin_r, cos_r]),
+        #[inline(always)]
+        || [cos_r, -sin_r],
+        #[inline(always)]
+        || [sin_r, cos_r],
+    );
+    let [sv, cv] = L::choose(
+        half,
+        #[inline(always)]
+        || [-a, -b],
+        #[inline(always)]
+        || [a, b],
     );
     // sin(±0) = ±0: the reduction's sums would round −0 to +0.
     let zero = !s(0.0).lt(x.abs());
@@ -213,14 +223,22 @@ const PI_LO: f64 = 1.2246467991473531772e-16; // 0x3CA1A626_33145C07
 /// every path has): Dekker's product of Veltkamp's halves.
 #[inline(always)]
 fn two_product<L: Lanes>(a: L, b: L) -> (L, L) {
-    let split = |v: L| {
-        let c = L::splat(134_217_729.0) * v; // 2^27 + 1
-        let high = c - (c - v);
-        (high, v - high)
-    };
     let p = a * b;
-    let ((ah, al), (bh, bl)) = (split(a), split(b));
+    let ((ah, al), (bh, bl)) = (veltkamp(a), veltkamp(b));
     (p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
+}
+
+/// `v` as `(high, low)`, each half with at most 26 significant bits (Veltkamp's split).
+///
+/// The helpers that a function calls more than once are functions, not closures, here and
+/// below: a closure cannot be marked `#[inline(always)]`, and one left out of line is compiled
+/// without the caller's target features, so a vector of `crate::avx2` in it calls each
+/// instruction's wrapper.
+#[inline(always)]
+fn veltkamp<L: Lanes>(v: L) -> (L, L) {
+    let c = L::splat(134_217_729.0) * v; // 2^27 + 1
+    let high = c - (c - v);
+    (high, v - high)
 }
 
 /// `a + b` as `(s, e)` with `s + e = a + b` exactly, for `|a| ≥ |b|` (Dekker).
@@ -248,35 +266,35 @@ fn atan_of_ratio<L: Lanes>(ay: L, ax: L) -> (L, L) {
     // Each interval's argument num / den and atan's value at its centre, hi + lo: a, then
     // (2a − 1) / (2 + a), (a − 1) / (a + 1), (a − 1.5) / (1 + 1.5 a), −1 / a. One lane
     // computes its own interval's; a vector all five, each lane keeping its own.
-    let k = |num: L, den: L, i: usize| {
-        let at = |v: &[f64; 4]| {
-            s(i.checked_sub(1)
-                .and_then(|j| v.get(j))
-                .copied()
-                .unwrap_or(0.0))
-        };
-        [num, den, at(&ATAN_HI), at(&ATAN_LO)]
-    };
+    let k = interval::<L>;
     let [num, den, hi, lo] = L::choose(
         i0,
+        #[inline(always)]
         || k(ay, ax, 0),
+        #[inline(always)]
         || {
             L::choose(
                 i1,
+                #[inline(always)]
                 || k(s(2.0) * ay - ax, s(2.0) * ax + ay, 1),
+                #[inline(always)]
                 || {
                     L::choose(
                         i2,
+                        #[inline(always)]
                         || k(ay - ax, ay + ax, 2),
+                        #[inline(always)]
                         || {
                             L::choose(
                                 i3,
+                                #[inline(always)]
                                 || {
                                     // 1.5 ax needs a bit more than a double: exactly h + l, so
                                     // that ay − h is exact too.
                                     let (h, l) = fast_two_sum(ax, s(0.5) * ax);
                                     k((ay - h) - l, ax + s(1.5) * ay, 3)
                                 },
+                                #[inline(always)]
                                 || k(-ax, ay, 4),
                             )
                         },
@@ -303,10 +321,31 @@ fn atan_of_ratio<L: Lanes>(ay: L, ax: L) -> (L, L) {
     // fdlibm's t − t (s1 + s2) and hi − ((t (s1 + s2) − lo) − t), with t's tail.
     let [head, rest] = L::choose(
         i0,
+        #[inline(always)]
         || [t, tl - t * (s1 + s2)],
+        #[inline(always)]
         || [hi, tl - ((t * (s1 + s2) - lo) - t)],
     );
     fast_two_sum(head, rest)
+}
+
+/// Interval `i`'s reduced argument `num / den` and atan's value at its centre, `hi + lo`
+/// (zero for the first interval, which is not reduced): `[num, den, hi, lo]`.
+#[inline(always)]
+fn interval<L: Lanes>(num: L, den: L, i: usize) -> [L; 4] {
+    let at = |v: &[f64; 4]| {
+        i.checked_sub(1)
+            .and_then(|j| v.get(j))
+            .copied()
+            .unwrap_or(0.0)
+    };
+    [num, den, L::splat(at(&ATAN_HI)), L::splat(at(&ATAN_LO))]
+}
+
+/// Whether `TINY < v < HUGE`, lane by lane: where `atan2` reduces by itself.
+#[inline(always)]
+fn in_range<L: Lanes>(v: L) -> L::Mask {
+    L::splat(TINY).lt(v) & v.lt(L::splat(HUGE))
 }
 
 /// The four-quadrant arctangent of `y / x` in every lane, in `[−π, π]`, as `libm::atan2`
@@ -317,7 +356,6 @@ pub fn atan2<L: Lanes>(y: L, x: L) -> L {
     let (ay, ax) = (y.abs(), x.abs());
     // Zeros, infinities and NaN: libm's special cases; beyond 2^±900 (a product of two
     // robots' coordinates never is), libm too.
-    let in_range = |v: L| s(TINY).lt(v) & v.lt(s(HUGE));
     let by_libm = !(in_range(ay) & in_range(ax));
     let (z, z_tail) = atan_of_ratio(ay, ax);
     let (x_neg, y_neg) = (x.sign_bit(), y.sign_bit());

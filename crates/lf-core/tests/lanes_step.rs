@@ -1,14 +1,27 @@
-//! `FormationTree::step_lanes` (every heading's trig computed first, `L::WIDTH` robots at a
-//! time) against `FormationTree::step_shaped` (robot after robot): for generated trees, poses
-//! (raw bit patterns, coincident robots, large headings among plausible ones), targets and both
-//! parent twists, the same outcome and the same bits, at one lane and at four; and
-//! `lf_core::batch::advance` against `Pose::advance`, the same way.
+//! `FormationTree::step_lanes` (every heading's trig, and with room for them every edge's
+//! geometry, computed first, `L::WIDTH` robots at a time) against
+//! `FormationTree::step_shaped` (robot after robot): for generated trees, poses (raw bit
+//! patterns, coincident robots, large headings among plausible ones), targets and both parent
+//! twists, the same outcome and the same bits, at one lane, at four (`F64x4`) and in one AVX
+//! register (`lf_core::avx2`, where this processor has AVX2); and `lf_core::batch::advance`
+//! against `Pose::advance`, the same way.
+#![allow(unsafe_code)] // the calls into lf_core::avx2, each after the processor's check
 use lf_core::lanes::F64x4;
 use lf_core::{
-    AX12W_NO_LOAD_SPEED, Drive, Edge, EdgeState, Follower, Formation, FormationTree, Gains, Leader,
-    LeaderGains, Mecanum, ParentTwist, Pose, SampleInput, SampleOutput, Saturated,
-    TrajectorySample, WorldVelocity,
+    AX12W_NO_LOAD_SPEED, Drive, Edge, EdgeState, Error, Follower, Formation, FormationTree, Gains,
+    Geometry, LaneRoom, Leader, LeaderGains, Mecanum, ParentTwist, Pose, SampleInput, SampleOutput,
+    Saturated, TrajectorySample, WorldVelocity,
 };
+
+/// Whether this processor runs `lf_core::avx2`.
+fn avx2() -> bool {
+    std::arch::is_x86_feature_detected!("avx2")
+}
+
+/// Room for the edges' geometry, its entries overwritten by every sample.
+fn geometry_room(edges: usize) -> Vec<Result<Geometry<f64>, Error>> {
+    vec![Err(Error::NonFinite("not computed")); edges]
+}
 use proptest::prelude::*;
 
 /// A coordinate: mostly plausible, sometimes a raw bit pattern or a heading far from zero.
@@ -88,11 +101,14 @@ proptest! {
             .zip(&commands)
             .map(|(p, u)| format!("{:?}", p.advance(&u.twist, h)))
             .collect();
-        for width in [1, 4] {
+        for width in [1, 4, 8] {
             let mut got = poses.clone();
             match width {
                 1 => lf_core::batch::advance::<f64>(&mut got, &commands, h),
-                _ => lf_core::batch::advance::<F64x4>(&mut got, &commands, h),
+                4 => lf_core::batch::advance::<F64x4>(&mut got, &commands, h),
+                // SAFETY: AVX2 found by `avx2()`.
+                _ if avx2() => unsafe { lf_core::avx2::advance(&mut got, &commands, h) },
+                _ => continue,
             }
             let got: Vec<_> = got.iter().map(|p| format!("{p:?}")).collect();
             prop_assert_eq!(&got, &want, "width {}", width);
@@ -131,28 +147,40 @@ proptest! {
                 ParentTwist::Commanded
             },
         };
-        let run = |width: usize| {
+        // Width 0: robot after robot; 1 and 4 lanes without room for the geometry and with it;
+        // 8: one AVX register, with it.
+        let run = |width: usize, with_geometry: bool| {
             let (mut commands, mut states) = (vec![STILL; n], vec![EdgeState::default(); n - 1]);
-            let mut trig = vec![(0.0, 0.0); n];
+            let (mut trig, mut geometry) = (vec![(0.0, 0.0); n], geometry_room(n - 1));
+            let room = LaneRoom {
+                trig: &mut trig,
+                geometry: with_geometry.then_some(&mut geometry[..]),
+            };
             let output = SampleOutput { commands: &mut commands, states: &mut states };
             let identity = |_: usize, _: &Pose<f64>, _: (f64, f64), u| Ok(u);
             let result = match width {
                 0 => tree.step_shaped(&input, output, identity),
-                1 => tree.step_lanes::<f64>(&input, &mut trig, output, identity),
-                _ => tree.step_lanes::<F64x4>(&input, &mut trig, output, identity),
+                1 => tree.step_lanes::<f64>(&input, room, output, identity),
+                4 => tree.step_lanes::<F64x4>(&input, room, output, identity),
+                // SAFETY: called only where `avx2()` found AVX2.
+                _ => unsafe { lf_core::avx2::step_lanes(&tree, &input, room, output, identity) },
             };
             // `{:?}` of an f64 is its shortest round trip: equal strings are equal bits (up to
             // a NaN's payload, and the commands of an accepted sample are finite).
             format!("{result:?} {commands:?} {states:?}")
         };
-        let scalar = run(0);
-        prop_assert_eq!(&run(1), &scalar);
-        prop_assert_eq!(&run(4), &scalar);
+        let scalar = run(0, false);
+        for (width, with_geometry) in [(1, false), (1, true), (4, false), (4, true), (8, true)] {
+            if width == 8 && !avx2() {
+                continue;
+            }
+            prop_assert_eq!(&run(width, with_geometry), &scalar, "width {} geometry {}", width, with_geometry);
+        }
     }
 }
 
 #[test]
-fn room_for_the_wrong_number_of_heading_trigs_is_refused_by_name() {
+fn room_for_the_wrong_number_of_heading_trigs_or_geometries_is_refused_by_name() {
     let edges = [edge((0, 0, 0.05))];
     let tree = FormationTree::new(&edges).unwrap();
     let leader = Leader::new(LeaderGains::paper());
@@ -171,18 +199,21 @@ fn room_for_the_wrong_number_of_heading_trigs_is_refused_by_name() {
         parent_twist: ParentTwist::Commanded,
     };
     let (mut commands, mut states) = ([STILL; 2], [EdgeState::default()]);
-    let mut trig = [(0.0, 0.0); 1];
-    let e = tree
-        .step_lanes::<F64x4>(
-            &input,
-            &mut trig,
-            SampleOutput {
-                commands: &mut commands,
-                states: &mut states,
-            },
-            |_, _, _, u| Ok(u),
-        )
-        .unwrap_err();
-    assert_eq!(e.robot, 0);
-    assert!(e.to_string().contains("heading trigs"), "{e}");
+    // Room for one heading of two, then for two edges' geometry of one.
+    for (headings, edges, what) in [(1, 1, "heading trigs"), (2, 2, "edge geometries")] {
+        let (mut trig, mut geometry) = (vec![(0.0, 0.0); headings], geometry_room(edges));
+        let room = LaneRoom {
+            trig: &mut trig,
+            geometry: Some(&mut geometry),
+        };
+        let output = SampleOutput {
+            commands: &mut commands,
+            states: &mut states,
+        };
+        let e = tree
+            .step_lanes::<F64x4>(&input, room, output, |_, _, _, u| Ok(u))
+            .unwrap_err();
+        assert_eq!(e.robot, 0);
+        assert!(e.to_string().contains(what), "{e}");
+    }
 }
