@@ -76,6 +76,10 @@ macro_rules! lanes_of {
                 $W(self.0.sqrt())
             }
             #[inline(always)]
+            fn trunc(self) -> $W {
+                $W(<$t>::from_array(self.0.to_array().map(libm::trunc)))
+            }
+            #[inline(always)]
             fn lt(self, o: $W) -> $M {
                 $M(self.0.simd_lt(o.0))
             }

@@ -10,7 +10,7 @@
 //! The level is the widest this processor has, unless `LF_SIMD` (`baseline` or `avx2`) names
 //! another at start-up or [`force`] does later; tests force each level to hold the bits equal.
 
-use lf_core::lanes::F64x4;
+use lf_core::lanes::{F64x4, Kernel};
 use lf_core::{
     Error, FormationTree, LaneRoom, Pose, RobotError, SampleInput, SampleOutput, Saturated, Twist,
 };
@@ -149,8 +149,9 @@ fn step_at_level(
     match level() {
         #[cfg(target_arch = "x86_64")]
         Level::Avx2 => {
-            // A call into code compiled for more than the baseline (this and `advance`'s are
-            // the two): lf-core's AVX2 kernels are `unsafe fn`s whose caller promises AVX2.
+            // A call into code compiled for more than the baseline (this, `run_at`'s and
+            // `advance_at_level`'s are the three): lf-core's AVX2 kernels are `unsafe fn`s
+            // whose caller promises AVX2.
             #[allow(unsafe_code)]
             // SAFETY: `level()` is `Avx2` only where `Level::available` found AVX2 on this
             // processor (`force` and `parse` refuse it otherwise, `widest` skips it).
@@ -166,6 +167,33 @@ fn step_at_level(
             };
             tree.step_lanes::<F64x4>(input, room, output, shape)
         }
+    }
+}
+
+/// `kernel` at the current [`level`]: over `F64x4` at the baseline, in one AVX register at AVX2
+/// (`lf_core::avx2::run`). For any number of robots: the caller chooses when lanes pay.
+pub fn run<K: Kernel>(kernel: K) -> K::Output {
+    run_at(level(), kernel)
+}
+
+/// [`run`] at `level` (the baseline where this processor cannot run it): for tests that
+/// compare the levels without forcing every other sample's.
+pub fn run_at<K: Kernel>(level: Level, kernel: K) -> K::Output {
+    let level = if level.available() {
+        level
+    } else {
+        Level::Baseline
+    };
+    match level {
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx2 => {
+            #[allow(unsafe_code)]
+            // SAFETY: as in `step`, `Avx2` only where this processor has it.
+            unsafe {
+                lf_core::avx2::run(kernel)
+            }
+        }
+        _ => kernel.run::<F64x4>(),
     }
 }
 

@@ -12,12 +12,13 @@
 //!
 //! # Safety
 //! An AVX instruction on a processor without it is undefined behaviour, so the lane type is
-//! this crate's own (`pub(crate)`) and runs only inside the `unsafe` functions below, whose
-//! callers promise AVX2 (`is_x86_feature_detected!("avx2")`; `lf_control::simd` chooses them
-//! at run time). Each intrinsic's `unsafe` block rests on that promise.
+//! this crate's own (`pub(crate)`): a value of it is made only inside the `unsafe` functions
+//! below (a [`Kernel`] that [`run`] runs among them), whose callers promise that the processor
+//! has AVX2 (`is_x86_feature_detected!("avx2")`; `lf_control::simd` chooses them at run
+//! time). Each intrinsic's `unsafe` block rests on that promise.
 #![allow(unsafe_code)]
 
-use crate::lanes::Lanes;
+use crate::lanes::{Kernel, Lanes};
 use crate::mecanum::Saturated;
 use crate::{Error, FormationTree, LaneRoom, Pose, RobotError, SampleInput, SampleOutput, Twist};
 use core::arch::x86_64::*;
@@ -107,6 +108,12 @@ impl Lanes for Avx {
     #[inline(always)]
     fn sqrt(self) -> Avx {
         Avx(avx!(_mm256_sqrt_pd(self.0)))
+    }
+    #[inline(always)]
+    fn trunc(self) -> Avx {
+        Avx(avx!(_mm256_round_pd::<
+            { _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC },
+        >(self.0)))
     }
     #[inline(always)]
     fn lt(self, other: Avx) -> AvxMask {
@@ -200,6 +207,15 @@ pub unsafe fn atan2_each(y: &[f64], x: &[f64], out: &mut [f64]) {
             *o = a.lane(j);
         }
     }
+}
+
+/// `kernel` over this module's registers, four lanes in one.
+///
+/// # Safety
+/// The processor must have AVX2.
+#[target_feature(enable = "avx2")]
+pub unsafe fn run<K: Kernel>(kernel: K) -> K::Output {
+    kernel.run::<Avx>()
 }
 
 /// [`FormationTree::step_lanes`] over this module's registers.

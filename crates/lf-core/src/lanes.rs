@@ -28,6 +28,8 @@ pub trait Lanes:
     fn abs(self) -> Self;
     /// `√x`, correctly rounded (IEEE), as `libm::sqrt` of each lane.
     fn sqrt(self) -> Self;
+    /// `x` rounded toward zero to an integer, as `libm::trunc` of each lane (exact).
+    fn trunc(self) -> Self;
     /// `self < other` (false where either is NaN).
     fn lt(self, other: Self) -> Self::Mask;
     /// Whether the sign bit is set (true for `−0`).
@@ -72,6 +74,17 @@ pub trait Lanes:
     }
 }
 
+/// A computation written once over lanes of any width, for a caller that picks the width
+/// (and the instruction set) at run time: `lf_control::simd::run` runs it over `F64x4` at the
+/// baseline or in one AVX register ([`crate::avx2::run`]). Its `run` should be
+/// `#[inline(always)]`: compiled out of line it would not get the caller's target features.
+pub trait Kernel {
+    /// What it returns.
+    type Output;
+    /// The computation over lanes `L`.
+    fn run<L: Lanes>(self) -> Self::Output;
+}
+
 /// One lane: the scalar path.
 impl Lanes for f64 {
     type Mask = bool;
@@ -88,6 +101,10 @@ impl Lanes for f64 {
     #[inline(always)]
     fn sqrt(self) -> f64 {
         libm::sqrt(self)
+    }
+    #[inline(always)]
+    fn trunc(self) -> f64 {
+        libm::trunc(self)
     }
     #[inline(always)]
     fn lt(self, other: f64) -> bool {
@@ -218,6 +235,10 @@ impl Lanes for F64x4 {
         F64x4(self.0.map(libm::sqrt))
     }
     #[inline(always)]
+    fn trunc(self) -> F64x4 {
+        F64x4(self.0.map(libm::trunc))
+    }
+    #[inline(always)]
     fn lt(self, other: F64x4) -> Mask4 {
         let ([a0, a1, a2, a3], [b0, b1, b2, b3]) = (self.0, other.0);
         let m = |t: bool| u64::from(t).wrapping_neg();
@@ -285,6 +306,9 @@ mod tests {
                 }
                 fn sqrt(self) -> Self {
                     <$t>::sqrt(self)
+                }
+                fn trunc(self) -> Self {
+                    <$t>::from_array(self.to_array().map(libm::trunc))
                 }
                 fn lt(self, other: Self) -> Self {
                     self.simd_lt(other)

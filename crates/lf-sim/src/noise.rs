@@ -4,6 +4,7 @@
 
 use crate::scenario::Noise;
 use lf_core::Pose;
+use lf_core::lanes::{Kernel, Lanes};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -25,6 +26,9 @@ pub struct MotionCapture {
     oldest: usize,
     /// The previous measurement of every robot, for dropped frames.
     last: Vec<Pose<f64>>,
+    /// Room for one sample's jitter draws, `[x, y, θ]` a robot, where the capture runs in
+    /// lanes (`LANES_FROM` robots or more, no dropouts).
+    draws: Vec<[f64; 3]>,
 }
 
 impl MotionCapture {
@@ -47,6 +51,11 @@ impl MotionCapture {
             stored: 0,
             oldest: 0,
             last: Vec::with_capacity(if dropping { robots } else { 0 }),
+            draws: if noise.enabled && !dropping && robots >= LANES_FROM {
+                vec![[0.0; 3]; robots]
+            } else {
+                Vec::new()
+            },
         }
     }
 
@@ -56,6 +65,9 @@ impl MotionCapture {
     /// Per robot and sample, in index order, the stream is drawn in a fixed order (dropout,
     /// then x, y, θ jitter) whatever the parameters, so one seed always gives the same run and
     /// a two-robot run draws exactly what it drew before N robots existed (docs/formations.md).
+    /// From [`LANES_FROM`] robots without dropouts every robot's draws are made first and the
+    /// jitter and the rounding then run four robots at a time in SIMD lanes
+    /// (`lf_control::simd::run`): the same draws and operations, so the same bits.
     pub fn measure(&mut self, truth: &[Pose<f64>], out: &mut [Pose<f64>]) {
         if !self.noise.enabled {
             for (o, t) in out.iter_mut().zip(truth) {
@@ -72,6 +84,7 @@ impl MotionCapture {
             stored,
             oldest,
             last,
+            draws,
             ..
         } = self;
         // Without delay the measurement is of this sample's truth, read where it is; with a
@@ -97,6 +110,25 @@ impl MotionCapture {
         // A frame is held only where one can be dropped: with no dropouts the last
         // measurements are not kept (the draw is still made, for the stream's order).
         let holds = noise.dropout_probability > 0.0;
+        if !holds && n >= LANES_FROM && seen.len() >= n && out.len() >= n && draws.len() >= n {
+            // Every robot's draws first, in the stream's order, then the arithmetic four
+            // robots at a time: the same draws and operations, so the same bits.
+            for d in draws.iter_mut().take(n) {
+                let _dropout: f64 = rng.random();
+                *d = [
+                    rng.sample(StandardNormal),
+                    rng.sample(StandardNormal),
+                    rng.sample(StandardNormal),
+                ];
+            }
+            lf_control::simd::run(Jitter {
+                noise,
+                seen,
+                draws,
+                out,
+            });
+            return;
+        }
         let held = holds && last.len() == n;
         for (i, slot) in out.iter_mut().enumerate().take(n) {
             let pose = seen.get(i).copied().unwrap_or_default();
@@ -118,6 +150,79 @@ impl MotionCapture {
             last.extend(out.iter().take(n).copied());
         }
     }
+}
+
+/// From this many robots the capture's arithmetic runs in lanes (as the sample's does).
+const LANES_FROM: usize = lf_control::simd::LANES_FROM;
+
+/// The capture's arithmetic after the draws, over lanes: `out[i]` is `seen[i]` jittered by
+/// `draws[i]` and its position rounded to the grid, the scalar path's operations lane by lane.
+struct Jitter<'a> {
+    noise: &'a Noise,
+    seen: &'a [Pose<f64>],
+    draws: &'a [[f64; 3]],
+    out: &'a mut [Pose<f64>],
+}
+
+impl Kernel for Jitter<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run<L: Lanes>(self) {
+        let Jitter {
+            noise,
+            seen,
+            draws,
+            out,
+        } = self;
+        let s = L::splat;
+        let w = L::WIDTH;
+        for ((seen, draws), out) in seen.chunks(w).zip(draws.chunks(w)).zip(out.chunks_mut(w)) {
+            let pose = |f: fn(&Pose<f64>) -> f64| {
+                L::from_fn(
+                    #[inline(always)]
+                    |j| seen.get(j).map_or(0.0, f),
+                )
+            };
+            let draw = |k: usize| {
+                L::from_fn(
+                    #[inline(always)]
+                    |j| draws.get(j).and_then(|d| d.get(k)).copied().unwrap_or(0.0),
+                )
+            };
+            let x = quantize_lanes(noise.quantum, pose(|p| p.x) + s(noise.sigma_xy) * draw(0));
+            let y = quantize_lanes(noise.quantum, pose(|p| p.y) + s(noise.sigma_xy) * draw(1));
+            let theta = pose(|p| p.theta) + s(noise.sigma_theta) * draw(2);
+            for (j, o) in out.iter_mut().enumerate() {
+                *o = Pose::new(x.lane(j), y.lane(j), theta.lane(j));
+            }
+        }
+    }
+}
+
+/// [`quantize`] lane by lane.
+#[inline(always)]
+fn quantize_lanes<L: Lanes>(q: f64, v: L) -> L {
+    if q > 0.0 {
+        round_lanes(v / L::splat(q)) * L::splat(q)
+    } else {
+        v
+    }
+}
+
+/// [`round`] lane by lane, its bits: `trunc` for the conversion through `i64` (the two differ
+/// only in the sign of a zero, which the last step's sign copy overwrites).
+#[inline(always)]
+fn round_lanes<L: Lanes>(x: L) -> L {
+    let s = L::splat;
+    let whole = !x.abs().lt(s(4_503_599_627_370_496.0)); // NaN, ≥ 2^52 or infinite
+    let t = x.trunc();
+    let d = x - t;
+    // d ≥ 0.5 and d ≤ −0.5 (d is not NaN where the lane is kept).
+    let up = L::select(!d.lt(s(0.5)), s(1.0), s(0.0));
+    let down = L::select(!s(-0.5).lt(d), s(1.0), s(0.0));
+    let r = ((t + up) - down).abs();
+    L::select(whole, x, L::select(x.sign_bit(), -r, r))
 }
 
 /// Rounds a position to the nearest point of the grid `q` (m; 0 leaves it).
@@ -310,5 +415,110 @@ mod tests {
         // Held frames repeat the previous value exactly; about half the frames are held.
         let held = a.windows(2).filter(|w| w[0] == w[1]).count();
         assert!((70..130).contains(&held), "held {held} of 199");
+    }
+
+    /// `Jitter`'s rounding alone, as a kernel: `round_lanes` of each value.
+    struct Rounds<'a>(&'a [f64], &'a mut [f64]);
+
+    impl Kernel for Rounds<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn run<L: Lanes>(self) {
+            for (x, out) in self.0.chunks(L::WIDTH).zip(self.1.chunks_mut(L::WIDTH)) {
+                let v = round_lanes(L::from_fn(|j| x.get(j).copied().unwrap_or(0.0)));
+                for (j, o) in out.iter_mut().enumerate() {
+                    *o = v.lane(j);
+                }
+            }
+        }
+    }
+
+    /// A value to round: halves and their neighbours, small, large, near 2^52, the specials.
+    fn to_round() -> impl proptest::strategy::Strategy<Value = f64> {
+        use proptest::prelude::*;
+        prop_oneof![
+            (-1_000_000i64..1_000_000, -2i64..=2).prop_map(|(k, ulp)| {
+                let half = k as f64 + 0.5;
+                f64::from_bits(half.to_bits().wrapping_add_signed(ulp))
+            }),
+            -3.0..3.0f64,
+            -1e17..1e17f64,
+            (-3i64..=3).prop_map(|ulp| f64::from_bits(
+                4_503_599_627_370_496.0f64
+                    .to_bits()
+                    .wrapping_add_signed(ulp)
+            )),
+            Just(0.0),
+            Just(-0.0),
+            Just(f64::NAN),
+            Just(f64::INFINITY),
+            Just(f64::NEG_INFINITY),
+            any::<u64>().prop_map(f64::from_bits),
+        ]
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(2000))]
+        /// The capture's rounding in lanes gives `round`'s bits at every level this processor
+        /// has (one lane, `F64x4` at the baseline, one AVX register), 9 values: two vectors and
+        /// one lane of a third.
+        #[test]
+        fn rounding_in_lanes_is_rounds_bits(x in proptest::collection::vec(to_round(), 9)) {
+            let want: Vec<u64> = x.iter().map(|&v| round(v).to_bits()).collect();
+            let mut one = vec![0.0; 9];
+            Rounds(&x, &mut one).run::<f64>();
+            let one: Vec<u64> = one.iter().map(|v| v.to_bits()).collect();
+            proptest::prop_assert_eq!(&one, &want);
+            for level in lf_control::simd::Level::ALL.into_iter().filter(|l| l.available()) {
+                let mut got = vec![0.0; 9];
+                lf_control::simd::run_at(level, Rounds(&x, &mut got));
+                let got: Vec<u64> = got.iter().map(|v| v.to_bits()).collect();
+                proptest::prop_assert_eq!(&got, &want, "{}", level.name());
+            }
+        }
+    }
+
+    /// From `LANES_FROM` robots without dropouts the capture runs in lanes: the same poses as
+    /// the scalar path, drawn from the same stream, for a few samples of 16, 17 and 23 robots.
+    #[test]
+    fn the_capture_in_lanes_measures_the_scalar_paths_bits() {
+        let noisy = Noise {
+            quantum: 0.005,
+            sigma_xy: 0.003,
+            sigma_theta: 0.01,
+            ..noise()
+        };
+        for n in [LANES_FROM, LANES_FROM + 1, 23] {
+            let mut capture = MotionCapture::new(noisy, n, 7);
+            let mut rng = ChaCha8Rng::seed_from_u64(7);
+            for k in 0..5 {
+                let truth: Vec<_> = (0..n)
+                    .map(|i| Pose::new(0.37 * i as f64 - 2.0, 0.011 * k as f64, 0.2 * i as f64))
+                    .collect();
+                let mut got = vec![Pose::default(); n];
+                capture.measure(&truth, &mut got);
+                let want: Vec<_> = truth
+                    .iter()
+                    .map(|p| {
+                        let _dropout: f64 = rng.random();
+                        let (jx, jy, jt): (f64, f64, f64) = (
+                            rng.sample(StandardNormal),
+                            rng.sample(StandardNormal),
+                            rng.sample(StandardNormal),
+                        );
+                        Pose::new(
+                            quantize(noisy.quantum, p.x + noisy.sigma_xy * jx),
+                            quantize(noisy.quantum, p.y + noisy.sigma_xy * jy),
+                            p.theta + noisy.sigma_theta * jt,
+                        )
+                    })
+                    .collect();
+                assert_eq!(
+                    format!("{got:?}"),
+                    format!("{want:?}"),
+                    "n = {n}, sample {k}"
+                );
+            }
+        }
     }
 }
