@@ -3,12 +3,12 @@
 //! `core::arch`'s `__m256d`, with the masks in vector registers too.
 //!
 //! [`crate::lanes::F64x4`] (plain arrays) leaves the choice of registers to the compiler, which
-//! kept `sincos` in them but not `atan2`: its masks and selects went through memory, one lane
-//! at a time, and four lanes of it cost what one does. Here every operation is one
-//! instruction on the whole register: IEEE arithmetic lane by lane (no fused multiply-add,
-//! which AVX2 does not imply), comparisons that give all-ones masks, blends that pick by them.
-//! So every lane computes the scalar path's bits, as at every other width (`lanes`' tests and
-//! `tests/lanes_step.rs` hold it to them).
+//! kept it in two-lane registers even in code compiled for AVX2, and the edges' geometry over
+//! it made a sample slower, not faster (BENCHMARKS.md, "One register of its own"). Here every
+//! operation is one instruction on the whole register: IEEE arithmetic lane by lane (no fused
+//! multiply-add, which AVX2 does not imply), comparisons that give all-ones masks, blends that
+//! pick by them. So every lane computes the scalar path's bits, as at every other width
+//! (`lanes`' tests and `tests/lanes_step.rs` hold it to them).
 //!
 //! # Safety
 //! An AVX instruction on a processor without it is undefined behaviour, so the lane type is
