@@ -13,6 +13,16 @@ use lf_core::{
     Saturated, TrajectorySample, WorldVelocity,
 };
 
+/// Which path computes a sample: robot after robot, or in lanes of one `f64`, of `F64x4`, or in
+/// one AVX register (`lf_core::avx2`, 4 lanes as `F64x4` has, so not told apart by a width).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Path {
+    RobotAfterRobot,
+    OneLane,
+    F64x4,
+    Avx,
+}
+
 /// Whether this processor runs `lf_core::avx2`.
 fn avx2() -> bool {
     std::arch::is_x86_feature_detected!("avx2")
@@ -101,17 +111,17 @@ proptest! {
             .zip(&commands)
             .map(|(p, u)| format!("{:?}", p.advance(&u.twist, h)))
             .collect();
-        for width in [1, 4, 8] {
+        for path in [Path::OneLane, Path::F64x4, Path::Avx] {
             let mut got = poses.clone();
-            match width {
-                1 => lf_core::batch::advance::<f64>(&mut got, &commands, h),
-                4 => lf_core::batch::advance::<F64x4>(&mut got, &commands, h),
+            match path {
+                Path::OneLane => lf_core::batch::advance::<f64>(&mut got, &commands, h),
+                Path::F64x4 => lf_core::batch::advance::<F64x4>(&mut got, &commands, h),
                 // SAFETY: AVX2 found by `avx2()`.
-                _ if avx2() => unsafe { lf_core::avx2::advance(&mut got, &commands, h) },
+                Path::Avx if avx2() => unsafe { lf_core::avx2::advance(&mut got, &commands, h) },
                 _ => continue,
             }
             let got: Vec<_> = got.iter().map(|p| format!("{p:?}")).collect();
-            prop_assert_eq!(&got, &want, "width {}", width);
+            prop_assert_eq!(&got, &want, "{:?}", path);
         }
     }
 
@@ -147,9 +157,9 @@ proptest! {
                 ParentTwist::Commanded
             },
         };
-        // Width 0: robot after robot; 1 and 4 lanes without room for the geometry and with it;
-        // 8: one AVX register, with it.
-        let run = |width: usize, with_geometry: bool| {
+        // One lane and `F64x4` without room for the geometry and with it; one AVX register
+        // with it (as `lf_control::simd` runs it).
+        let run = |path: Path, with_geometry: bool| {
             let (mut commands, mut states) = (vec![STILL; n], vec![EdgeState::default(); n - 1]);
             let (mut trig, mut geometry) = (vec![(0.0, 0.0); n], geometry_room(n - 1));
             let room = LaneRoom {
@@ -158,23 +168,32 @@ proptest! {
             };
             let output = SampleOutput { commands: &mut commands, states: &mut states };
             let identity = |_: usize, _: &Pose<f64>, _: (f64, f64), u| Ok(u);
-            let result = match width {
-                0 => tree.step_shaped(&input, output, identity),
-                1 => tree.step_lanes::<f64>(&input, room, output, identity),
-                4 => tree.step_lanes::<F64x4>(&input, room, output, identity),
+            let result = match path {
+                Path::RobotAfterRobot => tree.step_shaped(&input, output, identity),
+                Path::OneLane => tree.step_lanes::<f64>(&input, room, output, identity),
+                Path::F64x4 => tree.step_lanes::<F64x4>(&input, room, output, identity),
                 // SAFETY: called only where `avx2()` found AVX2.
-                _ => unsafe { lf_core::avx2::step_lanes(&tree, &input, room, output, identity) },
+                Path::Avx => unsafe {
+                    lf_core::avx2::step_lanes(&tree, &input, room, output, identity)
+                },
             };
             // `{:?}` of an f64 is its shortest round trip: equal strings are equal bits (up to
             // a NaN's payload, and the commands of an accepted sample are finite).
             format!("{result:?} {commands:?} {states:?}")
         };
-        let scalar = run(0, false);
-        for (width, with_geometry) in [(1, false), (1, true), (4, false), (4, true), (8, true)] {
-            if width == 8 && !avx2() {
+        let scalar = run(Path::RobotAfterRobot, false);
+        let paths = [
+            (Path::OneLane, false),
+            (Path::OneLane, true),
+            (Path::F64x4, false),
+            (Path::F64x4, true),
+            (Path::Avx, true),
+        ];
+        for (path, with_geometry) in paths {
+            if path == Path::Avx && !avx2() {
                 continue;
             }
-            prop_assert_eq!(&run(width, with_geometry), &scalar, "width {} geometry {}", width, with_geometry);
+            prop_assert_eq!(&run(path, with_geometry), &scalar, "{:?} geometry {}", path, with_geometry);
         }
     }
 }
