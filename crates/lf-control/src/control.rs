@@ -1,7 +1,8 @@
 //! One control sample of a scenario's formation from measured poses: the leader law on the
 //! trajectory at `t`, then every follower's law in index order, all through
 //! `lf_core::FormationTree` (from `crate::simd::LANES_FROM` robots `step_lanes`, every
-//! heading's trig first at `crate::simd`'s level), and with `[safety]` each robot's law's
+//! heading's trig first at `crate::simd`'s level, and at AVX2 each depth's followers together
+//! in lanes, the same bits), and with `[safety]` each robot's law's
 //! twist through the safety filter between robots before it is saturated (docs/safety.md). The simulator calls
 //! it on its simulated measurements; a real-time loop calls it on the motion capture's. One
 //! code path, two clocks.
@@ -11,8 +12,8 @@ use crate::sample::Sample;
 use crate::scenario::{ParentTwistFile, Scenario};
 use crate::simd;
 use lf_core::{
-    EdgeState, Error, FormationTree, Geometry, LaneRoom, Leader, ParentTwist, Pose, RobotError,
-    SampleInput, SampleOutput, Saturated, Trajectory, Twist,
+    EdgeState, FormationTree, LaneRoom, Leader, ParentTwist, Pose, RobotError, SampleInput,
+    SampleOutput, Saturated, Trajectory, Twist,
 };
 
 pub use crate::filter::{Constraint, SafetyRecord};
@@ -38,10 +39,10 @@ pub struct Controller<'a> {
     edges: Vec<EdgeState<f64>>,
     target: Pose<f64>,
     safety: Option<Filter>,
-    /// Room for each sample's heading trigs and edge geometries, computed first in lanes
-    /// (`crate::simd`).
+    /// Room for each sample's heading trigs, computed first in lanes, and for its walk level
+    /// by level (`crate::simd`).
     trig: Vec<(f64, f64)>,
-    geometry: Vec<Result<Geometry<f64>, Error>>,
+    levels: Vec<u32>,
 }
 
 impl<'a> Controller<'a> {
@@ -68,7 +69,7 @@ impl<'a> Controller<'a> {
                 .safety
                 .map(|safety| Filter::new(safety, scenario.period_secs, n)),
             trig: vec![(0.0, 1.0); n],
-            geometry: vec![Err(Error::NonFinite("edge geometry")); n.saturating_sub(1)],
+            levels: vec![0; lf_core::level_room(n)],
         })
     }
 
@@ -109,7 +110,7 @@ impl<'a> Controller<'a> {
                 &input,
                 LaneRoom {
                     trig: &mut self.trig,
-                    geometry: Some(&mut self.geometry),
+                    levels: Some(&mut self.levels),
                 },
                 SampleOutput { commands, states },
                 |_, _, _, u| Ok(u),
@@ -158,7 +159,7 @@ impl<'a> Controller<'a> {
             &input,
             LaneRoom {
                 trig: &mut self.trig,
-                geometry: Some(&mut self.geometry),
+                levels: Some(&mut self.levels),
             },
             output,
             |robot, _, _, law| Ok(given.get(robot).copied().flatten().unwrap_or(law)),

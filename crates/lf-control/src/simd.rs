@@ -1,6 +1,7 @@
 //! The instruction set the sample's lanes run at, chosen at run time: every measured heading's
-//! `(sin θ, cos θ)` and, at AVX2, every edge's geometry (`lf_core::FormationTree::step_lanes`)
-//! four robots at a time, in two SSE2 registers on any x86-64 (the baseline) or in one AVX
+//! `(sin θ, cos θ)` and, at AVX2, the walk down the tree level by level, each depth's followers
+//! in lanes (`lf_core::FormationTree::step_lanes`), four robots at a time, in two SSE2
+//! registers on any x86-64 (the baseline, which walks robot after robot) or in one AVX
 //! register where the processor has it (`lf_core::avx2`); and, for the simulator, every
 //! robot's pose advanced by its command ([`advance`]). Formations of fewer than [`LANES_FROM`]
 //! robots (the paper's pair) run one robot at a time. Every level computes the same bits (the
@@ -127,7 +128,7 @@ pub(crate) fn step(
     input: &SampleInput<'_, f64>,
     room: LaneRoom<'_>,
     output: SampleOutput<'_, f64>,
-    shape: impl FnMut(usize, &Pose<f64>, (f64, f64), Twist<f64>) -> Result<Twist<f64>, Error>,
+    shape: impl Fn(usize, &Pose<f64>, (f64, f64), Twist<f64>) -> Result<Twist<f64>, Error>,
 ) -> Result<(), RobotError> {
     if tree.robots() < LANES_FROM {
         return tree.step_shaped(input, output, shape);
@@ -144,7 +145,7 @@ fn step_at_level(
     input: &SampleInput<'_, f64>,
     room: LaneRoom<'_>,
     output: SampleOutput<'_, f64>,
-    shape: impl FnMut(usize, &Pose<f64>, (f64, f64), Twist<f64>) -> Result<Twist<f64>, Error>,
+    shape: impl Fn(usize, &Pose<f64>, (f64, f64), Twist<f64>) -> Result<Twist<f64>, Error>,
 ) -> Result<(), RobotError> {
     match level() {
         #[cfg(target_arch = "x86_64")]
@@ -159,10 +160,10 @@ fn step_at_level(
                 lf_core::avx2::step_lanes(tree, input, room, output, shape)
             }
         }
-        // In two-lane registers the edges' geometry is faster one edge at a time, in the walk.
+        // In two-lane registers the walk is faster robot after robot than level by level.
         _ => {
             let room = LaneRoom {
-                geometry: None,
+                levels: None,
                 ..room
             };
             tree.step_lanes::<F64x4>(input, room, output, shape)

@@ -228,7 +228,7 @@ pub unsafe fn step_lanes(
     input: &SampleInput<'_, f64>,
     room: LaneRoom<'_>,
     output: SampleOutput<'_, f64>,
-    shape: impl FnMut(usize, &Pose<f64>, (f64, f64), Twist<f64>) -> Result<Twist<f64>, Error>,
+    shape: impl Fn(usize, &Pose<f64>, (f64, f64), Twist<f64>) -> Result<Twist<f64>, Error>,
 ) -> Result<(), RobotError> {
     tree.step_lanes::<Avx>(input, room, output, shape)
 }

@@ -1,21 +1,17 @@
 //! What a sample computes for many robots at once in SIMD lanes ([`crate::lanes`]): each
 //! measured heading's `(sin θ, cos θ)` ([`heading_trig`]), which a robot's own edge and its
-//! children's edges read; each edge's geometry, eq. (2) ([`geometry`]); and, in a simulation,
-//! every robot's pose advanced by its command ([`advance`]). The trig and the geometry need
-//! the measured poses alone (only the reference and the law need a parent's command), so they
-//! are computed before the walk down the tree, `L::WIDTH` at a time, and
-//! [`FormationTree::step_lanes`](crate::FormationTree::step_lanes) walks the tree over them.
-//! Every lane runs the scalar path's operations in its order with no fused multiply-add, so
-//! the results are the bits of [`Real::sincos`](crate::Real::sincos),
-//! [`Geometry::with_trig`] and [`Pose::advance`] at every width.
+//! children's edges read, computed before the walk down the tree since it needs the measured
+//! poses alone; the geometry of `L::WIDTH` edges, eq. (2), which the walk level by level
+//! computes for each depth's followers; and, in a simulation, every robot's pose advanced by
+//! its command ([`advance`]). Every lane runs the scalar path's operations in its order with
+//! no fused multiply-add, so the results are the bits of [`Real::sincos`](crate::Real::sincos),
+//! [`Geometry::with_trig`](crate::Geometry::with_trig) and [`Pose::advance`] at every width.
 
-use crate::error::Error;
 use crate::lanes::Lanes;
 use crate::mecanum::Saturated;
-use crate::model::{Geometry, SINC_SERIES_BELOW};
-use crate::tree::Edge;
+use crate::model::SINC_SERIES_BELOW;
 use crate::trig;
-use crate::types::{Pose, Relative, Twist};
+use crate::types::{Pose, Twist};
 
 /// Fills `trig[i]` with `(sin θ_i, cos θ_i)` of `measured[i]`, `L::WIDTH` poses at a time (up
 /// to the shorter of the two slices).
@@ -78,107 +74,69 @@ pub fn advance<L: Lanes>(poses: &mut [Pose<f64>], commands: &[Saturated<f64>], h
     }
 }
 
-/// [`Geometry::with_trig`] of every edge, eq. (2), `L::WIDTH` edges at a time: `out[i]` for
-/// robot `i + 1` and its parent, from the measured poses and their heading trig (up to the
-/// shortest of `edges`, `out` and what the poses cover). The same operations lane by lane, so
-/// the same bits; an edge whose poses are not finite or too close gets the scalar path's
-/// refusal, computed by it.
-#[inline(always)]
-pub fn geometry<L: Lanes>(
-    edges: &[Edge<f64>],
-    measured: &[Pose<f64>],
-    trig: &[(f64, f64)],
-    out: &mut [Result<Geometry<f64>, Error>],
-) {
-    let (w, s) = (L::WIDTH, L::splat);
-    for (chunk, (edges, out)) in edges.chunks(w).zip(out.chunks_mut(w)).enumerate() {
-        let first = chunk * w + 1;
-        // A lane's parent and own pose and trig; lanes without an edge read zeros.
-        let parent = |j: usize| edges.get(j).map(|e| e.parent());
-        let lf = |f: fn(&Pose<f64>, (f64, f64)) -> f64| {
-            let p = L::from_fn(
-                #[inline(always)]
-                |j| {
-                    parent(j)
-                        .and_then(|p| Some(f(measured.get(p)?, *trig.get(p)?)))
-                        .unwrap_or(0.0)
-                },
-            );
-            let o = L::from_fn(
-                #[inline(always)]
-                |j| {
-                    measured
-                        .get(first + j)
-                        .zip(trig.get(first + j))
-                        .map_or(0.0, |(pose, t)| f(pose, *t))
-                },
-            );
-            (p, o)
-        };
-        let ((lx, fx), (ly, fy)) = (lf(|p, _| p.x), lf(|p, _| p.y));
-        let (l_theta, f_theta) = lf(|p, _| p.theta);
-        let ((sin_l, sin_f), (cos_l, cos_f)) = (lf(|_, t| t.0), lf(|_, t| t.1));
-        let min_distance = L::from_fn(
-            #[inline(always)]
-            |j| edges.get(j).map_or(0.0, |e| e.follower().min_distance()),
-        );
-        // Geometry::with_trig, operation for operation.
-        let (dx, dy) = (lx - fx, ly - fy);
-        let d = (dx * dx + dy * dy).sqrt();
-        let inverse_distance = s(1.0) / d;
-        let (cos_phi, sin_phi) = (dx * inverse_distance, dy * inverse_distance);
-        let cos_alpha = cos_f * cos_phi + sin_f * sin_phi;
-        let sin_alpha = sin_f * cos_phi - cos_f * sin_phi;
-        let cos_gamma = cos_l * cos_phi + sin_l * sin_phi;
-        let sin_gamma = sin_l * cos_phi - cos_l * sin_phi;
-        let alpha = trig::atan2(sin_alpha, cos_alpha);
-        // α ≤ −π (α is not NaN where the lane is kept) maps to π.
-        let alpha = L::select(
-            s(-core::f64::consts::PI).lt(alpha),
-            alpha,
-            s(core::f64::consts::PI),
-        );
-        // What with_trig accepts: finite poses, a finite distance, 0 < d, d ≥ the minimum.
-        let finite = |v: L| v.abs().lt(s(f64::INFINITY));
-        let kept = finite(lx)
-            & finite(ly)
-            & finite(l_theta)
-            & finite(fx)
-            & finite(fy)
-            & finite(f_theta)
-            & finite(d)
-            & s(0.0).lt(d)
-            & !d.lt(min_distance);
-        for (j, slot) in out.iter_mut().enumerate() {
-            *slot = if L::mask_lane(kept, j) {
-                Ok(Geometry {
-                    relative: Relative::new(d.lane(j), alpha.lane(j), f_theta.lane(j)),
-                    inverse_distance: inverse_distance.lane(j),
-                    cos_alpha: cos_alpha.lane(j),
-                    sin_alpha: sin_alpha.lane(j),
-                    cos_gamma: cos_gamma.lane(j),
-                    sin_gamma: sin_gamma.lane(j),
-                })
-            } else {
-                scalar_geometry(edges.get(j), first + j, measured, trig)
-            }
-        }
-    }
+/// `L::WIDTH` robots' measured poses and their heading trig, one side of as many edges.
+#[derive(Clone, Copy)]
+pub(crate) struct PoseLanes<L> {
+    pub x: L,
+    pub y: L,
+    pub theta: L,
+    pub sin: L,
+    pub cos: L,
 }
 
-/// The scalar path's geometry of one edge (its refusal, where the lanes found one).
-#[cold]
-fn scalar_geometry(
-    edge: Option<&Edge<f64>>,
-    robot: usize,
-    measured: &[Pose<f64>],
-    trig: &[(f64, f64)],
-) -> Result<Geometry<f64>, Error> {
-    let missing = Error::NonFinite("edge geometry");
-    let edge = edge.ok_or(missing)?;
-    let p = edge.parent();
-    let (leader, follower) = (measured.get(p), measured.get(robot));
-    let (leader, follower) = leader.zip(follower).ok_or(missing)?;
-    let (lt, ft) = trig.get(p).zip(trig.get(robot)).ok_or(missing)?;
-    Geometry::with_trig(leader, *lt, follower, *ft, edge.follower().min_distance())
+/// [`Geometry`](crate::Geometry) of `L::WIDTH` edges, field by field.
+pub(crate) struct GeometryLanes<L> {
+    pub relative: [L; 3],
+    pub inverse_distance: L,
+    pub cos_alpha: L,
+    pub sin_alpha: L,
+    pub cos_gamma: L,
+    pub sin_gamma: L,
+}
+
+/// [`Geometry::with_trig`](crate::Geometry::with_trig) of `L::WIDTH` edges, operation for operation, from the parents'
+/// (`l`) and the followers' (`f`) poses, and the lanes it accepts (finite poses, a finite
+/// distance, `0 < d`, `d ≥` the minimum); a lane it does not accept holds what the arithmetic
+/// gave, which the scalar path refuses.
+#[inline(always)]
+pub(crate) fn geometry_lanes<L: Lanes>(
+    l: &PoseLanes<L>,
+    f: &PoseLanes<L>,
+    min_distance: L,
+) -> (GeometryLanes<L>, L::Mask) {
+    let s = L::splat;
+    let (dx, dy) = (l.x - f.x, l.y - f.y);
+    let d = (dx * dx + dy * dy).sqrt();
+    let inverse_distance = s(1.0) / d;
+    let (cos_phi, sin_phi) = (dx * inverse_distance, dy * inverse_distance);
+    let cos_alpha = f.cos * cos_phi + f.sin * sin_phi;
+    let sin_alpha = f.sin * cos_phi - f.cos * sin_phi;
+    let cos_gamma = l.cos * cos_phi + l.sin * sin_phi;
+    let sin_gamma = l.sin * cos_phi - l.cos * sin_phi;
+    let alpha = trig::atan2(sin_alpha, cos_alpha);
+    // α ≤ −π (α is not NaN where the lane is kept) maps to π.
+    let alpha = L::select(
+        s(-core::f64::consts::PI).lt(alpha),
+        alpha,
+        s(core::f64::consts::PI),
+    );
+    let finite = |v: L| v.abs().lt(s(f64::INFINITY));
+    let kept = finite(l.x)
+        & finite(l.y)
+        & finite(l.theta)
+        & finite(f.x)
+        & finite(f.y)
+        & finite(f.theta)
+        & finite(d)
+        & s(0.0).lt(d)
+        & !d.lt(min_distance);
+    let g = GeometryLanes {
+        relative: [d, alpha, f.theta],
+        inverse_distance,
+        cos_alpha,
+        sin_alpha,
+        cos_gamma,
+        sin_gamma,
+    };
+    (g, kept)
 }

@@ -148,21 +148,6 @@ impl<T: Real> Follower<T> {
         self.checked_law(&g, u_leader, reference)
     }
 
-    /// [`Follower::step_trig`] over the edge's geometry computed before (many edges at once,
-    /// [`crate::batch::geometry`]), or its refusal: the same checks in the same order and the
-    /// same bits.
-    #[inline]
-    pub fn step_geometry(
-        &self,
-        geometry: &Result<Geometry<T>, Error>,
-        u_leader: &Twist<T>,
-        reference: &Reference<T>,
-    ) -> Result<FollowerStep<T>, Error> {
-        check_inputs(u_leader, reference)?;
-        let g = geometry.as_ref().map_err(|e| *e)?;
-        self.checked_law(g, u_leader, reference)
-    }
-
     /// The law, its twist refused where not finite.
     #[inline(always)]
     fn checked_law(
@@ -177,9 +162,9 @@ impl<T: Real> Follower<T> {
         Ok(step)
     }
 
-    /// The law proper, on a geometry of finite poses. Always inlined: with two callers
-    /// (`step_trig`, `step_geometry`) the Cortex-M3's build (`opt-level = "s"`) kept it out
-    /// of line, 80 instructions a sample more.
+    /// The law proper, on a geometry of finite poses. Always inlined: when it had a second
+    /// caller, the Cortex-M3's build (`opt-level = "s"`) kept it out of line, 80 instructions
+    /// a sample more.
     #[inline(always)]
     fn law(
         &self,

@@ -74,6 +74,20 @@ pub trait Lanes:
     }
 }
 
+/// Whether every lane of every value is finite: `x − x` is `+0` for a finite `x` and NaN for
+/// an infinite or NaN one, and a sum of them is `+0` only if every term is.
+#[inline(always)]
+#[allow(clippy::eq_op)] // `x − x` is the test itself
+pub fn all_finite<L: Lanes>(values: &[L]) -> bool {
+    // A loop, not `fold`: compiled without the caller's target features, `fold` would make
+    // each AVX operation a call.
+    let mut sum = L::splat(0.0);
+    for &v in values {
+        sum = sum + (v - v);
+    }
+    !L::any(!sum.lt(L::splat(1.0)))
+}
+
 /// A computation written once over lanes of any width, for a caller that picks the width
 /// (and the instruction set) at run time: `lf_control::simd::run` runs it over `F64x4` at the
 /// baseline or in one AVX register ([`crate::avx2::run`]). Its `run` should be

@@ -2,6 +2,7 @@
 //! saturation of the twist against a wheel-speed limit.
 
 use crate::error::{Error, positive};
+use crate::lanes::Lanes;
 use crate::types::{Real, Twist, lit};
 use nalgebra::Matrix4x3;
 
@@ -141,6 +142,26 @@ impl<T: Real> Mecanum<T> {
                 acted: false,
             })
         }
+    }
+}
+
+impl Mecanum<f64> {
+    /// [`Mecanum::wheel_speeds`] of each lane's twist `[v_x, v_y, ω]`: its operations in its
+    /// order, so its bits.
+    #[inline(always)]
+    pub(crate) fn wheel_speeds_lanes<L: Lanes>(&self, [vx, vy, omega]: [L; 3]) -> [L; 4] {
+        let along = vx + vy;
+        let across = vy - vx;
+        let turn = L::splat(self.half_length + self.half_width) * omega;
+        let k = L::splat(self.inverse_radius);
+        // Written out, not `map`: compiled without the caller's target features, a `map`
+        // would make each AVX operation a call.
+        [
+            (along - turn) * k,
+            (across + turn) * k,
+            (across - turn) * k,
+            (along + turn) * k,
+        ]
     }
 }
 

@@ -8,7 +8,7 @@ use crate::follower::Follower;
 use crate::lanes::Lanes;
 use crate::leader::Leader;
 use crate::mecanum::{Drive, Saturated};
-use crate::model::{Geometry, sinc};
+use crate::model::sinc;
 use crate::reference::{Formation, Reference};
 use crate::trajectory::TrajectorySample;
 use crate::types::{Pose, Real, Relative, Twist, WorldVelocity, lit};
@@ -201,7 +201,7 @@ impl<'a, T: Real> FormationTree<'a, T> {
         self.walk(input, None, output, shape)
     }
 
-    /// The sample, over the heading trigs and edge geometries of `prepared` where given.
+    /// The sample, over the heading trigs of `prepared` where given.
     #[inline(always)]
     fn walk(
         &self,
@@ -253,11 +253,10 @@ impl<'a, T: Real> FormationTree<'a, T> {
 }
 
 /// What [`FormationTree::step_lanes`] computes before the walk: every measured heading's
-/// `(sin θ, cos θ)` and every edge's geometry (or its refusal).
+/// `(sin θ, cos θ)`.
 #[derive(Debug, Clone, Copy)]
 struct Prepared<'s, T> {
     trig: &'s [(T, T)],
-    geometry: Option<&'s [Result<Geometry<T>, Error>]>,
 }
 
 /// The caller's room for what [`FormationTree::step_lanes`] computes before the walk.
@@ -265,41 +264,51 @@ struct Prepared<'s, T> {
 pub struct LaneRoom<'a> {
     /// N entries: each measured heading's `(sin θ, cos θ)`.
     pub trig: &'a mut [(f64, f64)],
-    /// N − 1 entries: `geometry[i − 1]` for robot `i` and its parent. `None`: the walk
-    /// computes each edge's geometry itself, one at a time (faster in two-lane registers:
-    /// BENCHMARKS.md, "Lanes chosen at run time").
-    pub geometry: Option<&'a mut [Result<Geometry<f64>, Error>]>,
+    /// [`level_room`](crate::level_room)`(N)` entries of scratch for the walk level by level,
+    /// each depth's followers in lanes. `None`: the walk goes robot after robot (faster in
+    /// two-lane registers: BENCHMARKS.md, "Level by level").
+    pub levels: Option<&'a mut [u32]>,
 }
 
 impl FormationTree<'_, f64> {
-    /// [`FormationTree::step_shaped`] with every measured heading's `(sin θ, cos θ)` and then
-    /// every edge's geometry, eq. (2), computed first, `L::WIDTH` robots at a time
-    /// ([`crate::batch::heading_trig`], [`crate::batch::geometry`]) into the caller's `room`,
-    /// then the walk down the tree over them. The same bits and the same refusals as
-    /// `step_shaped` at every width; a caller that compiles this for a wider instruction set
-    /// (AVX2, chosen at run time) gets wider registers.
+    /// [`FormationTree::step_shaped`] with every measured heading's `(sin θ, cos θ)` computed
+    /// first, `L::WIDTH` robots at a time ([`crate::batch::heading_trig`]) into the caller's
+    /// `room`, then the walk down the tree over them: with room for `levels`, level by level,
+    /// `L::WIDTH` followers of one depth at a time in lanes (their geometry, reference, law
+    /// and saturation), else robot after robot. The same refusals as `step_shaped`, and for an
+    /// accepted sample the same bits, at every width: a sample the lanes would refuse anywhere
+    /// is walked again robot after robot, which names the refusal (a refused sample's outputs
+    /// are partly written, and not the same robots' on every path). A caller that compiles
+    /// this for a wider instruction set (AVX2, chosen at run time) gets wider registers.
+    /// `shape` is a `Fn`: the level walk calls it in level order, and a sample walked again
+    /// calls it again.
     #[inline(always)]
     pub fn step_lanes<L: Lanes>(
         &self,
         input: &SampleInput<'_, f64>,
         room: LaneRoom<'_>,
         output: SampleOutput<'_, f64>,
-        shape: impl FnMut(usize, &Pose<f64>, (f64, f64), Twist<f64>) -> Result<Twist<f64>, Error>,
+        shape: impl Fn(usize, &Pose<f64>, (f64, f64), Twist<f64>) -> Result<Twist<f64>, Error>,
     ) -> Result<(), RobotError> {
         let on_0 = |error| RobotError { robot: 0, error };
-        let LaneRoom { trig, geometry } = room;
-        length(trig, "heading trigs", self.robots()).map_err(on_0)?;
+        let LaneRoom { trig, levels } = room;
+        let n = self.robots();
+        length(trig, "heading trigs", n).map_err(on_0)?;
+        if let Some(levels) = &levels {
+            length(levels, "level room", crate::level_room(n)).map_err(on_0)?;
+        }
         crate::batch::heading_trig::<L>(input.measured, trig);
-        let geometry = match geometry {
-            Some(g) => {
-                length(g, "edge geometries", self.robots() - 1).map_err(on_0)?;
-                crate::batch::geometry::<L>(self.edges, input.measured, trig, g);
-                Some(&*g)
+        let SampleOutput { commands, states } = output;
+        if let Some(levels) = levels {
+            let done = crate::levels::walk_levels::<L>(
+                self, input, trig, levels, commands, states, &shape,
+            );
+            if done.is_some() {
+                return Ok(());
             }
-            None => None,
-        };
-        let prepared = Prepared { trig, geometry };
-        self.walk_over(input, prepared, output, shape)
+        }
+        let prepared = Prepared { trig };
+        self.walk_over(input, prepared, SampleOutput { commands, states }, &shape)
     }
 
     /// The walk over computed heading trigs. Not inlined: once a sample, and so a caller that
@@ -412,13 +421,11 @@ impl<T: Real> Walk<'_, '_, T> {
             .formation
             .reference(input.t, parent_pose.theta, u_parent.omega);
         // One test of `prepared` an edge: the firmware's walk (without) compiles as before.
-        let prepared = self.prepared.and_then(|prepared| {
-            let trig = (*prepared.trig.get(p)?, *prepared.trig.get(robot)?);
-            Some((trig, prepared.geometry.and_then(|g| g.get(robot - 1))))
-        });
-        let prepared_geometry = prepared.and_then(|(_, geometry)| geometry);
+        let prepared = self
+            .prepared
+            .and_then(|prepared| Some((*prepared.trig.get(p)?, *prepared.trig.get(robot)?)));
         let (parent_trig, own_trig) = match prepared {
-            Some((both, _)) => both,
+            Some(both) => both,
             None => {
                 let parent_trig = match p {
                     0 => self.leader_trig,
@@ -430,19 +437,14 @@ impl<T: Real> Walk<'_, '_, T> {
                 (parent_trig, own_trig)
             }
         };
-        let step = match prepared_geometry {
-            Some(geometry) => edge
-                .follower
-                .step_geometry(geometry, &u_parent, &reference)?,
-            None => edge.follower.step_trig(
-                parent_pose,
-                parent_trig,
-                own,
-                own_trig,
-                &u_parent,
-                &reference,
-            )?,
-        };
+        let step = edge.follower.step_trig(
+            parent_pose,
+            parent_trig,
+            own,
+            own_trig,
+            &u_parent,
+            &reference,
+        )?;
         let u = input
             .drive
             .apply(&shape(robot, own, own_trig, step.twist)?)?;

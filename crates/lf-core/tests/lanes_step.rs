@@ -1,5 +1,5 @@
-//! `FormationTree::step_lanes` (every heading's trig, and with room for them every edge's
-//! geometry, computed first, `L::WIDTH` robots at a time) against
+//! `FormationTree::step_lanes` (every heading's trig computed first, `L::WIDTH` robots at a
+//! time, then the walk robot after robot or, with room for it, level by level in lanes) against
 //! `FormationTree::step_shaped` (robot after robot): for generated trees, poses (raw bit
 //! patterns, coincident robots, large headings among plausible ones), targets and both parent
 //! twists, the same outcome and the same bits, at one lane, at four (`F64x4`) and in one AVX
@@ -8,8 +8,8 @@
 #![allow(unsafe_code)] // the calls into lf_core::avx2, each after the processor's check
 use lf_core::lanes::F64x4;
 use lf_core::{
-    AX12W_NO_LOAD_SPEED, Drive, Edge, EdgeState, Error, Follower, Formation, FormationTree, Gains,
-    Geometry, LaneRoom, Leader, LeaderGains, Mecanum, ParentTwist, Pose, SampleInput, SampleOutput,
+    AX12W_NO_LOAD_SPEED, Drive, Edge, EdgeState, Follower, Formation, FormationTree, Gains,
+    LaneRoom, Leader, LeaderGains, Mecanum, ParentTwist, Pose, SampleInput, SampleOutput,
     Saturated, TrajectorySample, WorldVelocity,
 };
 
@@ -23,15 +23,19 @@ enum Path {
     Avx,
 }
 
+/// What room a sample in lanes is given: for the heading trigs alone (the walk robot after
+/// robot), or for the walk level by level too.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Room {
+    Trig,
+    Levels,
+}
+
 /// Whether this processor runs `lf_core::avx2`.
 fn avx2() -> bool {
     std::arch::is_x86_feature_detected!("avx2")
 }
 
-/// Room for the edges' geometry, its entries overwritten by every sample.
-fn geometry_room(edges: usize) -> Vec<Result<Geometry<f64>, Error>> {
-    vec![Err(Error::NonFinite("not computed")); edges]
-}
 use proptest::prelude::*;
 
 /// A coordinate: mostly plausible, sometimes a raw bit pattern or a heading far from zero.
@@ -157,14 +161,15 @@ proptest! {
                 ParentTwist::Commanded
             },
         };
-        // One lane and `F64x4` without room for the geometry and with it; one AVX register
-        // with it (as `lf_control::simd` runs it).
-        let run = |path: Path, with_geometry: bool| {
+        // One lane, `F64x4` and one AVX register, each robot after robot and level by level
+        // (`lf_control::simd` runs `F64x4` the first way, the AVX register the second).
+        let run = |path: Path, room: Room| {
             let (mut commands, mut states) = (vec![STILL; n], vec![EdgeState::default(); n - 1]);
-            let (mut trig, mut geometry) = (vec![(0.0, 0.0); n], geometry_room(n - 1));
+            let mut trig = vec![(0.0, 0.0); n];
+            let mut levels = vec![0; lf_core::level_room(n)];
             let room = LaneRoom {
                 trig: &mut trig,
-                geometry: with_geometry.then_some(&mut geometry[..]),
+                levels: (room == Room::Levels).then_some(&mut levels[..]),
             };
             let output = SampleOutput { commands: &mut commands, states: &mut states };
             let identity = |_: usize, _: &Pose<f64>, _: (f64, f64), u| Ok(u);
@@ -178,28 +183,34 @@ proptest! {
                 },
             };
             // `{:?}` of an f64 is its shortest round trip: equal strings are equal bits (up to
-            // a NaN's payload, and the commands of an accepted sample are finite).
-            format!("{result:?} {commands:?} {states:?}")
+            // a NaN's payload, and the commands of an accepted sample are finite). A refused
+            // sample's outputs are partly written, differently level by level: the refusal
+            // alone is compared.
+            match result {
+                Ok(()) => format!("Ok {commands:?} {states:?}"),
+                Err(e) => format!("{e:?}"),
+            }
         };
-        let scalar = run(Path::RobotAfterRobot, false);
+        let scalar = run(Path::RobotAfterRobot, Room::Trig);
         let paths = [
-            (Path::OneLane, false),
-            (Path::OneLane, true),
-            (Path::F64x4, false),
-            (Path::F64x4, true),
-            (Path::Avx, true),
+            (Path::OneLane, Room::Trig),
+            (Path::OneLane, Room::Levels),
+            (Path::F64x4, Room::Trig),
+            (Path::F64x4, Room::Levels),
+            (Path::Avx, Room::Trig),
+            (Path::Avx, Room::Levels),
         ];
-        for (path, with_geometry) in paths {
+        for (path, room) in paths {
             if path == Path::Avx && !avx2() {
                 continue;
             }
-            prop_assert_eq!(&run(path, with_geometry), &scalar, "{:?} geometry {}", path, with_geometry);
+            prop_assert_eq!(&run(path, room), &scalar, "{:?} {:?}", path, room);
         }
     }
 }
 
 #[test]
-fn room_for_the_wrong_number_of_heading_trigs_or_geometries_is_refused_by_name() {
+fn room_for_the_wrong_number_of_heading_trigs_or_levels_is_refused_by_name() {
     let edges = [edge((0, 0, 0.05))];
     let tree = FormationTree::new(&edges).unwrap();
     let leader = Leader::new(LeaderGains::paper());
@@ -218,12 +229,13 @@ fn room_for_the_wrong_number_of_heading_trigs_or_geometries_is_refused_by_name()
         parent_twist: ParentTwist::Commanded,
     };
     let (mut commands, mut states) = ([STILL; 2], [EdgeState::default()]);
-    // Room for one heading of two, then for two edges' geometry of one.
-    for (headings, edges, what) in [(1, 1, "heading trigs"), (2, 2, "edge geometries")] {
-        let (mut trig, mut geometry) = (vec![(0.0, 0.0); headings], geometry_room(edges));
+    // Room for one heading of two, then for the levels of three robots.
+    for (headings, levels, what) in [(1, 6, "heading trigs"), (2, 9, "level room")] {
+        let mut trig = vec![(0.0, 0.0); headings];
+        let mut levels = vec![0; levels];
         let room = LaneRoom {
             trig: &mut trig,
-            geometry: Some(&mut geometry),
+            levels: Some(&mut levels),
         };
         let output = SampleOutput {
             commands: &mut commands,
