@@ -82,7 +82,9 @@ impl<'a> Controller<'a> {
 
     /// One sample at trajectory time `t` (s) from the N measured poses in index order: writes
     /// every robot's saturated command and every edge's state. A refusal names the robot (its
-    /// index) and why; the commands are then those of the sample before.
+    /// index) and why; the commands and edge states are then partly this sample's and partly
+    /// the one's before (which robots' depends on the path the sample took), not to be sent:
+    /// the simulator stops there, the real-time loop stops its robots.
     pub fn step(&mut self, t: f64, measured: &[Pose<f64>]) -> Result<(), RobotError> {
         let s = self.scenario;
         let target = s.path.sample(t);

@@ -27,8 +27,8 @@ use crate::types::{Pose, Real, Relative, Twist};
 /// The widest lanes the level walk gathers into (its stack arrays' length).
 const MAX_WIDTH: usize = 4;
 
-/// Entries of scratch a level walk of `robots` robots needs (each robot's depth, the start of
-/// each depth, the followers in depth order).
+/// Entries of scratch a level walk of `robots` robots needs (each robot's depth, where each
+/// depth's run ends, the followers in depth order).
 pub const fn level_room(robots: usize) -> usize {
     3 * robots
 }
