@@ -144,10 +144,10 @@ fn edges_in_lanes<L: Lanes>(
     shape: &impl Fn(usize, &Pose<f64>, (f64, f64), Twist<f64>) -> Result<Twist<f64>, Error>,
 ) -> Option<()> {
     // Each lane's inputs, looked up robot by robot (each index checked once); lanes past the
-    // chunk repeat its last robot (computed, not written).
-    let last = lane_input(tree, input, trig, commands, *chunk.last()? as usize)?;
-    let mut lanes = [last; MAX_WIDTH];
-    for (slot, &r) in lanes.iter_mut().zip(chunk).take(L::WIDTH) {
+    // chunk repeat its first robot (computed, not written).
+    let first = lane_input(tree, input, trig, commands, *chunk.first()? as usize)?;
+    let mut lanes = [first; MAX_WIDTH];
+    for (slot, &r) in lanes.iter_mut().zip(chunk).take(L::WIDTH).skip(1) {
         *slot = lane_input(tree, input, trig, commands, r as usize)?;
     }
     let u: [L; 3] = [
