@@ -10,12 +10,11 @@
 //! robot after robot, in the order the capture draws them; the outputs depend on that order).
 //!
 //!     cargo run --release --example flops_floor
-use leader_follower::sim::{MotionCapture, Scenario, formations::lattice};
+use leader_follower::sim::{MotionCapture, Scenario, formations::lattice, standard_normal};
 use lf_core::Pose;
 use lf_core::lanes::F64x4;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rand_distr::StandardNormal;
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -145,9 +144,9 @@ fn draws(robots: usize, samples: usize) -> f64 {
     for _ in 0..robots * samples {
         let u: f64 = rng.random();
         let (x, y, t): (f64, f64, f64) = (
-            rng.sample(StandardNormal),
-            rng.sample(StandardNormal),
-            rng.sample(StandardNormal),
+            standard_normal(&mut rng),
+            standard_normal(&mut rng),
+            standard_normal(&mut rng),
         );
         acc += u + x + y + t;
     }

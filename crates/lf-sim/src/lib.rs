@@ -7,6 +7,7 @@ mod csv;
 pub mod formations;
 mod metrics;
 mod noise;
+mod normal;
 mod sim;
 pub mod sweep;
 
@@ -32,6 +33,7 @@ pub use metrics::{
     true_error, true_errors,
 };
 pub use noise::MotionCapture;
+pub use normal::standard_normal;
 pub use sim::{
     OwnedSample, PIPELINE_ROBOTS, Pipelined, Run, Simulator, simulate, simulate_many,
     simulate_pipelined,

@@ -1,13 +1,14 @@
 //! The motion-capture model of docs/simulation.md: the true pose, delayed by whole samples, plus seeded
 //! Gaussian jitter, positions rounded to the capture grid, and dropped frames that hold the
-//! last pose. One ChaCha8 stream per run; noise off returns the true pose untouched.
+//! last pose. One ChaCha8 stream per run, its Gaussian draws `rand_distr`'s (`crate::normal`);
+//! noise off returns the true pose untouched.
 
+use crate::normal::standard_normal;
 use crate::scenario::Noise;
 use lf_core::Pose;
 use lf_core::lanes::{Kernel, Lanes};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rand_distr::StandardNormal;
 
 /// A simulated motion-capture system for the robots of a formation.
 #[derive(Debug, Clone)]
@@ -116,9 +117,9 @@ impl MotionCapture {
             for d in draws.iter_mut().take(n) {
                 let _dropout: f64 = rng.random();
                 *d = [
-                    rng.sample(StandardNormal),
-                    rng.sample(StandardNormal),
-                    rng.sample(StandardNormal),
+                    standard_normal(rng),
+                    standard_normal(rng),
+                    standard_normal(rng),
                 ];
             }
             lf_control::simd::run(Jitter {
@@ -133,9 +134,9 @@ impl MotionCapture {
         for (i, slot) in out.iter_mut().enumerate().take(n) {
             let pose = seen.get(i).copied().unwrap_or_default();
             let dropped = rng.random::<f64>() < noise.dropout_probability;
-            let jx: f64 = rng.sample(StandardNormal);
-            let jy: f64 = rng.sample(StandardNormal);
-            let jt: f64 = rng.sample(StandardNormal);
+            let jx = standard_normal(rng);
+            let jy = standard_normal(rng);
+            let jt = standard_normal(rng);
             *slot = match (dropped && held, last.get(i)) {
                 (true, Some(h)) => *h,
                 _ => Pose::new(
@@ -252,6 +253,7 @@ fn round(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand_distr::StandardNormal;
 
     fn noise() -> Noise {
         Noise {
