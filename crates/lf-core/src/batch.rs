@@ -7,7 +7,7 @@
 //! no fused multiply-add, so the results are the bits of [`Real::sincos`](crate::Real::sincos),
 //! [`Geometry::with_trig`](crate::Geometry::with_trig) and [`Pose::advance`] at every width.
 
-use crate::lanes::Lanes;
+use crate::lanes::{Lanes, whole_chunks, whole_chunks_mut};
 use crate::mecanum::Saturated;
 use crate::model::SINC_SERIES_BELOW;
 use crate::trig;
@@ -17,16 +17,27 @@ use crate::types::{Pose, Twist};
 /// to the shorter of the two slices).
 #[inline(always)]
 pub fn heading_trig<L: Lanes>(measured: &[Pose<f64>], trig: &mut [(f64, f64)]) {
-    let w = L::WIDTH;
-    for (poses, out) in measured.chunks(w).zip(trig.chunks_mut(w)) {
-        let theta = L::from_fn(
-            #[inline(always)]
-            |j| poses.get(j).map_or(0.0, |p| p.theta),
-        );
-        let (s, c) = trig::sincos(theta);
-        for (j, o) in out.iter_mut().enumerate() {
-            *o = (s.lane(j), c.lane(j));
-        }
+    let (w, n) = (L::WIDTH, measured.len().min(trig.len()));
+    let (poses, poses_rest) = whole_chunks(measured, n, w);
+    let (out, out_rest) = whole_chunks_mut(trig, n, w);
+    for (poses, out) in poses.chunks_exact(w).zip(out.chunks_exact_mut(w)) {
+        heading_trig_chunk::<L>(poses, out);
+    }
+    if !poses_rest.is_empty() {
+        heading_trig_chunk::<L>(poses_rest, out_rest);
+    }
+}
+
+/// [`heading_trig`] of at most `L::WIDTH` poses.
+#[inline(always)]
+fn heading_trig_chunk<L: Lanes>(poses: &[Pose<f64>], out: &mut [(f64, f64)]) {
+    let theta = L::from_fn(
+        #[inline(always)]
+        |j| poses.get(j).map_or(0.0, |p| p.theta),
+    );
+    let (s, c) = trig::sincos(theta);
+    for (j, o) in out.iter_mut().enumerate() {
+        *o = (s.lane(j), c.lane(j));
     }
 }
 
@@ -35,42 +46,54 @@ pub fn heading_trig<L: Lanes>(measured: &[Pose<f64>], trig: &mut [(f64, f64)]) {
 /// operations lane by lane, so its bits.
 #[inline(always)]
 pub fn advance<L: Lanes>(poses: &mut [Pose<f64>], commands: &[Saturated<f64>], h: f64) {
-    let (w, s) = (L::WIDTH, L::splat);
-    for (poses, commands) in poses.chunks_mut(w).zip(commands.chunks(w)) {
-        // Lanes past the slices' ends are zero poses at rest, computed and not written back.
-        let pose = |f: fn(&Pose<f64>) -> f64| {
-            L::from_fn(
-                #[inline(always)]
-                |j| poses.get(j).map_or(0.0, f),
-            )
-        };
-        let (x, y, theta) = (pose(|p| p.x), pose(|p| p.y), pose(|p| p.theta));
-        let twist = |f: fn(&Twist<f64>) -> f64| {
-            L::from_fn(
-                #[inline(always)]
-                |j| commands.get(j).map_or(0.0, |u| f(&u.twist)),
-            )
-        };
-        let (vx, vy, omega) = (twist(|u| u.vx), twist(|u| u.vy), twist(|u| u.omega));
-        // Pose::advance and sinc, operation for operation.
-        let half_turn = omega * s(h) * s(0.5);
-        let (sin, cos) = trig::sincos(theta + half_turn);
-        // Both of sinc's branches, selected: a closure for one of them, with its `sincos`,
-        // was not inlined and ran at the baseline.
-        let x2 = half_turn * half_turn;
-        let series = s(1.0) - x2 / s(6.0) * (s(1.0) - x2 / s(20.0));
-        let sinc = L::select(
-            x2.lt(s(SINC_SERIES_BELOW)),
-            series,
-            trig::sincos(half_turn).0 / half_turn,
-        );
-        let k = s(h) * sinc;
-        let x = x + k * (cos * vx - sin * vy);
-        let y = y + k * (sin * vx + cos * vy);
-        let theta = theta + omega * s(h);
-        for (j, p) in poses.iter_mut().enumerate() {
-            *p = Pose::new(x.lane(j), y.lane(j), theta.lane(j));
-        }
+    let (w, n) = (L::WIDTH, poses.len().min(commands.len()));
+    let (whole, poses_rest) = whole_chunks_mut(poses, n, w);
+    let (commands, commands_rest) = whole_chunks(commands, n, w);
+    for (poses, commands) in whole.chunks_exact_mut(w).zip(commands.chunks_exact(w)) {
+        advance_chunk::<L>(poses, commands, h);
+    }
+    if !poses_rest.is_empty() {
+        advance_chunk::<L>(poses_rest, commands_rest, h);
+    }
+}
+
+/// [`advance`] of at most `L::WIDTH` poses.
+#[inline(always)]
+fn advance_chunk<L: Lanes>(poses: &mut [Pose<f64>], commands: &[Saturated<f64>], h: f64) {
+    let s = L::splat;
+    // Lanes past the slices' ends are zero poses at rest, computed and not written back.
+    let pose = |f: fn(&Pose<f64>) -> f64| {
+        L::from_fn(
+            #[inline(always)]
+            |j| poses.get(j).map_or(0.0, f),
+        )
+    };
+    let (x, y, theta) = (pose(|p| p.x), pose(|p| p.y), pose(|p| p.theta));
+    let twist = |f: fn(&Twist<f64>) -> f64| {
+        L::from_fn(
+            #[inline(always)]
+            |j| commands.get(j).map_or(0.0, |u| f(&u.twist)),
+        )
+    };
+    let (vx, vy, omega) = (twist(|u| u.vx), twist(|u| u.vy), twist(|u| u.omega));
+    // Pose::advance and sinc, operation for operation.
+    let half_turn = omega * s(h) * s(0.5);
+    let (sin, cos) = trig::sincos(theta + half_turn);
+    // Both of sinc's branches, selected: a closure for one of them, with its `sincos`,
+    // was not inlined and ran at the baseline.
+    let x2 = half_turn * half_turn;
+    let series = s(1.0) - x2 / s(6.0) * (s(1.0) - x2 / s(20.0));
+    let sinc = L::select(
+        x2.lt(s(SINC_SERIES_BELOW)),
+        series,
+        trig::sincos(half_turn).0 / half_turn,
+    );
+    let k = s(h) * sinc;
+    let x = x + k * (cos * vx - sin * vy);
+    let y = y + k * (sin * vx + cos * vy);
+    let theta = theta + omega * s(h);
+    for (j, p) in poses.iter_mut().enumerate() {
+        *p = Pose::new(x.lane(j), y.lane(j), theta.lane(j));
     }
 }
 

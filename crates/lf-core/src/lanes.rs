@@ -88,6 +88,30 @@ pub fn all_finite<L: Lanes>(values: &[L]) -> bool {
     !L::any(!sum.lt(L::splat(1.0)))
 }
 
+/// The first `n` of `items` (at most all) split where their whole chunks of `width` end: the
+/// whole chunks, for `chunks_exact(width)`, and the shorter rest. In a chunk of a length known
+/// when compiling a lane's read needs no test; in `chunks(width)`, whose last chunk may be
+/// short, each lane of every chunk is tested (a branch a lane, about half the instructions of
+/// the capture's arithmetic in lanes).
+#[inline(always)]
+pub fn whole_chunks<T>(items: &[T], n: usize, width: usize) -> (&[T], &[T]) {
+    let n = n.min(items.len());
+    let whole = n - n % width.max(1);
+    let (chunks, rest) = items.split_at_checked(whole).unwrap_or((items, &[]));
+    (chunks, rest.get(..n - whole).unwrap_or(rest))
+}
+
+/// [`whole_chunks`] of a slice to write.
+#[inline(always)]
+pub fn whole_chunks_mut<T>(items: &mut [T], n: usize, width: usize) -> (&mut [T], &mut [T]) {
+    let n = n.min(items.len());
+    let whole = n - n % width.max(1);
+    let Some((chunks, rest)) = items.split_at_mut_checked(whole) else {
+        return (&mut [], &mut []); // not reached: `whole ≤ n ≤ items.len()`
+    };
+    (chunks, rest.get_mut(..n - whole).unwrap_or_default())
+}
+
 /// A computation written once over lanes of any width, for a caller that picks the width
 /// (and the instruction set) at run time: `lf_control::simd::run` runs it over `F64x4` at the
 /// baseline or in one AVX register ([`crate::avx2::run`]). Its `run` should be
@@ -302,10 +326,12 @@ impl Lanes for F64x4 {
 mod tests {
     //! Every lane width computes the scalar path's bits: `trig` over `wide`'s vectors of 2, 4
     //! and 8 lanes, `F64x4` and one AVX register (`crate::avx2`, where this processor has AVX2)
-    //! against `trig` over `f64`, lane by lane, for generated arguments.
-    use super::Lanes;
+    //! against `trig` over `f64`, lane by lane, for generated arguments; and the split into
+    //! whole chunks.
+    use super::{Lanes, whole_chunks, whole_chunks_mut};
     use crate::trig;
     use proptest::prelude::*;
+    use std::vec::Vec;
 
     macro_rules! lanes_of_wide {
         ($t:ty, $n:expr) => {
@@ -434,6 +460,29 @@ mod tests {
                 prop_assert!(same(sc[i].0, s1) && same(sc[i].1, c1), "sincos({}) lane {}", x[i], i);
                 prop_assert!(same(a[i], trig::atan2(y[i], x[i])), "atan2({}, {}) lane {}", y[i], x[i], i);
             }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+        /// The whole chunks and the rest are, in order, the first `min(n, len)` items, the
+        /// chunks a multiple of the width and the rest shorter than it; the same for a slice to
+        /// write.
+        #[test]
+        fn whole_chunks_and_the_rest_are_the_first_n(
+            len in 0usize..40,
+            n in 0usize..50,
+            width in 1usize..9,
+        ) {
+            let items: Vec<usize> = (0..len).collect();
+            let (chunks, rest) = whole_chunks(&items, n, width);
+            let first = n.min(len);
+            prop_assert_eq!(chunks.len() % width, 0);
+            prop_assert!(rest.len() < width);
+            prop_assert_eq!([chunks, rest].concat(), (0..first).collect::<Vec<_>>());
+            let mut items = items;
+            let (chunks_mut, rest_mut) = whole_chunks_mut(&mut items, n, width);
+            prop_assert_eq!((chunks_mut.len(), rest_mut.len()), (first - first % width, first % width));
         }
     }
 }

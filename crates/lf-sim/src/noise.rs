@@ -6,7 +6,7 @@
 use crate::normal::standard_normal;
 use crate::scenario::Noise;
 use lf_core::Pose;
-use lf_core::lanes::{Kernel, Lanes};
+use lf_core::lanes::{Kernel, Lanes, whole_chunks, whole_chunks_mut};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -176,28 +176,50 @@ impl Kernel for Jitter<'_> {
             draws,
             out,
         } = self;
-        let s = L::splat;
-        let w = L::WIDTH;
-        for ((seen, draws), out) in seen.chunks(w).zip(draws.chunks(w)).zip(out.chunks_mut(w)) {
-            let pose = |f: fn(&Pose<f64>) -> f64| {
-                L::from_fn(
-                    #[inline(always)]
-                    |j| seen.get(j).map_or(0.0, f),
-                )
-            };
-            let draw = |k: usize| {
-                L::from_fn(
-                    #[inline(always)]
-                    |j| draws.get(j).and_then(|d| d.get(k)).copied().unwrap_or(0.0),
-                )
-            };
-            let x = quantize_lanes(noise.quantum, pose(|p| p.x) + s(noise.sigma_xy) * draw(0));
-            let y = quantize_lanes(noise.quantum, pose(|p| p.y) + s(noise.sigma_xy) * draw(1));
-            let theta = pose(|p| p.theta) + s(noise.sigma_theta) * draw(2);
-            for (j, o) in out.iter_mut().enumerate() {
-                *o = Pose::new(x.lane(j), y.lane(j), theta.lane(j));
-            }
+        let (w, n) = (L::WIDTH, seen.len().min(draws.len()).min(out.len()));
+        let (seen, seen_rest) = whole_chunks(seen, n, w);
+        let (draws, draws_rest) = whole_chunks(draws, n, w);
+        let (out, out_rest) = whole_chunks_mut(out, n, w);
+        for ((seen, draws), out) in seen
+            .chunks_exact(w)
+            .zip(draws.chunks_exact(w))
+            .zip(out.chunks_exact_mut(w))
+        {
+            jitter_chunk::<L>(noise, seen, draws, out);
         }
+        if !seen_rest.is_empty() {
+            jitter_chunk::<L>(noise, seen_rest, draws_rest, out_rest);
+        }
+    }
+}
+
+/// [`Jitter`] of at most `L::WIDTH` robots (lanes past the chunk's end computed from zeros and
+/// not written).
+#[inline(always)]
+fn jitter_chunk<L: Lanes>(
+    noise: &Noise,
+    seen: &[Pose<f64>],
+    draws: &[[f64; 3]],
+    out: &mut [Pose<f64>],
+) {
+    let s = L::splat;
+    let pose = |f: fn(&Pose<f64>) -> f64| {
+        L::from_fn(
+            #[inline(always)]
+            |j| seen.get(j).map_or(0.0, f),
+        )
+    };
+    let draw = |k: usize| {
+        L::from_fn(
+            #[inline(always)]
+            |j| draws.get(j).and_then(|d| d.get(k)).copied().unwrap_or(0.0),
+        )
+    };
+    let x = quantize_lanes(noise.quantum, pose(|p| p.x) + s(noise.sigma_xy) * draw(0));
+    let y = quantize_lanes(noise.quantum, pose(|p| p.y) + s(noise.sigma_xy) * draw(1));
+    let theta = pose(|p| p.theta) + s(noise.sigma_theta) * draw(2);
+    for (j, o) in out.iter_mut().enumerate() {
+        *o = Pose::new(x.lane(j), y.lane(j), theta.lane(j));
     }
 }
 
