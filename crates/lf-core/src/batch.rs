@@ -79,15 +79,18 @@ fn advance_chunk<L: Lanes>(poses: &mut [Pose<f64>], commands: &[Saturated<f64>],
     // Pose::advance and sinc, operation for operation.
     let half_turn = omega * s(h) * s(0.5);
     let (sin, cos) = trig::sincos(theta + half_turn);
-    // Both of sinc's branches, selected: a closure for one of them, with its `sincos`,
-    // was not inlined and ran at the baseline.
+    // sinc's series in every lane that takes it, `sin(x)/x` in the others, selected; the
+    // `sin` only where some lane needs it (a formation holding its shape turns slowly: every
+    // lane's |ω h / 2| below 1e-3, most samples). A plain branch, not a closure: a closure
+    // with its `sincos` was not inlined and ran at the baseline.
     let x2 = half_turn * half_turn;
     let series = s(1.0) - x2 / s(6.0) * (s(1.0) - x2 / s(20.0));
-    let sinc = L::select(
-        x2.lt(s(SINC_SERIES_BELOW)),
-        series,
-        trig::sincos(half_turn).0 / half_turn,
-    );
+    let takes_series = x2.lt(s(SINC_SERIES_BELOW));
+    let sinc = if L::any(!takes_series) {
+        L::select(takes_series, series, trig::sincos(half_turn).0 / half_turn)
+    } else {
+        series
+    };
     let k = s(h) * sinc;
     let x = x + k * (cos * vx - sin * vy);
     let y = y + k * (sin * vx + cos * vy);
