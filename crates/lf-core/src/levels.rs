@@ -21,7 +21,9 @@ use crate::follower::Follower;
 use crate::lanes::{Lanes, all_finite};
 use crate::mecanum::{Drive, Saturated};
 use crate::reference::Reference;
-use crate::tree::{EdgeState, FormationTree, ParentTwist, SampleInput, twist_estimate};
+use crate::tree::{
+    EdgeState, FormationTree, ParentTwist, SampleInput, leader_command, twist_estimate,
+};
 use crate::types::{Pose, Real, Relative, Twist};
 
 /// The widest lanes the level walk gathers into (its stack arrays' length).
@@ -73,12 +75,7 @@ pub(crate) fn walk_levels<L: Lanes>(
     }
     // The leader, as the walk computes it.
     let (leader_pose, leader_trig) = (input.measured.first()?, *trig.first()?);
-    let u0 = input
-        .leader
-        .control_trig(leader_pose, leader_trig, input.target)
-        .and_then(|u| shape(0, leader_pose, leader_trig, u))
-        .and_then(|u| input.drive.apply(&u))
-        .ok()?;
+    let u0 = leader_command(input, leader_pose, leader_trig, shape).ok()?;
     *commands.first_mut()? = u0;
     let (order, ends) = depth_order(tree, levels)?;
     let mut begin = 0;
@@ -393,7 +390,6 @@ fn apply_lanes<L: Lanes>(drive: &Drive<f64>, twist: [L; 3]) -> Option<SaturatedL
     if !(limit.is_finite() && limit >= 1e-9) {
         return None;
     }
-    // The largest |wheel speed| from 0, as `f64::max` folds it (no NaN here).
     // The largest |wheel speed| from 0, as `f64::max` folds it (no NaN here). Loops and
     // arrays written out, not `fold` and `map`: those are compiled without the caller's target
     // features, and each AVX operation in them would become a call.

@@ -119,6 +119,23 @@ pub struct FormationTree<'a, T> {
     edges: &'a [Edge<T>],
 }
 
+/// The leader's command of a sample: its law, `shape`d (as robot 0) and saturated, from its
+/// measured pose and heading trig. One function for the walk robot after robot and the walk
+/// level by level.
+#[inline(always)]
+pub(crate) fn leader_command<T: Real>(
+    input: &SampleInput<'_, T>,
+    pose: &Pose<T>,
+    trig: (T, T),
+    mut shape: impl FnMut(usize, &Pose<T>, (T, T), Twist<T>) -> Result<Twist<T>, Error>,
+) -> Result<Saturated<T>, Error> {
+    input
+        .leader
+        .control_trig(pose, trig, input.target)
+        .and_then(|u| shape(0, pose, trig, u))
+        .and_then(|u| input.drive.apply(&u))
+}
+
 fn at<'s, U>(slice: &'s [U], i: usize, what: &'static str, n: usize) -> Result<&'s U, Error> {
     slice.get(i).ok_or(Error::WrongLength {
         what,
@@ -222,12 +239,7 @@ impl<'a, T: Real> FormationTree<'a, T> {
             Some(&trig) => trig,
             None => leader_pose.theta.sincos(),
         };
-        let u0 = input
-            .leader
-            .control_trig(leader_pose, leader_trig, input.target)
-            .and_then(|u| shape(0, leader_pose, leader_trig, u))
-            .and_then(|u| input.drive.apply(&u))
-            .map_err(on(0))?;
+        let u0 = leader_command(input, leader_pose, leader_trig, &mut shape).map_err(on(0))?;
         if let Some(slot) = commands.first_mut() {
             *slot = u0;
         }
