@@ -89,10 +89,10 @@ pub fn all_finite<L: Lanes>(values: &[L]) -> bool {
 }
 
 /// The first `n` of `items` (at most all) split where their whole chunks of `width` end: the
-/// whole chunks, for `chunks_exact(width)`, and the shorter rest. In a chunk of a length known
-/// when compiling a lane's read needs no test; in `chunks(width)`, whose last chunk may be
-/// short, each lane of every chunk is tested (a branch a lane, about half the instructions of
-/// the capture's arithmetic in lanes).
+/// whole chunks, for `chunks_exact(width)`, and the shorter rest. In a chunk whose length is
+/// known when compiling, a lane's read needs no test; in `chunks(width)`, whose last chunk may
+/// be short, each lane of every chunk is tested (a branch a lane: about half the instructions
+/// of the capture's arithmetic in lanes).
 #[inline(always)]
 pub fn whole_chunks<T>(items: &[T], n: usize, width: usize) -> (&[T], &[T]) {
     let n = n.min(items.len());
