@@ -9,6 +9,7 @@ mod metrics;
 mod noise;
 mod normal;
 mod sim;
+mod stream;
 pub mod sweep;
 
 // The control sample and the scenario are lf-control's, shared with the real-time loop; they
@@ -38,3 +39,4 @@ pub use sim::{
     OwnedSample, PIPELINE_ROBOTS, Pipelined, Run, Simulator, simulate, simulate_many,
     simulate_pipelined,
 };
+pub use stream::CaptureStream;

@@ -1,20 +1,20 @@
-//! The motion-capture model of docs/simulation.md: the true pose, delayed by whole samples, plus seeded
-//! Gaussian jitter, positions rounded to the capture grid, and dropped frames that hold the
-//! last pose. One ChaCha8 stream per run, its Gaussian draws `rand_distr`'s (`crate::normal`);
-//! noise off returns the true pose untouched.
+//! The motion-capture model of docs/simulation.md: the true pose, delayed by whole samples,
+//! plus seeded Gaussian jitter, positions rounded to the capture grid, and dropped frames that
+//! hold the last pose. One ChaCha8 stream per run (`crate::stream`), its Gaussian draws
+//! `rand_distr`'s (`crate::normal`); noise off returns the true pose untouched.
 
-use crate::normal::standard_normal;
+use crate::normal::{common_case, standard_normal};
 use crate::scenario::Noise;
+use crate::stream::CaptureStream;
 use lf_core::Pose;
 use lf_core::lanes::{Kernel, Lanes, whole_chunks, whole_chunks_mut};
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use rand::RngExt;
 
 /// A simulated motion-capture system for the robots of a formation.
 #[derive(Debug, Clone)]
 pub struct MotionCapture {
     noise: Noise,
-    rng: ChaCha8Rng,
+    rng: CaptureStream,
     robots: usize,
     /// The true poses of the last `delay + 1` samples, a ring of samples (robots in index
     /// order within one) whose oldest is `oldest`; sized once, never grows. A ring of slots
@@ -42,7 +42,7 @@ impl MotionCapture {
         let dropping = noise.enabled && noise.dropout_probability > 0.0;
         Self {
             noise,
-            rng: ChaCha8Rng::seed_from_u64(seed),
+            rng: CaptureStream::seed_from_u64(seed),
             robots,
             history: Vec::with_capacity(if delayed {
                 (noise.delay_samples as usize + 1) * robots
@@ -115,6 +115,15 @@ impl MotionCapture {
             // Every robot's draws first, in the stream's order, then the arithmetic four
             // robots at a time: the same draws and operations, so the same bits.
             for d in draws.iter_mut().take(n) {
+                // The robot's four words at once where the buffer holds them and each
+                // Gaussian draw is its common case (about 95 % of robots); else one by one.
+                let common = |[_dropout, x, y, t]: [u64; 4]| {
+                    Some([common_case(x)?, common_case(y)?, common_case(t)?])
+                };
+                if let Some(jitter) = rng.take_if(common) {
+                    *d = jitter;
+                    continue;
+                }
                 let _dropout: f64 = rng.random();
                 *d = [
                     standard_normal(rng),
@@ -275,6 +284,8 @@ fn round(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
     use rand_distr::StandardNormal;
 
     fn noise() -> Noise {
@@ -503,7 +514,9 @@ mod tests {
     }
 
     /// From `LANES_FROM` robots without dropouts the capture runs in lanes: the same poses as
-    /// the scalar path, drawn from the same stream, for a few samples of 16, 17 and 23 robots.
+    /// the scalar path, drawn from the same stream, for 40 samples of 16, 17 and 23 robots
+    /// (their draws cross the stream's buffer and take its rarer cases a few dozen times), and
+    /// the stream's next word is the same after them.
     #[test]
     fn the_capture_in_lanes_measures_the_scalar_paths_bits() {
         let noisy = Noise {
@@ -515,7 +528,7 @@ mod tests {
         for n in [LANES_FROM, LANES_FROM + 1, 23] {
             let mut capture = MotionCapture::new(noisy, n, 7);
             let mut rng = ChaCha8Rng::seed_from_u64(7);
-            for k in 0..5 {
+            for k in 0..40 {
                 let truth: Vec<_> = (0..n)
                     .map(|i| Pose::new(0.37 * i as f64 - 2.0, 0.011 * k as f64, 0.2 * i as f64))
                     .collect();
@@ -543,6 +556,7 @@ mod tests {
                     "n = {n}, sample {k}"
                 );
             }
+            assert_eq!(capture.rng.next_u64(), rng.next_u64(), "n = {n}");
         }
     }
 }

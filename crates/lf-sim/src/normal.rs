@@ -17,21 +17,27 @@ use std::convert::Infallible;
 #[inline(always)]
 pub fn standard_normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
     let bits = rng.next_u64();
-    // `rand_distr::utils::ziggurat`'s first test, symmetric: the low 8 bits choose the layer,
-    // the high 52 the mantissa of a value in [2, 4), less 3.
-    let i = (bits & 0xff) as usize;
-    let u = f64::from_bits((bits >> 12) | 0x4000_0000_0000_0000) - 3.0;
-    if let (Some(&xi), Some(&next)) = (ZIG_NORM_X.get(i), ZIG_NORM_X.get(i + 1)) {
-        let x = u * xi;
-        if x.abs() < next {
-            return x;
-        }
+    if let Some(x) = common_case(bits) {
+        return x;
     }
     Held {
         word: Some(bits),
         rng,
     }
     .sample(StandardNormal)
+}
+
+/// The draw from `bits`, the stream's next word, where it is the ziggurat's common case (its
+/// first test passes, 98.5 % of words); `None` where the library reads on.
+#[inline(always)]
+pub fn common_case(bits: u64) -> Option<f64> {
+    // `rand_distr::utils::ziggurat`'s first test, symmetric: the low 8 bits choose the layer,
+    // the high 52 the mantissa of a value in [2, 4), less 3.
+    let i = (bits & 0xff) as usize;
+    let u = f64::from_bits((bits >> 12) | 0x4000_0000_0000_0000) - 3.0;
+    let (&xi, &next) = (ZIG_NORM_X.get(i)?, ZIG_NORM_X.get(i + 1)?);
+    let x = u * xi;
+    (x.abs() < next).then_some(x)
 }
 
 /// `word`, then `rng`'s words: the stream as it was before `word` was read from it.
