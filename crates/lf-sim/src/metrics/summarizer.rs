@@ -231,46 +231,65 @@ impl Summarizer {
     /// For each `(of, child)`: [`spread`] of robot `child`'s true positions over the window
     /// in the frame of robot `of`. Two passes along the window for all pairs at once (the
     /// window is sample-major, and one pair at a time strides through all of it), each
-    /// pair's sums in the order `spread` takes them, so the figures are its to the last bit;
-    /// each sample's headings of the robots some pair is seen from turned into `sin_cos` once,
-    /// not once a use.
+    /// pair's sums in the order `spread` takes them, so the figures are its to the last bit.
+    /// The headings of the robots some pair is seen from are turned into `sin_cos` once a
+    /// sample in the first pass and kept for the second (each `sin_cos` was half the cost of
+    /// a pass), and each sample's poses are read as one slice of the window.
     fn tail_spreads(&self, pairs: &[(usize, usize)]) -> Vec<(f64, [f64; 2])> {
         let n = self.names.len();
-        let count = self.tail_t.len() as f64;
-        let mut turns = vec![(0.0, 1.0); n];
-        let mut turned = vec![false; n];
+        let samples = self.tail_t.len();
+        let count = samples as f64;
+        // The robots seen from, each with its place in a sample's row of turns.
+        let mut place = vec![usize::MAX; n];
+        let mut seen_from = Vec::new();
         for &(of, _) in pairs {
-            if let Some(t) = turned.get_mut(of) {
-                *t = true;
+            if let Some(slot) = place.get_mut(of)
+                && *slot == usize::MAX
+            {
+                *slot = seen_from.len();
+                seen_from.push(of);
             }
         }
+        let m = seen_from.len();
+        let mut turns = vec![(0.0, 1.0); samples * m];
         let mut out = vec![(0.0_f64, [0.0_f64; 2]); pairs.len()];
         let (front, back) = self.tail.as_slices();
-        let pose = |g: usize| {
-            front
-                .get(g)
-                .or_else(|| back.get(g.wrapping_sub(front.len())))
-        };
+        // Sample `k`'s poses: one slice of the ring's two, or, for the one sample that may
+        // straddle them, a copy.
+        let mut straddling = Vec::new();
         for pass in 0..2 {
-            for k in 0..self.tail_t.len() {
-                for (i, t) in turns.iter_mut().enumerate() {
-                    if turned.get(i) == Some(&true)
-                        && let Some(p) = pose(k * n + i)
-                    {
-                        *t = p.theta.sin_cos();
+            for k in 0..samples {
+                let (start, end) = (k * n, (k + 1) * n);
+                let frame = if end <= front.len() {
+                    front.get(start..end).unwrap_or_default()
+                } else if start >= front.len() {
+                    back.get(start - front.len()..end - front.len())
+                        .unwrap_or_default()
+                } else {
+                    straddling.clear();
+                    straddling.extend(front.get(start..).unwrap_or_default());
+                    straddling.extend(back.get(..end - front.len()).unwrap_or_default());
+                    &straddling
+                };
+                let row = turns.get_mut(k * m..(k + 1) * m).unwrap_or(&mut []);
+                if pass == 0 {
+                    for (t, &of) in row.iter_mut().zip(&seen_from) {
+                        if let Some(p) = frame.get(of) {
+                            *t = p.theta.sin_cos();
+                        }
                     }
                 }
-                for (&(of, child), (s, m)) in pairs.iter().zip(out.iter_mut()) {
-                    let (Some(p), Some(c), Some(turn)) =
-                        (pose(k * n + of), pose(k * n + child), turns.get(of))
+                for (&(of, child), (s, mean)) in pairs.iter().zip(out.iter_mut()) {
+                    let turn = place.get(of).and_then(|&slot| row.get(slot));
+                    let (Some(p), Some(c), Some(turn)) = (frame.get(of), frame.get(child), turn)
                     else {
                         continue;
                     };
                     let q = in_turned_frame(p, *turn, c);
                     if pass == 0 {
-                        *m = [m[0] + q[0] / count, m[1] + q[1] / count];
+                        *mean = [mean[0] + q[0] / count, mean[1] + q[1] / count];
                     } else {
-                        let (dx, dy) = (q[0] - m[0], q[1] - m[1]);
+                        let (dx, dy) = (q[0] - mean[0], q[1] - mean[1]);
                         // Only a point within rounding of the largest so far can be the
                         // largest by `hypot`: the others are passed over without one.
                         if dx * dx + dy * dy >= *s * *s * (1.0 - 1e-12) {
@@ -391,18 +410,32 @@ mod tests {
             .map(|i| (summary.parents[i - 1], i))
             .chain((1..n).map(|i| (0, i)))
             .collect();
-        for ((of, child), got) in pairs.iter().zip(summary.tail_spreads(&pairs)) {
-            let points: Vec<[f64; 2]> = (0..samples)
-                .map(|k| in_frame_of(&summary.tail[k * n + of], &summary.tail[k * n + child]))
-                .collect();
-            let want = spread(&points);
-            assert_eq!(got.0.to_bits(), want.0.to_bits(), "{of} -> {child}");
-            assert_eq!(
-                got.1.map(f64::to_bits),
-                want.1.map(f64::to_bits),
-                "{of} -> {child}"
-            );
-        }
+        let agrees = |summary: &Summarizer| {
+            for ((of, child), got) in pairs.iter().zip(summary.tail_spreads(&pairs)) {
+                let points: Vec<[f64; 2]> = (0..samples)
+                    .map(|k| in_frame_of(&summary.tail[k * n + of], &summary.tail[k * n + child]))
+                    .collect();
+                let want = spread(&points);
+                assert_eq!(got.0.to_bits(), want.0.to_bits(), "{of} -> {child}");
+                assert_eq!(
+                    got.1.map(f64::to_bits),
+                    want.1.map(f64::to_bits),
+                    "{of} -> {child}"
+                );
+            }
+        };
+        agrees(&summary);
+        // The same window in a ring wrapped 7 poses from its end, so that one sample lies
+        // across the ring's two slices.
+        let len = summary.tail.len();
+        let mut ring = VecDeque::with_capacity(len);
+        ring.extend(summary.tail.iter().take(7).copied());
+        while ring.pop_front().is_some() {}
+        ring.extend(summary.tail.iter().copied());
+        let front = ring.as_slices().0.len();
+        assert!(front < len && front % n != 0, "{front} of {len}");
+        summary.tail = ring;
+        agrees(&summary);
     }
 
     #[test]
