@@ -185,7 +185,8 @@ class DriveSession:
         """The motion capture's name of each robot, in robot index order."""
     def offer(self, frame: int, poses: list[tuple[int, float, float, float]]) -> bool:
         """The poses `(robot index, x, y, theta)` of frame number `frame`, just arrived;
-        returns whether they completed a frame."""
+        returns whether they completed a frame the loop can use (a robot's first pose is held
+        until its next agrees with it, so the first frame is used at the second)."""
     def run(self) -> dict[str, Any]:
         """Runs the loop until the duration ends, a stop, or SIGINT; see `lf.drive`."""
 

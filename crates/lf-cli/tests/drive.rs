@@ -722,12 +722,23 @@ fn logged_leader_x(mcap: &std::path::Path) -> Vec<f64> {
 /// A 1-s drive of the pair while Tracker's stream runs from frame 20,000 on, 100 a second,
 /// the leader at x = 0.46, and after each frame `f` the datagram `stray(f)` if any; returns
 /// the summary's Vicon line and the leader's x at every tick the law ran (from the log).
-fn drive_beside_a_stray(name: &str, stray: fn(u32) -> Option<Vec<u8>>) -> (String, Vec<f64>) {
+fn drive_beside_a_stray(
+    name: &str,
+    first: Option<Vec<u8>>,
+    stray: fn(u32) -> Option<Vec<u8>>,
+) -> (String, Vec<f64>) {
     let (port, nobody) = (free_port(), free_port());
     let plant = Plant::start(&pair(), nobody, &[]);
     let mcap = dir(name).join(format!("{name}.mcap"));
     let sender = std::thread::spawn(move || {
         let s = UdpSocket::bind("127.0.0.1:0").unwrap();
+        // The drive binds its port first, then brings up the bus and waits up to its
+        // `--stale-exit` (2 s) for a frame: `first` is sent once it has surely bound (a
+        // lost one would fail the test, which counts its effect), before Tracker's first.
+        if let Some(d) = first {
+            std::thread::sleep(Duration::from_millis(800));
+            let _ = s.send_to(&d, ("127.0.0.1", port));
+        }
         let start = Instant::now();
         let mut f = 20_000;
         while start.elapsed() < Duration::from_millis(1500) {
@@ -759,7 +770,7 @@ fn drive_beside_a_stray(name: &str, stray: fn(u32) -> Option<Vec<u8>>) -> (Strin
 fn a_stray_old_frame_sent_again_and_again_never_reaches_the_law() {
     // After each of Tracker's frames, the same stray datagram of frame 7 with the leader 5 m
     // away: a jump back that never makes a restart.
-    let (counts, leader_x) = drive_beside_a_stray("stray", |_| Some(datagram(7, 5.0)));
+    let (counts, leader_x) = drive_beside_a_stray("stray", None, |_| Some(datagram(7, 5.0)));
     assert!(counts.ends_with("; 0 Tracker restarts"), "{counts}");
     assert!(leader_x.iter().all(|&x| x == 0.46), "{leader_x:?}");
 }
@@ -768,10 +779,10 @@ fn a_stray_old_frame_sent_again_and_again_never_reaches_the_law() {
 fn a_stray_next_frame_with_the_leader_metres_off_never_reaches_the_law() {
     // From Tracker's 21st frame, right after each of its frames a stray datagram of the next
     // frame's number with the leader 5 m away: newer than the newest used, so only the
-    // leader's motion limits can tell it is no robot's pose. (A robot's first pose is taken
-    // as it comes: the stray never comes first.)
-    let (counts, leader_x) =
-        drive_beside_a_stray("teleport", |f| (f >= 20_020).then(|| datagram(f + 1, 5.0)));
+    // leader's motion limits can tell it is no robot's pose.
+    let (counts, leader_x) = drive_beside_a_stray("teleport", None, |f| {
+        (f >= 20_020).then(|| datagram(f + 1, 5.0))
+    });
     let far: u64 = counts
         .split(", ")
         .find_map(|p| p.strip_suffix(" poses too far from their robot's last; 0 Tracker restarts"))
@@ -779,6 +790,22 @@ fn a_stray_next_frame_with_the_leader_metres_off_never_reaches_the_law() {
         .unwrap_or(0);
     // One a frame: ~100 in the drive's second.
     assert!(far >= 50, "{counts}");
+    assert!(leader_x.iter().all(|&x| x == 0.46), "{leader_x:?}");
+}
+
+#[test]
+fn a_stray_frame_before_tracker_s_first_never_reaches_the_law() {
+    // Before Tracker's first frame, one stray datagram numbered a few frames ahead with the
+    // leader 5 m away: its poses are held as the robots' first, not used; Tracker's frames up
+    // to its number are old, the next replaces the leader's stray pose, and the one after
+    // agrees with it: the first frame the law gets is Tracker's.
+    let (counts, leader_x) = drive_beside_a_stray("first", Some(datagram(20_005, 5.0)), |_| None);
+    let far: u64 = counts
+        .split(", ")
+        .find_map(|p| p.strip_suffix(" poses too far from their robot's last; 0 Tracker restarts"))
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0);
+    assert!(far >= 1, "{counts}");
     assert!(leader_x.iter().all(|&x| x == 0.46), "{leader_x:?}");
 }
 

@@ -8,8 +8,10 @@
 //! complete or not used: a robot missing from a frame leaves the frame unused, so a blind
 //! robot shows as a stale pose. A stamp not newer than the newest used is dropped, and so is
 //! a pose its robot could not have reached since its last accepted one ([`plausible`]): a
-//! robot whose poses are all dropped goes stale, and the stale stop acts. What a source's own
-//! wire may do (Vicon's restarts and foreign senders) its receiver handles.
+//! robot whose poses are all dropped goes stale, and the stale stop acts. A robot's first pose
+//! has no last one to be judged by, so it is held until a next pose agrees with it ([`judge`]):
+//! a stray that comes first (a reflection, another object of the name) never reaches the law.
+//! What a source's own wire may do (Vicon's restarts and foreign senders) its receiver handles.
 
 use lf_control::MotionLimits;
 use lf_core::Pose;
@@ -34,6 +36,52 @@ pub fn plausible(limits: &MotionLimits, from: &Pose<f64>, since: Duration, to: &
     let turned = lf_core::wrap_angle(to.theta - from.theta).abs();
     moved <= limits.max_speed * dt + POSITION_SLACK_M
         && turned <= limits.max_turn_rate * dt + HEADING_SLACK_RAD
+}
+
+/// A robot's last pose taken by a source, for judging its next ([`judge`]): the pose, when
+/// it was taken (`A`: an arrival, or a stamp), and whether a pose after it has agreed with it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Track<A> {
+    /// The pose.
+    pub pose: Pose<f64>,
+    /// When it was taken.
+    pub at: A,
+    /// Whether a later pose agreed with it (a first pose is held until one does).
+    pub confirmed: bool,
+}
+
+/// What a source does with a robot's new pose ([`judge`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// Use it: plausible from the robot's track (which it confirms if that was a first pose),
+    /// or no motion limits to judge by.
+    Use,
+    /// Hold it as the robot's first pose, not used until a next pose agrees with it.
+    Hold,
+    /// Hold it in place of a first pose it disagrees with: either may be the stray, and the
+    /// next pose decides. Counted implausible.
+    Replace,
+    /// Drop it: its robot cannot be there since its confirmed track. Counted implausible.
+    Drop,
+}
+
+/// The verdict on a robot's new pose `to`, `since` after its track `track` (`None` before its
+/// first pose), under `limits` (`None`: every pose is used, none judged).
+pub fn judge<A>(
+    limits: Option<&MotionLimits>,
+    track: Option<&Track<A>>,
+    since: Duration,
+    to: &Pose<f64>,
+) -> Verdict {
+    let Some(limits) = limits else {
+        return Verdict::Use;
+    };
+    match track {
+        None => Verdict::Hold,
+        Some(t) if plausible(limits, &t.pose, since, to) => Verdict::Use,
+        Some(t) if t.confirmed => Verdict::Drop,
+        Some(_) => Verdict::Replace,
+    }
 }
 
 /// Where the loop reads its poses: the newest complete frame.
@@ -86,9 +134,25 @@ struct Latest {
 struct Partial {
     stamp: Option<u64>,
     poses: Vec<Pose<f64>>,
-    seen: Vec<bool>,
-    /// Each robot's last accepted pose and its arrival.
-    accepted: Vec<Option<(Pose<f64>, Instant)>>,
+    /// What became of each robot's pose of this stamp so far.
+    seen: Vec<Seen>,
+    /// Each robot's last pose taken (used or held) and its arrival.
+    accepted: Vec<Option<Track<Instant>>>,
+    /// The stamp of the newest frame whose every pose was taken, used or held as a robot's
+    /// first: what a stamp must be newer than (a frame of first poses sets the stamps' order
+    /// before any frame is used, as the first frame did when it was used at once).
+    taken: Option<u64>,
+}
+
+/// A robot's pose in the frame being assembled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Seen {
+    /// None yet, or one not taken (dropped, or held in place of a first pose it disagreed with).
+    No,
+    /// Held as the robot's first.
+    Held,
+    /// Used.
+    Used,
 }
 
 /// The newest complete frame of N robots, in robot index order, and its counts.
@@ -122,8 +186,9 @@ impl PoseSlot {
             partial: Mutex::new(Partial {
                 stamp: None,
                 poses: vec![Pose::default(); robots],
-                seen: vec![false; robots],
+                seen: vec![Seen::No; robots],
                 accepted: vec![None; robots],
+                taken: None,
             }),
             complete: Counter::default(),
             old: Counter::default(),
@@ -142,12 +207,13 @@ impl PoseSlot {
             .len()
     }
 
-    /// The stamp of the newest complete frame, `None` before the first.
+    /// The stamp a frame must be newer than: the newest frame's whose every pose was taken
+    /// (used, or held as its robot's first), `None` before the first.
     pub fn newest_stamp(&self) -> Option<u64> {
-        self.latest
+        self.partial
             .lock()
             .unwrap_or_else(PoisonError::into_inner)
-            .stamp
+            .taken
     }
 
     /// Takes the poses `(robot index, pose)` of stamp `stamp`, arrived at `arrival`: they
@@ -159,18 +225,18 @@ impl PoseSlot {
         poses: impl Iterator<Item = (usize, Pose<f64>)>,
         arrival: Instant,
     ) -> bool {
-        if self.newest_stamp().is_some_and(|n| stamp <= n) {
+        let mut guard = self.partial.lock().unwrap_or_else(PoisonError::into_inner);
+        let p = &mut *guard;
+        if p.taken.is_some_and(|n| stamp <= n) {
             self.old.bump();
             return false;
         }
-        let mut guard = self.partial.lock().unwrap_or_else(PoisonError::into_inner);
-        let p = &mut *guard;
         if p.stamp != Some(stamp) {
-            if p.stamp.is_some() && p.seen.iter().any(|&s| s) {
+            if p.stamp.is_some() && p.seen.iter().any(|&s| s != Seen::No) {
                 self.incomplete.bump();
             }
             p.stamp = Some(stamp);
-            p.seen.iter_mut().for_each(|s| *s = false);
+            p.seen.iter_mut().for_each(|s| *s = Seen::No);
         }
         for (i, pose) in poses {
             let (Some(slot), Some(seen), Some(last)) =
@@ -178,24 +244,38 @@ impl PoseSlot {
             else {
                 continue;
             };
-            if let (Some(limits), Some((from, at))) = (&self.motion, &*last)
-                && !plausible(limits, from, arrival.saturating_duration_since(*at), &pose)
-            {
+            let since = last.map_or(Duration::ZERO, |t| arrival.saturating_duration_since(t.at));
+            let verdict = judge(self.motion.as_ref(), last.as_ref(), since, &pose);
+            if matches!(verdict, Verdict::Replace | Verdict::Drop) {
                 self.implausible.bump();
-                continue;
             }
+            *seen = match verdict {
+                Verdict::Drop => continue,
+                Verdict::Replace => Seen::No,
+                Verdict::Hold => Seen::Held,
+                Verdict::Use => Seen::Used,
+            };
+            *last = Some(Track {
+                pose,
+                at: arrival,
+                confirmed: *seen == Seen::Used,
+            });
             *slot = pose;
-            *seen = true;
-            *last = Some((pose, arrival));
         }
-        if !p.seen.iter().all(|&s| s) {
+        if p.seen.contains(&Seen::No) {
+            return false;
+        }
+        // Every pose taken: the stamps' order moves on, and the frame is used if none of its
+        // poses is a first still held.
+        p.taken = Some(stamp);
+        p.stamp = None;
+        if p.seen.contains(&Seen::Held) {
             return false;
         }
         let mut l = self.latest.lock().unwrap_or_else(PoisonError::into_inner);
         l.poses.copy_from_slice(&p.poses);
         l.stamp = Some(stamp);
         l.arrival = Some(arrival);
-        p.stamp = None;
         self.complete.bump();
         true
     }
@@ -278,17 +358,62 @@ mod motion_tests {
         let t0 = Instant::now();
         let ms = |k: u64| t0 + Duration::from_millis(k);
         let mut out = [Pose::default(); 1];
-        assert!(slot.offer(1, [(0, Pose::new(0.0, 0.0, 0.0))].into_iter(), ms(0)));
+        // The first pose is held until the next agrees with it.
+        assert!(!slot.offer(1, [(0, Pose::new(0.0, 0.0, 0.0))].into_iter(), ms(0)));
+        assert_eq!(slot.newest(&mut out), None);
+        assert!(slot.offer(2, [(0, Pose::new(0.0, 0.0, 0.0))].into_iter(), ms(5)));
         // 10 ms later: 3 m away (a stray), then 1 cm away and turned 0.05 rad (real).
-        assert!(!slot.offer(2, [(0, Pose::new(3.0, 0.0, 0.0))].into_iter(), ms(10)));
-        assert!(slot.offer(3, [(0, Pose::new(0.01, 0.0, 0.05))].into_iter(), ms(10)));
+        assert!(!slot.offer(3, [(0, Pose::new(3.0, 0.0, 0.0))].into_iter(), ms(15)));
+        assert!(slot.offer(4, [(0, Pose::new(0.01, 0.0, 0.05))].into_iter(), ms(15)));
         // A turn of half a turn in 10 ms is not a robot's either.
-        assert!(!slot.offer(4, [(0, Pose::new(0.01, 0.0, 3.2))].into_iter(), ms(20)));
+        assert!(!slot.offer(5, [(0, Pose::new(0.01, 0.0, 3.2))].into_iter(), ms(25)));
         assert_eq!(slot.counts().implausible, 2);
-        assert_eq!(slot.newest(&mut out).map(|u| u.stamp), Some(3));
+        assert_eq!(slot.newest(&mut out).map(|u| u.stamp), Some(4));
         assert_eq!(out[0], Pose::new(0.01, 0.0, 0.05));
         // 1.5 s after its last accepted pose, the robot can be 3 m away (moved while unseen).
-        assert!(slot.offer(5, [(0, Pose::new(3.0, 0.0, 0.05))].into_iter(), ms(1_510)));
+        assert!(slot.offer(6, [(0, Pose::new(3.0, 0.0, 0.05))].into_iter(), ms(1_515)));
+    }
+
+    #[test]
+    fn a_stray_first_pose_is_held_and_never_used() {
+        let slot = PoseSlot::new(2).with_motion(LIMITS);
+        let t0 = Instant::now();
+        let ms = |k: u64| t0 + Duration::from_millis(k);
+        let mut out = [Pose::default(); 2];
+        let frame = |a: f64, b: f64| [(0, Pose::new(a, 0.0, 0.0)), (1, Pose::new(b, 1.0, 0.0))];
+        // Robot 1's first pose is a stray 4 m off, robot 0's is its own: nothing is used.
+        assert!(!slot.offer(1, frame(0.0, 4.0).into_iter(), ms(0)));
+        // The next frame is right: robot 0's agrees and is used, robot 1's replaces the stray
+        // it disagrees with (either could have been the stray), so the frame waits.
+        assert!(!slot.offer(2, frame(0.0, 0.0).into_iter(), ms(10)));
+        assert_eq!(slot.newest(&mut out), None);
+        assert_eq!(slot.counts().implausible, 1);
+        // The one after agrees on both robots: the first frame used, and it is the robots'.
+        assert!(slot.offer(3, frame(0.005, 0.005).into_iter(), ms(20)));
+        assert_eq!(slot.newest(&mut out).map(|u| u.stamp), Some(3));
+        assert_eq!(
+            out,
+            [Pose::new(0.005, 0.0, 0.0), Pose::new(0.005, 1.0, 0.0)]
+        );
+    }
+
+    #[test]
+    fn the_verdicts() {
+        let track = |confirmed| Track {
+            pose: Pose::new(0.0, 0.0, 0.0),
+            at: 0_u8,
+            confirmed,
+        };
+        let (near, far) = (Pose::new(0.01, 0.0, 0.0), Pose::new(3.0, 0.0, 0.0));
+        let since = Duration::from_millis(10);
+        let v = |t: Option<&Track<u8>>, to| judge(Some(&LIMITS), t, since, to);
+        assert_eq!(v(None, &far), Verdict::Hold);
+        assert_eq!(v(Some(&track(false)), &near), Verdict::Use);
+        assert_eq!(v(Some(&track(false)), &far), Verdict::Replace);
+        assert_eq!(v(Some(&track(true)), &near), Verdict::Use);
+        assert_eq!(v(Some(&track(true)), &far), Verdict::Drop);
+        // No limits: every pose is used, the first too.
+        assert_eq!(judge(None, None::<&Track<u8>>, since, &far), Verdict::Use);
     }
 
     #[test]

@@ -1,7 +1,11 @@
 //! Only real frames reach the law: any interleaving of a valid stream of frames (robots moving
-//! within their limits, with a motion capture's noise) with stray ones (old stamps with any
-//! poses, newer stamps with poses metres off) leaves in the slot, after every offer, exactly
-//! the newest valid frame, its stamps only growing.
+//! within their limits, with a motion capture's noise) with stray ones (old stamps, newer
+//! stamps, every pose metres off), strays first included, leaves in the slot after every
+//! offer nothing until two valid frames agree, then exactly the newest valid frame, its
+//! stamps only growing. The slot's rules, as a model the test follows: a stamp not newer than
+//! the newest frame taken is dropped; a robot's first pose is held (the frame then taken, not
+//! used); a pose that disagrees with a held one replaces it (the frame not taken); one that
+//! agrees with the robot's last is used; a stray never agrees with anything.
 
 use lf_control::MotionLimits;
 use lf_core::Pose;
@@ -30,21 +34,60 @@ fn step() -> impl Strategy<Value = [f64; 5]> {
     ]
 }
 
-/// What comes between two valid frames.
+/// What comes between two valid frames (or before the first): every robot's pose moved
+/// towards `angle`, the `m`-th stray of the run `5 (m + 1)` metres from its robot's true pose.
+/// So no stray agrees with a robot's pose or another stray's: over the run's 1.2 s a robot
+/// reaches 2.45 m at most (its limits and slack), and moves 1.7 m at most.
 #[derive(Debug, Clone)]
 enum Stray {
-    /// A stamp not newer than the newest valid one, any poses (Tracker's old numbering).
-    Old { back: u64, x: f64 },
-    /// A newer stamp (another numbering, or the next frame's), every pose metres off.
-    Teleported { ahead: u64, off: f64, angle: f64 },
+    /// A stamp `back` older than the last valid frame's.
+    Old { back: u64, angle: f64 },
+    /// A stamp `ahead` newer than the next valid frame's would be.
+    Teleported { ahead: u64, angle: f64 },
 }
 
 fn stray() -> impl Strategy<Value = Stray> {
     prop_oneof![
-        (0..50_u64, -10.0..10.0_f64).prop_map(|(back, x)| Stray::Old { back, x }),
-        (0..1_000_000_u64, 1.0..20.0_f64, -3.2..3.2_f64)
-            .prop_map(|(ahead, off, angle)| Stray::Teleported { ahead, off, angle }),
+        (0..50_u64, -3.2..3.2_f64).prop_map(|(back, angle)| Stray::Old { back, angle }),
+        (0..200_u64, -3.2..3.2_f64).prop_map(|(ahead, angle)| Stray::Teleported { ahead, angle }),
     ]
+}
+
+/// The model's state of every robot (strays move all robots alike, so all share it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Track {
+    None,
+    HeldValid,
+    HeldStray,
+    Used,
+}
+
+/// The model: what the slot does with a frame of stamp `stamp`, valid or stray; whether it
+/// is used.
+fn model(taken: &mut Option<u64>, track: &mut Track, stamp: u64, valid: bool) -> bool {
+    if taken.is_some_and(|t| stamp <= t) {
+        return false; // old
+    }
+    let (next, take) = match (*track, valid) {
+        (Track::None, true) => (Track::HeldValid, true),
+        (Track::None, false) => (Track::HeldStray, true),
+        (Track::HeldValid | Track::Used, true) => (Track::Used, true),
+        (Track::Used, false) => (Track::Used, false), // dropped
+        (Track::HeldValid | Track::HeldStray, false) | (Track::HeldStray, true) => (
+            if valid {
+                Track::HeldValid
+            } else {
+                Track::HeldStray
+            },
+            false,
+        ),
+    };
+    let used = take && next == Track::Used;
+    if take {
+        *taken = Some(stamp);
+    }
+    *track = next;
+    used
 }
 
 proptest! {
@@ -53,16 +96,43 @@ proptest! {
     #[test]
     fn the_slot_holds_the_newest_valid_frame_whatever_strays_come_between(
         steps in proptest::collection::vec(proptest::collection::vec(step(), ROBOTS), 1..120),
-        strays in proptest::collection::vec(proptest::collection::vec(stray(), 0..3), 120),
+        strays in proptest::collection::vec(proptest::collection::vec(stray(), 0..3), 121),
     ) {
         let slot = PoseSlot::new(ROBOTS).with_motion(LIMITS);
         let t0 = Instant::now();
         let mut truth: Vec<Pose<f64>> = (0..ROBOTS).map(|i| Pose::new(i as f64, 0.0, 0.0)).collect();
         let mut out = [Pose::default(); ROBOTS];
+        let (mut taken, mut track) = (None, Track::None);
+        // The valid frame the slot holds (its stamp and poses), and the strays sent so far.
+        let mut held: Option<(u64, Vec<Pose<f64>>)> = None;
+        let mut sent = 0;
         let mut last_stamp = 0;
-        for (k, (moves, between)) in steps.iter().zip(&strays).enumerate() {
+        // Gap 0 comes before the first valid frame, gap k + 1 after frame k (stamped around
+        // `stamp`, 999 before the first).
+        for (k, gap) in strays.iter().enumerate().take(steps.len() + 1) {
+            let stamp = 999 + k as u64;
+            let arrival = t0 + FRAME * k as u32 + FRAME / 2;
+            for s in gap {
+                let (at, angle) = match *s {
+                    Stray::Old { back, angle } => (stamp.saturating_sub(back), angle),
+                    Stray::Teleported { ahead, angle } => (stamp + 1 + ahead, angle),
+                };
+                sent += 1;
+                let off = 5.0 * sent as f64;
+                let poses = truth
+                    .iter()
+                    .map(|p| Pose::new(p.x + off * angle.cos(), p.y + off * angle.sin(), p.theta));
+                prop_assert!(!slot.offer(at, poses.enumerate(), arrival));
+                prop_assert!(!model(&mut taken, &mut track, at, false));
+                let now = slot.newest(&mut out);
+                prop_assert_eq!(now.map(|u| u.stamp), held.as_ref().map(|h| h.0));
+                if let Some((_, poses)) = &held {
+                    prop_assert_eq!(&out[..], &poses[..]);
+                }
+            }
+            let Some(moves) = steps.get(k) else { break };
             let stamp = 1_000 + k as u64;
-            let arrival = t0 + FRAME * k as u32;
+            let arrival = t0 + FRAME * (k as u32 + 1);
             let seen: Vec<Pose<f64>> = truth
                 .iter_mut()
                 .zip(moves)
@@ -71,31 +141,27 @@ proptest! {
                     Pose::new(p.x + nxy, p.y - nxy, lf_core::wrap_angle(p.theta + nth))
                 })
                 .collect();
-            prop_assert!(slot.offer(stamp, seen.iter().copied().enumerate(), arrival));
-            let used = slot.newest(&mut out).expect("a frame");
-            prop_assert_eq!(used.stamp, stamp);
-            prop_assert_eq!(&out[..], &seen[..]);
-            prop_assert!(used.stamp > last_stamp);
-            last_stamp = used.stamp;
-            // The strays before the next valid frame, arriving just after this one.
-            for s in between {
-                let (at, poses): (u64, Vec<Pose<f64>>) = match *s {
-                    Stray::Old { back, x } => {
-                        (stamp.saturating_sub(back), vec![Pose::new(x, x, 0.0); ROBOTS])
-                    }
-                    Stray::Teleported { ahead, off, angle } => (
-                        stamp + 1 + ahead,
-                        truth
-                            .iter()
-                            .map(|p| Pose::new(p.x + off * angle.cos(), p.y + off * angle.sin(), p.theta))
-                            .collect(),
-                    ),
-                };
-                prop_assert!(!slot.offer(at, poses.into_iter().enumerate(), arrival + FRAME / 2));
-                let still = slot.newest(&mut out).expect("a frame");
-                prop_assert_eq!(still.stamp, stamp);
-                prop_assert_eq!(&out[..], &seen[..]);
+            let used = model(&mut taken, &mut track, stamp, true);
+            prop_assert_eq!(slot.offer(stamp, seen.iter().copied().enumerate(), arrival), used);
+            if used {
+                held = Some((stamp, seen.clone()));
             }
+            // Once a frame is used, every valid frame after it is.
+            prop_assert!(used || held.is_none());
+            match (slot.newest(&mut out), &held) {
+                (None, None) => {}
+                (Some(u), Some((stamp, poses))) => {
+                    prop_assert_eq!(u.stamp, *stamp);
+                    prop_assert_eq!(&out[..], &poses[..]);
+                    prop_assert!(u.stamp >= last_stamp);
+                    last_stamp = u.stamp;
+                }
+                (now, held) => prop_assert!(false, "{now:?} against {held:?}"),
+            }
+        }
+        // Two valid frames with no stray before or between them are the first used.
+        if steps.len() >= 2 && strays[0].is_empty() && strays[1].is_empty() {
+            prop_assert!(held.is_some());
         }
     }
 }
@@ -184,6 +250,12 @@ mod vicon {
                 }
                 let seen = truth.map(pose);
                 stream.take(&datagram(frame, NAMES, &seen), TRACKER, arrival);
+                if k == 0 {
+                    // The first frame's poses are held until the next frame agrees with them
+                    // (the slot's own test has strays before that; here the next comes first).
+                    prop_assert_eq!(stream.newest(&mut out), None);
+                    continue;
+                }
                 let used = stream.newest(&mut out).expect("a frame");
                 prop_assert_eq!(used.stamp as u32, frame);
                 prop_assert!((out[0].x - seen[0].x).abs() < 1e-9 && (out[1].y - seen[1].y).abs() < 1e-9);

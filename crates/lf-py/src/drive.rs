@@ -102,7 +102,8 @@ impl DriveSession {
     }
 
     /// The poses `(robot index, x, y, theta)` (m, m, rad) of frame number `frame`, just
-    /// arrived; returns whether they completed a frame.
+    /// arrived; returns whether they completed a frame the loop can use (a robot's first
+    /// pose is held until its next agrees with it, so the first frame is used at the second).
     fn offer(&self, frame: u32, poses: Vec<(usize, f64, f64, f64)>) -> bool {
         let poses = poses
             .into_iter()

@@ -9,12 +9,14 @@
 //! robot (by its header's stamp), stamped ahead of this machine's clock beyond
 //! [`FUTURE_TOLERANCE`], not finite, in another frame than the world frame asked for, or
 //! farther from its robot's newest than the robot can move between their stamps
-//! ([`lf_drive::plausible`]); nothing a topic carries is fatal.
+//! ([`lf_drive::plausible`]); a robot's first pose is held until a next one agrees with it
+//! ([`lf_drive::judge`]), and a frame waits for every robot's; nothing a topic carries is
+//! fatal.
 
 use crate::graph::{Graph, Ros2Error, SENSOR};
 use lf_control::MotionLimits;
 use lf_drive::poses::Counter;
-use lf_drive::{Counts, PoseSource, Used};
+use lf_drive::{Counts, PoseSource, Track, Used, Verdict};
 use lf_ros2::msg::{self, NamedPoseArray, PoseStamped, TFMessage};
 use lf_ros2::topics::{PoseKind, PoseSpec};
 use mio::{Events, Interest, Poll, Token};
@@ -30,9 +32,9 @@ const WAKE: Duration = Duration::from_millis(50);
 /// One robot's newest pose.
 #[derive(Debug, Clone, Copy)]
 struct Newest {
-    pose: lf_core::Pose<f64>,
-    /// Its header's stamp, ns since the epoch (signed: a stamp before 1970 is still ordered).
-    stamp: i64,
+    /// The pose, its header's stamp (ns since the epoch, signed: a stamp before 1970 is still
+    /// ordered), and whether a pose after the robot's first has agreed with it.
+    track: Track<i64>,
     arrival: Instant,
 }
 
@@ -104,7 +106,7 @@ impl Shared {
         let Some(slot) = robots.get_mut(robot) else {
             return;
         };
-        if slot.is_some_and(|n| stamp <= n.stamp) {
+        if slot.is_some_and(|n| stamp <= n.track.at) {
             self.old.bump();
             return;
         }
@@ -112,21 +114,31 @@ impl Shared {
         // stamps were dropped above), not their arrivals': a pose held up on the way (a
         // listener's thread behind on a loaded machine) and the next one on time would
         // otherwise be judged over a few milliseconds for a move of many.
-        let between =
-            |n: &Newest| Duration::from_nanos(u64::try_from(stamp - n.stamp).unwrap_or(0));
-        if let (Some(limits), Some(n)) = (&self.motion, &*slot)
-            && !lf_drive::plausible(limits, &n.pose, between(n), &planar)
-        {
+        let track = slot.as_ref().map(|n| &n.track);
+        let since = track.map_or(Duration::ZERO, |t| {
+            Duration::from_nanos(u64::try_from(stamp - t.at).unwrap_or(0))
+        });
+        let verdict = lf_drive::judge(self.motion.as_ref(), track, since, &planar);
+        if matches!(verdict, Verdict::Replace | Verdict::Drop) {
             self.implausible.bump();
-            return;
         }
+        let confirmed = match verdict {
+            Verdict::Drop => return,
+            Verdict::Hold | Verdict::Replace => false,
+            Verdict::Use => true,
+        };
         *slot = Some(Newest {
-            pose: planar,
-            stamp,
+            track: Track {
+                pose: planar,
+                at: stamp,
+                confirmed,
+            },
             arrival: now,
         });
-        *sequence += 1;
-        self.taken.bump();
+        if confirmed {
+            *sequence += 1;
+            self.taken.bump();
+        }
     }
 }
 
@@ -266,8 +278,9 @@ impl PoseSource for Ros2Poses {
         let (robots, sequence) = &*guard;
         let mut oldest: Option<Instant> = None;
         for (o, n) in out.iter_mut().zip(robots) {
-            let n = (*n)?;
-            *o = n.pose;
+            // Every robot's pose, none of them a first still held.
+            let n = n.filter(|n| n.track.confirmed)?;
+            *o = n.track.pose;
             oldest = Some(oldest.map_or(n.arrival, |a| a.min(n.arrival)));
         }
         Some(Used {
@@ -411,8 +424,11 @@ mod tests {
         s.offer(0, time(8), &zero, true, now); // no rotation
         let (robots, sequence) = &*s.newest.lock().unwrap();
         let n = robots[0].unwrap();
-        assert_eq!((n.pose.x, n.stamp, *sequence), (1.0, 5_000_000_000, 1));
-        assert!((n.pose.theta - 0.5).abs() < 1e-15);
+        assert_eq!(
+            (n.track.pose.x, n.track.at, *sequence),
+            (1.0, 5_000_000_000, 1)
+        );
+        assert!((n.track.pose.theta - 0.5).abs() < 1e-15);
         let counts = [&s.received, &s.taken, &s.old, &s.malformed, &s.foreign].map(Counter::get);
         assert_eq!(counts, [6, 1, 2, 2, 1]);
     }
@@ -449,7 +465,8 @@ mod tests {
         );
         let now = Instant::now();
         // Measured half a second apart, 0.5 m apart: within 2 m/s, though the second arrived
-        // 5 ms after the first (the first held up on the way).
+        // 5 ms after the first (the first held up on the way). The first is held, the second
+        // agrees with it and is taken.
         s.offer(0, time(10), &at(1.0, 0.0), true, now);
         let t = msg::Time::from_nanos(10_500_000_000);
         s.offer(0, t, &at(1.5, 0.0), true, now + Duration::from_millis(5));
@@ -457,8 +474,8 @@ mod tests {
         let t = msg::Time::from_nanos(10_501_000_000);
         s.offer(0, t, &at(2.0, 0.0), true, now + Duration::from_secs(1));
         let (robots, _) = &*s.newest.lock().unwrap();
-        assert_eq!(robots[0].unwrap().pose.x, 1.5);
-        assert_eq!((s.taken.get(), s.implausible.get()), (2, 1));
+        assert_eq!(robots[0].unwrap().track.pose.x, 1.5);
+        assert_eq!((s.taken.get(), s.implausible.get()), (1, 1));
     }
 
     #[test]
@@ -475,7 +492,9 @@ mod tests {
             msg::Time::from_nanos(t.as_nanos() as u64)
         };
         let now = Instant::now();
+        // A first pose, and one that agrees with it (taken).
         s.offer(0, wall(Duration::ZERO), &at(1.0, 0.0), true, now);
+        s.offer(0, wall(Duration::from_millis(1)), &at(1.0, 0.0), true, now);
         // Stamped an hour ahead: kept, it would make every real pose after it "not newer".
         s.offer(0, wall(Duration::from_secs(3600)), &at(1.0, 0.0), true, now);
         // 10 ms later, 3 m away: no robot of these limits; then 1 cm away: taken.
@@ -495,8 +514,37 @@ mod tests {
             later,
         );
         let (robots, _) = &*s.newest.lock().unwrap();
-        assert_eq!(robots[0].unwrap().pose.x, 1.01);
+        assert_eq!(robots[0].unwrap().track.pose.x, 1.01);
         let counts = [&s.taken, &s.future, &s.implausible].map(Counter::get);
         assert_eq!(counts, [2, 1, 1]);
+    }
+
+    #[test]
+    fn a_stray_first_pose_never_reaches_the_frame() {
+        let limits = MotionLimits {
+            max_speed: 2.0,
+            max_turn_rate: 10.0,
+        };
+        let s = Arc::new(Shared::new(1, Some(limits)));
+        let source = Ros2Poses {
+            shared: s.clone(),
+            stop: Arc::new(AtomicBool::new(false)),
+            thread: None,
+            topics: Vec::new(),
+        };
+        let mut out = [lf_core::Pose::default(); 1];
+        let now = Instant::now();
+        let ms = |k: u64| msg::Time::from_nanos(20_000_000_000 + k * 1_000_000);
+        // A stray 5 m off first, then the robot itself: each held in turn, neither used.
+        s.offer(0, ms(0), &at(5.0, 0.0), true, now);
+        assert_eq!(source.newest(&mut out), None);
+        s.offer(0, ms(10), &at(0.0, 0.0), true, now);
+        assert_eq!(source.newest(&mut out), None);
+        // The robot again, 5 mm on: it agrees with the pose before, and the frame is its.
+        s.offer(0, ms(20), &at(0.005, 0.0), true, now);
+        assert!(source.newest(&mut out).is_some());
+        assert_eq!(out[0].x, 0.005);
+        let counts = [&s.taken, &s.implausible].map(Counter::get);
+        assert_eq!(counts, [1, 1]);
     }
 }
