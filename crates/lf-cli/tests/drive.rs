@@ -766,6 +766,15 @@ fn drive_beside_a_stray(
     (vicon_line(&stdout).to_string(), leader_x)
 }
 
+/// The poses too far from their robot's last, from the summary's `vicon` line `counts`.
+fn too_far(counts: &str) -> u64 {
+    counts
+        .split(", ")
+        .find_map(|p| p.strip_suffix(" poses too far from their robot's last; 0 Tracker restarts"))
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0)
+}
+
 #[test]
 fn a_stray_old_frame_sent_again_and_again_never_reaches_the_law() {
     // After each of Tracker's frames, the same stray datagram of frame 7 with the leader 5 m
@@ -783,11 +792,7 @@ fn a_stray_next_frame_with_the_leader_metres_off_never_reaches_the_law() {
     let (counts, leader_x) = drive_beside_a_stray("teleport", None, |f| {
         (f >= 20_020).then(|| datagram(f + 1, 5.0))
     });
-    let far: u64 = counts
-        .split(", ")
-        .find_map(|p| p.strip_suffix(" poses too far from their robot's last; 0 Tracker restarts"))
-        .and_then(|n| n.parse().ok())
-        .unwrap_or(0);
+    let far = too_far(&counts);
     // One a frame: ~100 in the drive's second.
     assert!(far >= 50, "{counts}");
     assert!(leader_x.iter().all(|&x| x == 0.46), "{leader_x:?}");
@@ -800,11 +805,7 @@ fn a_stray_frame_before_tracker_s_first_never_reaches_the_law() {
     // to its number are old, the next replaces the leader's stray pose, and the one after
     // agrees with it: the first frame the law gets is Tracker's.
     let (counts, leader_x) = drive_beside_a_stray("first", Some(datagram(20_005, 5.0)), |_| None);
-    let far: u64 = counts
-        .split(", ")
-        .find_map(|p| p.strip_suffix(" poses too far from their robot's last; 0 Tracker restarts"))
-        .and_then(|n| n.parse().ok())
-        .unwrap_or(0);
+    let far = too_far(&counts);
     assert!(far >= 1, "{counts}");
     assert!(leader_x.iter().all(|&x| x == 0.46), "{leader_x:?}");
 }

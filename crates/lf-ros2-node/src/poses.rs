@@ -397,6 +397,16 @@ mod tests {
         Shared::new(n, None)
     }
 
+    /// The source over `s`, with no thread.
+    fn source_of(s: &Arc<Shared>) -> Ros2Poses {
+        Ros2Poses {
+            shared: s.clone(),
+            stop: Arc::new(AtomicBool::new(false)),
+            thread: None,
+            topics: Vec::new(),
+        }
+    }
+
     fn at(x: f64, theta: f64) -> msg::Pose {
         msg::Pose::planar(&lf_core::Pose::new(x, 0.0, theta))
     }
@@ -436,12 +446,7 @@ mod tests {
     #[test]
     fn a_frame_waits_for_every_robot_and_is_as_old_as_its_oldest_pose() {
         let s = Arc::new(shared(2));
-        let source = Ros2Poses {
-            shared: s.clone(),
-            stop: Arc::new(AtomicBool::new(false)),
-            thread: None,
-            topics: Vec::new(),
-        };
+        let source = source_of(&s);
         let mut out = [lf_core::Pose::default(); 2];
         let early = Instant::now();
         s.offer(0, time(1), &at(1.0, 0.0), true, early);
@@ -526,12 +531,7 @@ mod tests {
             max_turn_rate: 10.0,
         };
         let s = Arc::new(Shared::new(1, Some(limits)));
-        let source = Ros2Poses {
-            shared: s.clone(),
-            stop: Arc::new(AtomicBool::new(false)),
-            thread: None,
-            topics: Vec::new(),
-        };
+        let source = source_of(&s);
         let mut out = [lf_core::Pose::default(); 1];
         let now = Instant::now();
         let ms = |k: u64| msg::Time::from_nanos(20_000_000_000 + k * 1_000_000);
