@@ -376,11 +376,11 @@ mod tests {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(300))]
         /// The ring of past samples delays as a queue of poses does (what it replaced): for
         /// any delay, robot count and dropout rate (none among them), the same measurements from
-        /// the same seed.
+        /// the same seed; from `LANES_FROM` robots without dropouts, in lanes.
         #[test]
         fn the_ring_delays_as_a_queue_does(
             delay in 0u32..5,
-            n in 1usize..6,
+            n in proptest::prop_oneof![1usize..6, LANES_FROM..LANES_FROM + 9],
             drop in proptest::prop_oneof![proptest::strategy::Just(0.0), 0.0..0.5f64],
             seed in 0u64..1000,
         ) {
