@@ -6,12 +6,13 @@
 //! A frame is keyed by a `u64` stamp that grows with time (Vicon's frame numbers, with its
 //! restarts counted in the high bits by the receiver; a pushed frame's count). Frames are
 //! complete or not used: a robot missing from a frame leaves the frame unused, so a blind
-//! robot shows as a stale pose. A stamp not newer than the newest used is dropped, and so is
-//! a pose its robot could not have reached since its last accepted one ([`plausible`]): a
-//! robot whose poses are all dropped goes stale, and the stale stop acts. A robot's first pose
-//! has no last one to be judged by, so it is held until a next pose agrees with it ([`judge`]):
-//! a stray that comes first (a reflection, another object of the name) never reaches the law.
-//! What a source's own wire may do (Vicon's restarts and foreign senders) its receiver handles.
+//! robot shows as a stale pose. A stamp not newer than the newest frame taken (used, or held
+//! as below) is dropped, and so is a pose its robot could not have reached since its last
+//! accepted one ([`plausible`]): a robot whose poses are all dropped goes stale, and the stale
+//! stop acts. A robot's first pose has no last one to be judged by, so it is held until a
+//! next pose agrees with it ([`judge`]): a stray that comes first (a reflection, another
+//! object of the name) never reaches the law. What a source's own wire may do (Vicon's
+//! restarts and foreign senders) its receiver handles.
 
 use lf_control::MotionLimits;
 use lf_core::Pose;
