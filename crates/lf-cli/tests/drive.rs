@@ -733,10 +733,10 @@ fn drive_beside_a_stray(
     let sender = std::thread::spawn(move || {
         let s = UdpSocket::bind("127.0.0.1:0").unwrap();
         // The drive binds its port first, then brings up the bus and waits up to its
-        // `--stale-exit` (2 s) for a frame: `first` is sent once it has surely bound (a
-        // lost one would fail the test, which counts its effect), before Tracker's first.
+        // `--stale-exit` (2 s) for a frame: `first` is sent once the port is bound (a lost
+        // one would fail the test, which counts its effect), before Tracker's first.
         if let Some(d) = first {
-            std::thread::sleep(Duration::from_millis(800));
+            wait_bound(port);
             let _ = s.send_to(&d, ("127.0.0.1", port));
         }
         let start = Instant::now();
@@ -764,6 +764,23 @@ fn drive_beside_a_stray(
     let leader_x = logged_leader_x(&mcap);
     assert!(leader_x.len() > 10, "{} ticks the law ran", leader_x.len());
     (vicon_line(&stdout).to_string(), leader_x)
+}
+
+/// Waits (up to 5 s) until a process has bound UDP `port` on loopback: until then a datagram
+/// to it comes back as "port unreachable", which a connected socket reports on its next send.
+/// The probes are one byte each, which the receiver drops as malformed.
+fn wait_bound(port: u16) {
+    let probe = UdpSocket::bind("127.0.0.1:0").unwrap();
+    probe.connect(("127.0.0.1", port)).unwrap();
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(5) {
+        let _ = probe.send(&[0]);
+        std::thread::sleep(Duration::from_millis(20));
+        if probe.send(&[0]).is_ok() {
+            return;
+        }
+    }
+    panic!("nothing bound UDP port {port} within 5 s");
 }
 
 /// The poses too far from their robot's last, from the summary's `vicon` line `counts`.
