@@ -36,8 +36,8 @@ pub use lf_control::Observer;
 pub use link::{BringUpError, Link, SerialLink, bring_up};
 pub use peers::{Heard, Peers};
 pub use poses::{
-    Counts, HEADING_SLACK_RAD, POSITION_SLACK_M, PoseSlot, PoseSource, Track, Used, Verdict, judge,
-    plausible,
+    Counts, HEADING_SLACK_RAD, POSITION_SLACK_M, PoseSlot, PoseSource, Track, Used, Verdict,
+    follow, judge, plausible,
 };
 pub use sink::{Command, CommandSink, Elsewhere, ServoSink};
 pub use timing::{TickTiming, Timing};

@@ -85,6 +85,33 @@ pub fn judge<A>(
     }
 }
 
+impl Verdict {
+    /// Whether the pose disagreed with its robot's track (counted implausible).
+    pub fn disagrees(self) -> bool {
+        matches!(self, Verdict::Replace | Verdict::Drop)
+    }
+}
+
+/// [`judge`]s a robot's new pose `to`, taken at `at`, and moves its `track` on: to `to`
+/// (confirmed only if used) unless the pose is dropped. Every source's one step per pose.
+pub fn follow<A: Copy>(
+    limits: Option<&MotionLimits>,
+    track: &mut Option<Track<A>>,
+    since: Duration,
+    to: Pose<f64>,
+    at: A,
+) -> Verdict {
+    let verdict = judge(limits, track.as_ref(), since, &to);
+    if verdict != Verdict::Drop {
+        *track = Some(Track {
+            pose: to,
+            at,
+            confirmed: verdict == Verdict::Use,
+        });
+    }
+    verdict
+}
+
 /// Where the loop reads its poses: the newest complete frame.
 pub trait PoseSource: Sync {
     /// Copies the newest complete frame into `out` (N poses, robot index order); `None`
@@ -246,8 +273,8 @@ impl PoseSlot {
                 continue;
             };
             let since = last.map_or(Duration::ZERO, |t| arrival.saturating_duration_since(t.at));
-            let verdict = judge(self.motion.as_ref(), last.as_ref(), since, &pose);
-            if matches!(verdict, Verdict::Replace | Verdict::Drop) {
+            let verdict = follow(self.motion.as_ref(), last, since, pose, arrival);
+            if verdict.disagrees() {
                 self.implausible.bump();
             }
             *seen = match verdict {
@@ -256,11 +283,6 @@ impl PoseSlot {
                 Verdict::Hold => Seen::Held,
                 Verdict::Use => Seen::Used,
             };
-            *last = Some(Track {
-                pose,
-                at: arrival,
-                confirmed: *seen == Seen::Used,
-            });
             *slot = pose;
         }
         if p.seen.contains(&Seen::No) {

@@ -55,7 +55,7 @@ fn stray() -> impl Strategy<Value = Stray> {
 
 /// The model's state of every robot (strays move all robots alike, so all share it).
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Track {
+enum Modelled {
     None,
     HeldValid,
     HeldStray,
@@ -64,25 +64,25 @@ enum Track {
 
 /// The model: what the slot does with a frame of stamp `stamp`, valid or stray; whether it
 /// is used.
-fn model(taken: &mut Option<u64>, track: &mut Track, stamp: u64, valid: bool) -> bool {
+fn model(taken: &mut Option<u64>, track: &mut Modelled, stamp: u64, valid: bool) -> bool {
     if taken.is_some_and(|t| stamp <= t) {
         return false; // old
     }
     let (next, take) = match (*track, valid) {
-        (Track::None, true) => (Track::HeldValid, true),
-        (Track::None, false) => (Track::HeldStray, true),
-        (Track::HeldValid | Track::Used, true) => (Track::Used, true),
-        (Track::Used, false) => (Track::Used, false), // dropped
-        (Track::HeldValid | Track::HeldStray, false) | (Track::HeldStray, true) => (
+        (Modelled::None, true) => (Modelled::HeldValid, true),
+        (Modelled::None, false) => (Modelled::HeldStray, true),
+        (Modelled::HeldValid | Modelled::Used, true) => (Modelled::Used, true),
+        (Modelled::Used, false) => (Modelled::Used, false), // dropped
+        (Modelled::HeldValid | Modelled::HeldStray, false) | (Modelled::HeldStray, true) => (
             if valid {
-                Track::HeldValid
+                Modelled::HeldValid
             } else {
-                Track::HeldStray
+                Modelled::HeldStray
             },
             false,
         ),
     };
-    let used = take && next == Track::Used;
+    let used = take && next == Modelled::Used;
     if take {
         *taken = Some(stamp);
     }
@@ -102,7 +102,7 @@ proptest! {
         let t0 = Instant::now();
         let mut truth: Vec<Pose<f64>> = (0..ROBOTS).map(|i| Pose::new(i as f64, 0.0, 0.0)).collect();
         let mut out = [Pose::default(); ROBOTS];
-        let (mut taken, mut track) = (None, Track::None);
+        let (mut taken, mut track) = (None, Modelled::None);
         // The valid frame the slot holds (its stamp and poses), and the strays sent so far.
         let mut held: Option<(u64, Vec<Pose<f64>>)> = None;
         let mut sent = 0;

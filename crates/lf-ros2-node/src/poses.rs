@@ -114,28 +114,22 @@ impl Shared {
         // stamps were dropped above), not their arrivals': a pose held up on the way (a
         // listener's thread behind on a loaded machine) and the next one on time would
         // otherwise be judged over a few milliseconds for a move of many.
-        let track = slot.as_ref().map(|n| &n.track);
+        let mut track = slot.map(|n| n.track);
         let since = track.map_or(Duration::ZERO, |t| {
             Duration::from_nanos(u64::try_from(stamp - t.at).unwrap_or(0))
         });
-        let verdict = lf_drive::judge(self.motion.as_ref(), track, since, &planar);
-        if matches!(verdict, Verdict::Replace | Verdict::Drop) {
+        let verdict = lf_drive::follow(self.motion.as_ref(), &mut track, since, planar, stamp);
+        if verdict.disagrees() {
             self.implausible.bump();
         }
-        let confirmed = match verdict {
-            Verdict::Drop => return,
-            Verdict::Hold | Verdict::Replace => false,
-            Verdict::Use => true,
-        };
-        *slot = Some(Newest {
-            track: Track {
-                pose: planar,
-                at: stamp,
-                confirmed,
-            },
+        if verdict == Verdict::Drop {
+            return;
+        }
+        *slot = track.map(|track| Newest {
+            track,
             arrival: now,
         });
-        if confirmed {
+        if verdict == Verdict::Use {
             *sequence += 1;
             self.taken.bump();
         }
