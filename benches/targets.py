@@ -61,7 +61,7 @@ def floor_ns(ops: tuple[int, int], flops: float, divisions: float) -> tuple[floa
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description="The performance targets, each beside its baseline, in one run.")
     parser.add_argument("--no-python", action="store_true", help="leave out lf.simulate and lf.sweep")
     args = parser.parse_args()
     cargo("build", "--release", "-q", "-p", "lf-cli", "--bin", "lf")
