@@ -134,6 +134,21 @@ pub(crate) fn field<T>(path: &str, r: Result<T, lf_core::Error>) -> Result<T, Sc
     r.map_err(|e| ScenarioError::field(path, e.to_string()))
 }
 
+/// `Ok` when `ok`, else the error `error` makes. For the checks made once a robot: their
+/// paths and messages are formatted only when they fail (validating a 10,000-robot file
+/// formatted 150,000 strings that no one read).
+pub(crate) fn ensure(ok: bool, error: impl FnOnce() -> ScenarioError) -> Result<(), ScenarioError> {
+    if ok { Ok(()) } else { Err(error()) }
+}
+
+/// [`field`] with its path formatted only if `r` is an error.
+pub(crate) fn field_at<T>(
+    path: impl FnOnce() -> String,
+    r: Result<T, lf_core::Error>,
+) -> Result<T, ScenarioError> {
+    r.map_err(|e| ScenarioError::field(&path(), e.to_string()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

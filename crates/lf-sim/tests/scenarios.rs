@@ -154,6 +154,60 @@ fn followers_are_ordered_parents_first() {
 }
 
 #[test]
+fn each_bad_field_of_a_followers_entry_is_named_by_its_path() {
+    // The second entry of a good two-follower file with one field made bad: the error names
+    // that field as `followers[1].…`, on that entry's line.
+    let good = formation(&[("a", "leader", -0.35), ("b", "a", -0.7)]);
+    let second = good.rfind("[[followers]]").unwrap();
+    let bad = |from: &str, to: &str| {
+        let (head, tail) = good.split_at(second);
+        assert!(tail.contains(from), "{from}");
+        error_of(&format!("{head}{}", tail.replacen(from, to, 1)))
+    };
+    let rigid = "formation = { mode = \"rigid_body\", distance = 0.35 }";
+    for (from, to, says) in [
+        (
+            "k_d = 0.4",
+            "k_d = -1.0",
+            "s.toml:16: followers[1].gains.k_d: must be positive and finite (got -1)",
+        ),
+        (
+            "k_alpha = 0.07",
+            "k_alpha = inf",
+            "s.toml:16: followers[1].gains.k_alpha: must be positive and finite (got inf)",
+        ),
+        (
+            "k_theta = 0.07",
+            "k_theta = 0.0",
+            "s.toml:16: followers[1].gains.k_theta: must be positive and finite (got 0)",
+        ),
+        (
+            "0.7, 0.0]",
+            "nan, 0.0]",
+            "s.toml:15: followers[1].initial_pose: ",
+        ),
+        (
+            "distance = 0.35",
+            "distance = -0.35",
+            "s.toml:17: followers[1].formation.distance: ",
+        ),
+        (
+            rigid,
+            "formation = { mode = \"time_varying\", distance = { mean = 0.35, amplitude = 0.0, period_secs = 30.0 }, angle = { mean = 0.0, amplitude = 0.1, period_secs = -1.0 } }",
+            "s.toml:17: followers[1].formation.angle: ",
+        ),
+        (
+            rigid,
+            &format!("{rigid}\nmin_distance = -1.0"),
+            "s.toml:18: followers[1].min_distance: ",
+        ),
+    ] {
+        let e = bad(from, to);
+        assert!(e.starts_with(says), "{from} -> {to}: {e}");
+    }
+}
+
+#[test]
 fn bad_trees_name_file_line_and_field() {
     let err = |e: &[(&str, &str, f64)]| error_of(&formation(e));
     // Each entry is 7 lines after a 4-line head: entry i's `name` is on line 6 + 7 i.

@@ -3,7 +3,7 @@
 //! unknown parents, self-loops, cycles, size). The order is described in `docs/formations.md`.
 
 use super::file::{FOLLOWER_NAME, FollowerEntry, LEADER_NAME, MAX_ROBOTS, ScenarioFile};
-use crate::error::{ScenarioError, check};
+use crate::error::{ScenarioError, ensure};
 use std::collections::{HashMap, HashSet};
 
 impl ScenarioFile {
@@ -14,7 +14,7 @@ impl ScenarioFile {
     ) -> Result<Vec<(FieldPaths, FollowerEntry)>, ScenarioError> {
         match (&self.follower, &self.formation, self.followers.is_empty()) {
             (Some(f), Some(formation), true) => Ok(vec![(
-                FieldPaths::two_robot(),
+                FieldPaths::TwoRobot,
                 FollowerEntry {
                     name: FOLLOWER_NAME.into(),
                     follows: LEADER_NAME.into(),
@@ -28,7 +28,7 @@ impl ScenarioFile {
                 .followers
                 .iter()
                 .enumerate()
-                .map(|(i, e)| (FieldPaths::entry(i), e.clone()))
+                .map(|(i, e)| (FieldPaths::Entry(i), e.clone()))
                 .collect()),
             (None, None, true) => Err(ScenarioError::field(
                 "followers",
@@ -50,41 +50,53 @@ impl ScenarioFile {
     }
 }
 
-/// Where a follower's fields live in the file, for error messages.
-pub(crate) struct FieldPaths {
-    pub(crate) two_robot: bool,
-    pub(crate) name: String,
-    pub(crate) follows: String,
-    pub(crate) initial_pose: String,
-    pub(crate) gains: String,
-    pub(crate) min_distance: String,
-    pub(crate) formation: String,
+/// Where a follower's fields live in the file, for error messages: `[follower]` and
+/// `[formation]` for the two-robot form, `[[followers]]`' entry `i` otherwise. Each path is
+/// formatted only when an error names it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum FieldPaths {
+    TwoRobot,
+    Entry(usize),
 }
 
 impl FieldPaths {
-    fn two_robot() -> Self {
-        Self {
-            two_robot: true,
-            name: "follower".into(),
-            follows: "follower".into(),
-            initial_pose: "follower.initial_pose".into(),
-            gains: "follower.gains".into(),
-            min_distance: "follower.min_distance".into(),
-            formation: "formation".into(),
+    pub(crate) fn two_robot(self) -> bool {
+        matches!(self, FieldPaths::TwoRobot)
+    }
+
+    /// The path of the follower's `key` (`name`, `follows`, `initial_pose`, `gains`,
+    /// `min_distance`, `formation`).
+    fn of(self, key: &str) -> String {
+        match (self, key) {
+            (FieldPaths::TwoRobot, "name" | "follows") => "follower".into(),
+            (FieldPaths::TwoRobot, "formation") => "formation".into(),
+            (FieldPaths::TwoRobot, _) => format!("follower.{key}"),
+            (FieldPaths::Entry(i), _) => format!("followers[{i}].{key}"),
         }
     }
 
-    fn entry(i: usize) -> Self {
-        let p = format!("followers[{i}]");
-        Self {
-            two_robot: false,
-            name: format!("{p}.name"),
-            follows: format!("{p}.follows"),
-            initial_pose: format!("{p}.initial_pose"),
-            gains: format!("{p}.gains"),
-            min_distance: format!("{p}.min_distance"),
-            formation: format!("{p}.formation"),
-        }
+    pub(crate) fn name(self) -> String {
+        self.of("name")
+    }
+
+    pub(crate) fn follows(self) -> String {
+        self.of("follows")
+    }
+
+    pub(crate) fn initial_pose(self) -> String {
+        self.of("initial_pose")
+    }
+
+    pub(crate) fn gains(self) -> String {
+        self.of("gains")
+    }
+
+    pub(crate) fn min_distance(self) -> String {
+        self.of("min_distance")
+    }
+
+    pub(crate) fn formation(self) -> String {
+        self.of("formation")
     }
 }
 
@@ -137,22 +149,24 @@ pub(crate) fn robot_order(
 fn names(entries: &[(FieldPaths, FollowerEntry)]) -> Result<HashMap<&str, usize>, ScenarioError> {
     let mut by_name: HashMap<&str, usize> = HashMap::with_capacity(entries.len());
     for (i, (paths, e)) in entries.iter().enumerate() {
-        check(
-            &paths.name,
-            plain_name(&e.name),
-            format!(
-                "'{}': a name is letters, digits, '_' and '-' (it names CSV rows, MCAP topics and frames)",
-                e.name
-            ),
-        )?;
-        check(
-            &paths.name,
-            e.name != LEADER_NAME,
-            format!("'{LEADER_NAME}' is reserved for robot 0"),
-        )?;
+        ensure(plain_name(&e.name), || {
+            ScenarioError::field(
+                &paths.name(),
+                format!(
+                    "'{}': a name is letters, digits, '_' and '-' (it names CSV rows, MCAP topics and frames)",
+                    e.name
+                ),
+            )
+        })?;
+        ensure(e.name != LEADER_NAME, || {
+            ScenarioError::field(
+                &paths.name(),
+                format!("'{LEADER_NAME}' is reserved for robot 0"),
+            )
+        })?;
         if let Some(first) = by_name.insert(&e.name, i) {
             return Err(ScenarioError::field(
-                &paths.name,
+                &paths.name(),
                 format!("duplicate name '{}' (also followers[{first}])", e.name),
             ));
         }
@@ -168,11 +182,9 @@ fn children(
 ) -> Result<HashMap<Option<usize>, Vec<usize>>, ScenarioError> {
     let mut children: HashMap<Option<usize>, Vec<usize>> = HashMap::new();
     for (i, (paths, e)) in entries.iter().enumerate() {
-        check(
-            &paths.follows,
-            e.follows != e.name,
-            format!("'{}' follows itself", e.name),
-        )?;
+        ensure(e.follows != e.name, || {
+            ScenarioError::field(&paths.follows(), format!("'{}' follows itself", e.name))
+        })?;
         let parent = if e.follows == LEADER_NAME {
             None
         } else {
@@ -180,7 +192,7 @@ fn children(
                 Some(&p) => Some(p),
                 None => {
                     return Err(ScenarioError::field(
-                        &paths.follows,
+                        &paths.follows(),
                         format!(
                             "unknown robot '{}' (neither '{LEADER_NAME}' nor a follower's name)",
                             e.follows
@@ -224,7 +236,7 @@ fn cycle(
             let first = members.iter().min().copied().unwrap_or(start);
             let path = entries
                 .get(first)
-                .map_or_else(|| "followers".to_string(), |(p, _)| p.follows.clone());
+                .map_or_else(|| "followers".to_string(), |(p, _)| p.follows());
             return ScenarioError::field(
                 &path,
                 format!(

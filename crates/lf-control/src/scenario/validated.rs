@@ -6,7 +6,7 @@ use super::file::{
     ParentTwistFile, ProfileFile, RobotFile, SafetyFile, ScenarioFile,
 };
 use super::topology::{FieldPaths, robot_order};
-use crate::error::{ScenarioError, check, field};
+use crate::error::{ScenarioError, check, ensure, field, field_at};
 use lf_core::{Drive, Edge, Follower, Formation, Gains, LeaderGains, Mecanum, Path, Pose, Profile};
 
 /// What a run asks of a scenario beyond its file ([`Scenario::configured`]).
@@ -205,12 +205,12 @@ fn positive_field(path: &str, v: f64) -> Result<(), ScenarioError> {
     )
 }
 
-fn pose(p: [f64; 3], path: &str) -> Result<Pose<f64>, ScenarioError> {
-    field(path, Pose::new(p[0], p[1], p[2]).check_finite("pose"))
+fn pose(p: [f64; 3], path: impl FnOnce() -> String) -> Result<Pose<f64>, ScenarioError> {
+    field_at(path, Pose::new(p[0], p[1], p[2]).check_finite("pose"))
 }
 
-fn profile(p: &ProfileFile, path: &str) -> Result<Profile<f64>, ScenarioError> {
-    field(
+fn profile(p: &ProfileFile, path: impl FnOnce() -> String) -> Result<Profile<f64>, ScenarioError> {
+    field_at(
         path,
         Profile::new(p.mean, p.amplitude, p.period_secs, p.phase),
     )
@@ -221,7 +221,7 @@ impl ScenarioFile {
     /// leader, the tree, the noise, the robot), so that the first bad field is the one named.
     pub fn validate(&self) -> Result<Scenario, ScenarioError> {
         self.check_times()?;
-        let leader_start = pose(self.leader.initial_pose, "leader.initial_pose")?;
+        let leader_start = pose(self.leader.initial_pose, || "leader.initial_pose".into())?;
         let leader_gains = leader_gains(self.leader.gains)?;
         let path = self.leader.trajectory.path()?;
         let Tree {
@@ -302,13 +302,13 @@ impl ScenarioFile {
             let Some((paths, e)) = entries.get(i) else {
                 continue;
             };
-            let start = pose(e.initial_pose, &paths.initial_pose)?;
-            let follower = follower(e, paths)?;
-            let formation = formation(&e.formation, &paths.formation)?;
+            let start = pose(e.initial_pose, || paths.initial_pose())?;
+            let follower = follower(e, *paths)?;
+            let formation = formation(&e.formation, || paths.formation())?;
             // `robot_order` put every parent first, so its index is known.
             let parent = index.get(e.follows.as_str()).copied().unwrap_or(0);
             let parent_start = tree.starts.get(parent).copied().unwrap_or(leader_start);
-            check_start(paths, e, &parent_start, &start, follower.min_distance())?;
+            check_start(*paths, e, &parent_start, &start, follower.min_distance())?;
             index.insert(e.name.as_str(), tree.names.len());
             tree.names.push(e.name.clone());
             tree.starts.push(start);
@@ -342,32 +342,38 @@ fn leader_gains([kx, ky, kt]: [f64; 3]) -> Result<LeaderGains<f64>, ScenarioErro
 }
 
 /// One follower's law: its gains (each named on its own) and minimum distance.
-fn follower(e: &FollowerEntry, paths: &FieldPaths) -> Result<Follower<f64>, ScenarioError> {
+fn follower(e: &FollowerEntry, paths: FieldPaths) -> Result<Follower<f64>, ScenarioError> {
     let g = e.gains;
     for (key, v) in [
         ("k_d", g.k_d),
         ("k_alpha", g.k_alpha),
         ("k_theta", g.k_theta),
     ] {
-        positive_field(&format!("{}.{key}", paths.gains), v)?;
+        ensure(v.is_finite() && v > 0.0, || {
+            ScenarioError::field(
+                &format!("{}.{key}", paths.gains()),
+                format!("must be positive and finite (got {v})"),
+            )
+        })?;
     }
-    let gains = field(&paths.gains, Gains::new(g.k_d, g.k_alpha, g.k_theta))?;
-    field(&paths.min_distance, Follower::new(gains, e.min_distance))
+    let gains = field_at(|| paths.gains(), Gains::new(g.k_d, g.k_alpha, g.k_theta))?;
+    field_at(
+        || paths.min_distance(),
+        Follower::new(gains, e.min_distance),
+    )
 }
 
 /// A follower must start at least its minimum distance from its parent.
 fn check_start(
-    paths: &FieldPaths,
+    paths: FieldPaths,
     e: &FollowerEntry,
     parent_start: &Pose<f64>,
     start: &Pose<f64>,
     min_distance: f64,
 ) -> Result<(), ScenarioError> {
     let start_distance = (parent_start.x - start.x).hypot(parent_start.y - start.y);
-    check(
-        &paths.initial_pose,
-        start_distance >= min_distance,
-        if paths.two_robot {
+    ensure(start_distance >= min_distance, || {
+        let message = if paths.two_robot() {
             format!(
                 "the robots start {start_distance} m apart, closer than follower.min_distance = {min_distance} m"
             )
@@ -376,8 +382,9 @@ fn check_start(
                 "'{}' starts {start_distance} m from '{}', closer than its min_distance = {min_distance} m",
                 e.name, e.follows
             )
-        },
-    )
+        };
+        ScenarioError::field(&paths.initial_pose(), message)
+    })
 }
 
 fn noise(n: &NoiseFile) -> Result<Noise, ScenarioError> {
@@ -478,23 +485,29 @@ fn drive(r: &RobotFile) -> Result<Drive<f64>, ScenarioError> {
     )
 }
 
-fn formation(f: &FormationFile, path: &str) -> Result<Formation<f64>, ScenarioError> {
-    let distance = format!("{path}.distance");
+/// A follower's formation; `path` gives where it lies in the file, formatted only for an error.
+fn formation(
+    f: &FormationFile,
+    path: impl Fn() -> String,
+) -> Result<Formation<f64>, ScenarioError> {
+    let at = |key: &str| format!("{}.{key}", path());
     match *f {
         FormationFile::RigidBody { distance: d, angle } => {
-            field(&distance, Formation::rigid_body(d, angle))
+            field_at(|| at("distance"), Formation::rigid_body(d, angle))
         }
-        FormationFile::Marching { distance: d } => field(&distance, Formation::marching(d)),
+        FormationFile::Marching { distance: d } => {
+            field_at(|| at("distance"), Formation::marching(d))
+        }
         FormationFile::TimeVarying {
             distance: d,
             angle,
             heading_offset,
-        } => field(
-            &distance,
+        } => field_at(
+            || at("distance"),
             Formation::flexible(
-                profile(&d, &distance)?,
-                profile(&angle, &format!("{path}.angle"))?,
-                profile(&heading_offset, &format!("{path}.heading_offset"))?,
+                profile(&d, || at("distance"))?,
+                profile(&angle, || at("angle"))?,
+                profile(&heading_offset, || at("heading_offset"))?,
             ),
         ),
     }
@@ -589,7 +602,7 @@ impl Scenario {
     /// path of the CLI's `run` and `sweep` and of Python's keyword arguments.
     pub fn configured(&self, options: &RunOptions) -> Result<Scenario, ScenarioError> {
         // Nothing asked: the scenario as it is (validating a 10,000-robot file again costs
-        // 15 ms; the answer would be this one).
+        // about 12 ms; the answer would be this one).
         if options.overrides.is_empty()
             && options.duration.is_none()
             && options.period.is_none()
