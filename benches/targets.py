@@ -15,6 +15,7 @@ import json
 import re
 import statistics
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -153,14 +154,10 @@ def main() -> None:
             py.append(SWEEP_RUNS / (time.perf_counter() - start))
         rows.append((f"`lf.sweep(\"experiment1\")`, {SWEEP_RUNS:,} runs, runs/s", "≥ 20,000", spread(py, ",.0f"), "",
                      statistics.median(py) >= 20_000))
-        scenario = lf.Formation.lattice(100, 100, 0.4)
-        lf.simulate(scenario)  # warm: the scenario's validation, the first faults
-        calls = []
-        for _ in range(3):
-            start = time.perf_counter()
-            run = lf.simulate(scenario)
-            calls.append(time.perf_counter() - start)
-            del run
+        sys.path.insert(0, str(ROOT / "benches" / "python"))
+        from bench_large import lf_simulate_secs
+
+        calls = lf_simulate_secs(3)
         rate = 10_000 * 513 / statistics.median(calls)
         steps = [r["step_robot_samples_per_s"] for r in big]
         rows.append(("`lf.simulate` of the 10,000-robot lattice over the step", "≥ 0.8",
