@@ -136,7 +136,7 @@ pub(crate) fn field<T>(path: &str, r: Result<T, lf_core::Error>) -> Result<T, Sc
 
 /// `Ok` when `ok`, else the error `error` makes. For the checks made once a robot: their
 /// paths and messages are formatted only when they fail (validating a 10,000-robot file
-/// formatted 150,000 strings that no one read).
+/// formatted about 180,000 strings that no one read).
 pub(crate) fn ensure(ok: bool, error: impl FnOnce() -> ScenarioError) -> Result<(), ScenarioError> {
     if ok { Ok(()) } else { Err(error()) }
 }
