@@ -375,11 +375,16 @@ mod motion_tests {
         max_turn_rate: 10.0,
     };
 
+    /// Instants `k` ms after now.
+    fn clock() -> impl Fn(u64) -> Instant {
+        let t0 = Instant::now();
+        move |k| t0 + Duration::from_millis(k)
+    }
+
     #[test]
     fn a_pose_its_robot_cannot_reach_in_time_is_dropped_and_counted() {
         let slot = PoseSlot::new(1).with_motion(LIMITS);
-        let t0 = Instant::now();
-        let ms = |k: u64| t0 + Duration::from_millis(k);
+        let ms = clock();
         let mut out = [Pose::default(); 1];
         // The first pose is held until the next agrees with it.
         assert!(!slot.offer(1, [(0, Pose::new(0.0, 0.0, 0.0))].into_iter(), ms(0)));
@@ -400,8 +405,7 @@ mod motion_tests {
     #[test]
     fn a_stray_first_pose_is_held_and_never_used() {
         let slot = PoseSlot::new(2).with_motion(LIMITS);
-        let t0 = Instant::now();
-        let ms = |k: u64| t0 + Duration::from_millis(k);
+        let ms = clock();
         let mut out = [Pose::default(); 2];
         let frame = |a: f64, b: f64| [(0, Pose::new(a, 0.0, 0.0)), (1, Pose::new(b, 1.0, 0.0))];
         // Robot 1's first pose is a stray 4 m off, robot 0's is its own: nothing is used.
