@@ -1,10 +1,10 @@
 //! The same seed gives the same bits at every SIMD level this processor has (`LF_SIMD`,
 //! `lf_control::simd`): each level forced in turn, the experiments' runs reproduce their
 //! golden CSVs byte for byte (tests/golden/README.md), and a 100-robot lattice with noise gives
-//! the same poses, measurements, commands and edge states. Its own test binary, so that forcing
+//! the same poses, measurements, commands, edge states and summary. Its own test binary, so that forcing
 //! a level touches no other test.
 use leader_follower::sim::simd::{self, Level};
-use leader_follower::sim::{Run, Scenario, formations::lattice, simulate, write_csv};
+use leader_follower::sim::{Run, Scenario, Summary, formations::lattice, simulate, write_csv};
 
 fn csv(name: &str) -> String {
     let s = Scenario::builtin(name).unwrap().unwrap();
@@ -61,7 +61,9 @@ fn every_level_gives_the_same_bits() {
         );
         let run = simulate(&grid, 3);
         assert!(run.stop.is_none() && run.len() > 500, "{level:?}");
-        lattice_bits.push((level, bits(&run)));
+        // The summary too: its true errors are computed in lanes from 16 robots.
+        let summary = format!("{:?}", Summary::of(&run));
+        lattice_bits.push((level, (bits(&run), summary)));
     }
     simd::force(None).unwrap();
     let (first, reference) = &lattice_bits[0];

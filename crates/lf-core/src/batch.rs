@@ -10,8 +10,9 @@
 use crate::lanes::{Lanes, whole_chunks, whole_chunks_mut};
 use crate::mecanum::Saturated;
 use crate::model::SINC_SERIES_BELOW;
+use crate::tree::Edge;
 use crate::trig;
-use crate::types::{Pose, Twist};
+use crate::types::{Pose, Relative, Twist};
 
 /// Fills `trig[i]` with `(sin θ_i, cos θ_i)` of `measured[i]`, `L::WIDTH` poses at a time (up
 /// to the shorter of the two slices).
@@ -165,4 +166,114 @@ pub(crate) fn geometry_lanes<L: Lanes>(
         sin_gamma,
     };
     (g, kept)
+}
+
+/// The widest lanes [`true_errors`] gathers into (its stack arrays' length); wider lanes run
+/// one edge at a time.
+const TRUE_ERRORS_MAX_WIDTH: usize = 4;
+
+/// [`true_error`](crate::true_error) of every edge, `L::WIDTH` edges at a time: `out[i]` is
+/// the error of robot `i + 1` from its parent in the true poses `truth`, given the parent's
+/// commanded `ω` in `commands`, at time `t` (s); NaN where either robot or the command is
+/// missing (up to the shorter of `edges` and `out`). Each lane runs `true_error`'s operations
+/// in its order, its transcendental functions [`crate::trig`]'s and its wraps
+/// [`wrap_angle_lanes`](crate::wrap_angle_lanes), so the errors are its bits.
+#[inline(always)]
+pub fn true_errors<L: Lanes>(
+    edges: &[Edge<f64>],
+    truth: &[Pose<f64>],
+    commands: &[Saturated<f64>],
+    t: f64,
+    out: &mut [Relative<f64>],
+) {
+    let (w, n) = (L::WIDTH, edges.len().min(out.len()));
+    if w > TRUE_ERRORS_MAX_WIDTH {
+        for (i, (e, o)) in edges.iter().zip(out.iter_mut()).enumerate() {
+            *o = true_errors_chunk::<f64>(core::slice::from_ref(e), i, truth, commands, t)[0];
+        }
+        return;
+    }
+    let (whole, rest) = whole_chunks(edges, n, w);
+    let (out, out_rest) = whole_chunks_mut(out, n, w);
+    for (k, (edges, out)) in whole
+        .chunks_exact(w)
+        .zip(out.chunks_exact_mut(w))
+        .enumerate()
+    {
+        let errors = true_errors_chunk::<L>(edges, k * w, truth, commands, t);
+        out.copy_from_slice(errors.get(..w).unwrap_or_default());
+    }
+    if !rest.is_empty() {
+        let errors = true_errors_chunk::<L>(rest, whole.len(), truth, commands, t);
+        for (o, e) in out_rest.iter_mut().zip(errors) {
+            *o = e;
+        }
+    }
+}
+
+/// [`true_errors`] of at most `L::WIDTH ≤ 4` edges, the first of them robot `first + 1`'s;
+/// lanes past the chunk are NaN, computed and not meant to be read.
+#[inline(always)]
+fn true_errors_chunk<L: Lanes>(
+    edges: &[Edge<f64>],
+    first: usize,
+    truth: &[Pose<f64>],
+    commands: &[Saturated<f64>],
+    t: f64,
+) -> [Relative<f64>; TRUE_ERRORS_MAX_WIDTH] {
+    let nan = f64::NAN;
+    let missing = Relative::new(nan, nan, nan);
+    // Each lane's parent, child and reference `η*`, evaluated as `true_error` evaluates it
+    // (one lane at a time: a rigid or marching formation's is a copy, a flexible one's three
+    // `sincos` of its profiles).
+    let mut parent = [Pose::new(nan, nan, nan); TRUE_ERRORS_MAX_WIDTH];
+    let mut child = parent;
+    let mut eta = [missing; TRUE_ERRORS_MAX_WIDTH];
+    for (j, e) in edges.iter().enumerate().take(TRUE_ERRORS_MAX_WIDTH) {
+        let p = e.parent();
+        if let (Some(pp), Some(c), Some(u), Some(ps), Some(cs), Some(es)) = (
+            truth.get(p),
+            truth.get(first + j + 1),
+            commands.get(p),
+            parent.get_mut(j),
+            child.get_mut(j),
+            eta.get_mut(j),
+        ) {
+            (*ps, *cs) = (*pp, *c);
+            *es = e.formation().reference(t, pp.theta, u.twist.omega).eta;
+        }
+    }
+    let lanes = |v: &[Pose<f64>; TRUE_ERRORS_MAX_WIDTH], f: fn(&Pose<f64>) -> f64| {
+        L::from_fn(
+            #[inline(always)]
+            |j| v.get(j).map_or(nan, f),
+        )
+    };
+    let of_eta = |f: fn(&Relative<f64>) -> f64| {
+        L::from_fn(
+            #[inline(always)]
+            |j| eta.get(j).map_or(nan, f),
+        )
+    };
+    let (dx, dy) = (
+        lanes(&parent, |p| p.x) - lanes(&child, |p| p.x),
+        lanes(&parent, |p| p.y) - lanes(&child, |p| p.y),
+    );
+    let theta = lanes(&child, |p| p.theta);
+    let d = (dx * dx + dy * dy).sqrt();
+    // `true_error` answers NaN for a NaN distance or one not above zero.
+    let apart = L::splat(0.0).lt(d);
+    let alpha = crate::wrap_angle_lanes(theta - trig::atan2(dy, dx));
+    let error = [
+        d - of_eta(|e| e.distance),
+        crate::wrap_angle_lanes(alpha - of_eta(|e| e.alpha)),
+        crate::wrap_angle_lanes(theta - of_eta(|e| e.theta_f)),
+    ];
+    let mut out = [missing; TRUE_ERRORS_MAX_WIDTH];
+    for (j, o) in out.iter_mut().enumerate().take(L::WIDTH.min(edges.len())) {
+        if L::mask_lane(apart, j) {
+            *o = Relative::new(error[0].lane(j), error[1].lane(j), error[2].lane(j));
+        }
+    }
+    out
 }

@@ -112,6 +112,22 @@ pub fn whole_chunks_mut<T>(items: &mut [T], n: usize, width: usize) -> (&mut [T]
     (chunks, rest.get_mut(..n - whole).unwrap_or_default())
 }
 
+/// `x.round()` (halves away from zero) lane by lane, its bits. Beyond 2^52 every double is an
+/// integer already (and NaN and the infinities stay); below, the truncation `t` is exact and so
+/// is `x − t`, and the sign copied last gives `round`'s signed zeros.
+#[inline(always)]
+pub fn round<L: Lanes>(x: L) -> L {
+    let s = L::splat;
+    let whole = !x.abs().lt(s(4_503_599_627_370_496.0)); // NaN, ≥ 2^52 or infinite
+    let t = x.trunc();
+    let d = x - t;
+    // d ≥ 0.5 and d ≤ −0.5 (d is not NaN where the lane is kept).
+    let up = L::select(!d.lt(s(0.5)), s(1.0), s(0.0));
+    let down = L::select(!s(-0.5).lt(d), s(1.0), s(0.0));
+    let r = ((t + up) - down).abs();
+    L::select(whole, x, L::select(x.sign_bit(), -r, r))
+}
+
 /// A computation written once over lanes of any width, for a caller that picks the width
 /// (and the instruction set) at run time: `lf_control::simd::run` runs it over `F64x4` at the
 /// baseline or in one AVX register ([`crate::avx2::run`]). Its `run` should be

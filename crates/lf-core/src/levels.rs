@@ -15,6 +15,7 @@
 //! wrap's one-shift range (3π), [`walk_levels`] gives up and the caller walks the whole sample
 //! robot after robot, which names the refusal as it always has.
 
+use crate::angle::{pi, shift, two_pi};
 use crate::batch::{GeometryLanes, PoseLanes, geometry_lanes};
 use crate::error::Error;
 use crate::follower::Follower;
@@ -24,7 +25,7 @@ use crate::reference::Reference;
 use crate::tree::{
     EdgeState, FormationTree, ParentTwist, SampleInput, leader_command, twist_estimate,
 };
-use crate::types::{Pose, Real, Relative, Twist};
+use crate::types::{Pose, Relative, Twist};
 
 /// The widest lanes the level walk gathers into (its stack arrays' length).
 const MAX_WIDTH: usize = 4;
@@ -326,24 +327,6 @@ fn wrap_within_3pi<L: Lanes>(angle: L) -> Option<L> {
     }
     let (pi, two_pi) = (L::splat(pi), L::splat(two_pi));
     Some(shift(shift(angle, pi, two_pi), pi, two_pi))
-}
-
-/// One of `wrap_angle`'s conditional shifts: `w − 2π` above π, `w + 2π` at or below −π. A
-/// function, not a closure: always inlined, it is compiled with its caller's target features
-/// (a closure out of line is not, and each AVX operation in it becomes a call).
-#[inline(always)]
-fn shift<L: Lanes>(w: L, pi: L, two_pi: L) -> L {
-    let above = pi.lt(w);
-    let at_or_below = !(-pi).lt(w);
-    L::select(above, w - two_pi, L::select(at_or_below, w + two_pi, w))
-}
-
-fn pi<T: Real>() -> T {
-    T::pi()
-}
-
-fn two_pi<T: Real>() -> T {
-    T::two_pi()
 }
 
 /// `L::WIDTH` commands as [`apply_lanes`] drives them.

@@ -40,7 +40,7 @@ mod tree;
 pub mod trig;
 mod types;
 
-pub use angle::wrap_angle;
+pub use angle::{wrap_angle, wrap_angle_lanes};
 pub use error::Error;
 pub use follower::{Follower, FollowerStep, Gains};
 pub use leader::{Leader, LeaderGains};

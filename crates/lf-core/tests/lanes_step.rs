@@ -6,11 +6,11 @@
 //! register (`lf_core::avx2`, where this processor has AVX2); and `lf_core::batch::advance`
 //! against `Pose::advance`, the same way.
 #![allow(unsafe_code)] // the calls into lf_core::avx2, each after the processor's check
-use lf_core::lanes::F64x4;
+use lf_core::lanes::{F64x4, Kernel, Lanes};
 use lf_core::{
     AX12W_NO_LOAD_SPEED, Drive, Edge, EdgeState, Follower, Formation, FormationTree, Gains,
-    LaneRoom, Leader, LeaderGains, Mecanum, ParentTwist, Pose, SampleInput, SampleOutput,
-    Saturated, TrajectorySample, WorldVelocity,
+    LaneRoom, Leader, LeaderGains, Mecanum, ParentTwist, Pose, Profile, Relative, SampleInput,
+    SampleOutput, Saturated, TrajectorySample, WorldVelocity, true_error,
 };
 
 /// Which path computes a sample: robot after robot, or in lanes of one `f64`, of `F64x4`, or in
@@ -205,6 +205,85 @@ proptest! {
                 continue;
             }
             prop_assert_eq!(&run(path, room), &scalar, "{:?} {:?}", path, room);
+        }
+    }
+}
+
+/// `lf_core::batch::true_errors` over lanes `L`, as a kernel (for `lf_core::avx2::run`).
+struct TrueErrors<'a> {
+    edges: &'a [Edge<f64>],
+    truth: &'a [Pose<f64>],
+    commands: &'a [Saturated<f64>],
+    t: f64,
+    out: &'a mut [Relative<f64>],
+}
+
+impl Kernel for TrueErrors<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<L: Lanes>(self) {
+        lf_core::batch::true_errors::<L>(self.edges, self.truth, self.commands, self.t, self.out);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(3000))]
+
+    /// The summary's true errors in lanes are `true_error`'s, edge by edge, at one lane, at
+    /// four and in one AVX register: for generated trees of every formation kind (a flexible
+    /// one's reference from its profiles), poses as `case` makes them (raw bit patterns,
+    /// coincident robots, headings far beyond 3π) and parents' turn rates.
+    #[test]
+    fn every_width_gives_true_errors_bits(
+        (spec, mut truth, on_parent) in case(),
+        omegas in proptest::collection::vec(value(2.0), 13),
+        t in value(100.0),
+        flexible in any::<bool>(),
+    ) {
+        for (i, &(parent, _, _)) in spec.iter().enumerate() {
+            if on_parent[i + 1] {
+                truth[i + 1] = truth[parent];
+            }
+        }
+        let wave = |mean, amplitude| Profile::new(mean, amplitude, 7.0, 0.4).unwrap();
+        let edges: Vec<_> = spec
+            .iter()
+            .map(|&(parent, kind, min)| match (kind, flexible) {
+                (2, true) => Edge::new(
+                    parent,
+                    Follower::new(Gains::paper(), min).unwrap(),
+                    Formation::flexible(wave(0.4, 0.1), wave(0.3, 0.5), wave(0.0, 0.2)).unwrap(),
+                ),
+                _ => edge((parent, kind, min)),
+            })
+            .collect();
+        let commands: Vec<_> = omegas
+            .iter()
+            .take(truth.len())
+            .map(|&omega| Saturated { twist: lf_core::Twist { omega, ..STILL.twist }, ..STILL })
+            .collect();
+        let want: Vec<_> = edges
+            .iter()
+            .enumerate()
+            .map(|(i, e)| {
+                let u = commands[e.parent()].twist.omega;
+                format!("{:?}", true_error(e.formation(), &truth[e.parent()], &truth[i + 1], u, t))
+            })
+            .collect();
+        for path in [Path::OneLane, Path::F64x4, Path::Avx] {
+            let mut out = vec![Relative::default(); edges.len()];
+            let kernel = TrueErrors { edges: &edges, truth: &truth, commands: &commands, t, out: &mut out };
+            match path {
+                Path::OneLane => kernel.run::<f64>(),
+                Path::F64x4 => kernel.run::<F64x4>(),
+                // SAFETY: AVX2 found by `avx2()`.
+                Path::Avx if avx2() => unsafe { lf_core::avx2::run(kernel) },
+                _ => continue,
+            }
+            // `{:?}` of an f64 is its shortest round trip: equal strings are equal bits (up to
+            // a NaN's payload).
+            let got: Vec<_> = out.iter().map(|e| format!("{e:?}")).collect();
+            prop_assert_eq!(&got, &want, "{:?}", path);
         }
     }
 }

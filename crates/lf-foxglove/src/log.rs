@@ -195,6 +195,8 @@ pub struct McapLog<W: Write + Seek + Send + 'static> {
     robots: Vec<RobotChannels>,
     closest: Closest,
     edge_defs: Vec<lf_core::Edge<f64>>,
+    /// The sample's true errors, one an edge (a buffer reused from sample to sample).
+    truths: Vec<lf_core::Relative<f64>>,
     names: Vec<String>,
     parents: Vec<usize>,
     /// `/tf` of the last sample: the frame ids are made once, the poses replaced each sample.
@@ -370,6 +372,7 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
             robots,
             closest: Closest::default(),
             edge_defs: scenario.edges.clone(),
+            truths: Vec::new(),
             names: scenario.names.clone(),
             parents: scenario.edges.iter().map(|e| e.parent()).collect(),
             transforms: scene::transforms(scenario),
@@ -444,7 +447,8 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
             self.write_scene(sample, &desired);
         }
         self.count += 1;
-        let truths: Vec<lf_core::Relative<f64>> = true_errors(&self.edge_defs, sample).collect();
+        let mut truths = std::mem::take(&mut self.truths);
+        true_errors(&self.edge_defs, sample, &mut truths);
         self.write_formation(sample, &truths);
         self.write_safety(sample);
         let ns = nanos(t);
@@ -489,6 +493,7 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
                 desired_ch.log(&mut self.buf, &pose2d(&d), ns);
             }
         }
+        self.truths = truths;
         if let Some(live) = &self.live {
             live.broadcast_time(ns);
         }

@@ -520,8 +520,10 @@ impl NativeRun {
 /// Every follower's true error, sample-major, flat: (samples, N − 1, 3).
 fn true_edge_errors(run: &Run) -> Vec<f64> {
     let mut flat = Vec::with_capacity(run.len() * run.robots().saturating_sub(1) * 3);
+    let mut truths = Vec::new();
     for f in run.samples() {
-        for e in lf_sim::true_errors(&run.scenario.edges, &f) {
+        lf_sim::true_errors(&run.scenario.edges, &f, &mut truths);
+        for e in &truths {
             flat.extend_from_slice(&e.to_array());
         }
     }
@@ -765,8 +767,12 @@ pub fn simulate_many<'py>(
             d.set_item(name, stack(&runs, n, Run::pair_samples, f).into_pyarray(py))?;
         }
         let first_true = |r: &Run| -> Vec<lf_core::Relative<f64>> {
+            let mut truths = Vec::new();
             r.samples()
-                .filter_map(|f| lf_sim::true_errors(&r.scenario.edges, &f).next())
+                .filter_map(|f| {
+                    lf_sim::true_errors(&r.scenario.edges, &f, &mut truths);
+                    truths.first().copied()
+                })
                 .collect()
         };
         d.set_item(

@@ -236,25 +236,10 @@ fn jitter_chunk<L: Lanes>(
 #[inline(always)]
 fn quantize_lanes<L: Lanes>(q: f64, v: L) -> L {
     if q > 0.0 {
-        round_lanes(v / L::splat(q)) * L::splat(q)
+        lf_core::lanes::round(v / L::splat(q)) * L::splat(q)
     } else {
         v
     }
-}
-
-/// [`round`] lane by lane, its bits: `trunc` for the conversion through `i64` (the two differ
-/// only in the sign of a zero, which the last step's sign copy overwrites).
-#[inline(always)]
-fn round_lanes<L: Lanes>(x: L) -> L {
-    let s = L::splat;
-    let whole = !x.abs().lt(s(4_503_599_627_370_496.0)); // NaN, ≥ 2^52 or infinite
-    let t = x.trunc();
-    let d = x - t;
-    // d ≥ 0.5 and d ≤ −0.5 (d is not NaN where the lane is kept).
-    let up = L::select(!d.lt(s(0.5)), s(1.0), s(0.0));
-    let down = L::select(!s(-0.5).lt(d), s(1.0), s(0.0));
-    let r = ((t + up) - down).abs();
-    L::select(whole, x, L::select(x.sign_bit(), -r, r))
 }
 
 /// Rounds a position to the nearest point of the grid `q` (m; 0 leaves it).
@@ -452,7 +437,7 @@ mod tests {
         assert!((70..130).contains(&held), "held {held} of 199");
     }
 
-    /// `Jitter`'s rounding alone, as a kernel: `round_lanes` of each value.
+    /// `Jitter`'s rounding alone, as a kernel: `lf_core::lanes::round` of each value.
     struct Rounds<'a>(&'a [f64], &'a mut [f64]);
 
     impl Kernel for Rounds<'_> {
@@ -460,7 +445,7 @@ mod tests {
         #[inline(always)]
         fn run<L: Lanes>(self) {
             for (x, out) in self.0.chunks(L::WIDTH).zip(self.1.chunks_mut(L::WIDTH)) {
-                let v = round_lanes(L::from_fn(|j| x.get(j).copied().unwrap_or(0.0)));
+                let v = lf_core::lanes::round(L::from_fn(|j| x.get(j).copied().unwrap_or(0.0)));
                 for (j, o) in out.iter_mut().enumerate() {
                     *o = v.lane(j);
                 }

@@ -70,11 +70,10 @@ impl Array {
         }
     }
 
-    fn push(self, edges: &[lf_core::Edge<f64>], f: &Sample<'_>, out: &mut Vec<f64>) {
+    /// Appends this array's values of `f`, whose true errors (one an edge) are `truths`.
+    fn push(self, truths: &[lf_core::Relative<f64>], f: &Sample<'_>, out: &mut Vec<f64>) {
         match self {
-            Array::ErrorsTrue => {
-                crate::metrics::true_errors(edges, f).for_each(|e| out.extend(e.to_array()))
-            }
+            Array::ErrorsTrue => truths.iter().for_each(|e| out.extend(e.to_array())),
             Array::Time => out.push(f.t),
             Array::Poses => f.truth.iter().for_each(|p| out.extend(p.to_array())),
             Array::Measured => f.measured.iter().for_each(|p| out.extend(p.to_array())),
@@ -132,7 +131,7 @@ pub fn run_kept(scenario: &Scenario, seed: u64, keep: &[Array]) -> Kept {
             Ok(sample) => {
                 summarizer.push(&sample);
                 for (a, out) in keep.iter().zip(&mut arrays) {
-                    a.push(&scenario.edges, &sample, out);
+                    a.push(summarizer.true_errors(), &sample, out);
                 }
             }
             Err(s) => stop = Some(s),

@@ -2,23 +2,48 @@
 //! frame (`lf_core::true_error`, eq. (2) from the true poses), the desired poses, positions
 //! in a robot's frame.
 
+use lf_control::simd::LANES_FROM;
 use lf_control::{PairSample, Sample};
+use lf_core::lanes::{Kernel, Lanes};
 use lf_core::{Edge, Pose, Relative, true_error};
 
-/// Every edge's [`true_error`] in a frame, in robot index order.
-pub fn true_errors<'a>(
-    edges: &'a [Edge<f64>],
-    f: &'a Sample<'_>,
-) -> impl Iterator<Item = Relative<f64>> + 'a {
-    edges.iter().enumerate().map(move |(i, e)| {
-        let p = e.parent();
-        match (f.truth.get(p), f.truth.get(i + 1), f.commands.get(p)) {
-            (Some(parent), Some(child), Some(u)) => {
-                true_error(e.formation(), parent, child, u.twist.omega, f.t)
+/// Every edge's [`true_error`] in a frame, in robot index order, into `out` (made N − 1 long):
+/// one edge at a time below [`LANES_FROM`] robots, from there in SIMD lanes at the current
+/// level ([`lf_core::batch::true_errors`], `true_error`'s bits in every lane). NaN for an edge
+/// whose robots or parent's command the frame lacks.
+pub fn true_errors(edges: &[Edge<f64>], f: &Sample<'_>, out: &mut Vec<Relative<f64>>) {
+    out.clear();
+    if edges.len() + 1 < LANES_FROM {
+        out.extend(edges.iter().enumerate().map(|(i, e)| {
+            let p = e.parent();
+            match (f.truth.get(p), f.truth.get(i + 1), f.commands.get(p)) {
+                (Some(parent), Some(child), Some(u)) => {
+                    true_error(e.formation(), parent, child, u.twist.omega, f.t)
+                }
+                _ => Relative::new(f64::NAN, f64::NAN, f64::NAN),
             }
-            _ => Relative::new(f64::NAN, f64::NAN, f64::NAN),
-        }
-    })
+        }));
+        return;
+    }
+    out.resize(edges.len(), Relative::default());
+    lf_control::simd::run(TrueErrors { edges, f, out });
+}
+
+/// [`true_errors`]' lanes, as a kernel for the SIMD level chosen at run time.
+struct TrueErrors<'a, 's> {
+    edges: &'a [Edge<f64>],
+    f: &'a Sample<'s>,
+    out: &'a mut [Relative<f64>],
+}
+
+impl Kernel for TrueErrors<'_, '_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run<L: Lanes>(self) {
+        let TrueErrors { edges, f, out } = self;
+        lf_core::batch::true_errors::<L>(edges, f.truth, f.commands, f.t, out);
+    }
 }
 
 /// `p` in the frame of `of`, `R(θ)ᵀ (p − p_of)`, m.

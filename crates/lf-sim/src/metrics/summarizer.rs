@@ -78,6 +78,8 @@ pub struct Summarizer {
     pairs: crate::closest::Closest,
     motion: crate::closest::MotionBound,
     safety: Option<SafetySeen>,
+    /// The last sample's true errors, one an edge ([`true_errors`]).
+    truths: Vec<Relative<f64>>,
     /// Times and true poses (N per time) over the last window, for rigid formations.
     tail_t: VecDeque<f64>,
     tail: VecDeque<Pose<f64>>,
@@ -132,6 +134,7 @@ impl Summarizer {
                 deadlocks: 0,
                 breaking_samples: 0,
             }),
+            truths: Vec::with_capacity(n - 1),
             tail_t: VecDeque::with_capacity(capacity / n.max(1) + 1),
             tail: VecDeque::with_capacity(capacity),
             poses: Poses::True,
@@ -157,12 +160,8 @@ impl Summarizer {
             s.breaking_samples += usize::from(!f.safety.breaking.is_empty());
         }
         self.end_secs = f.t;
-        for (i, (edge, truth)) in f
-            .edges
-            .iter()
-            .zip(true_errors(&self.edge_defs, f))
-            .enumerate()
-        {
+        true_errors(&self.edge_defs, f, &mut self.truths);
+        for (i, (edge, &truth)) in f.edges.iter().zip(&self.truths).enumerate() {
             if let (Some(s), Some(m), Some(last), Some(last_m)) = (
                 self.settling.get_mut(i),
                 self.measured_settling.get_mut(i),
@@ -226,6 +225,12 @@ impl Summarizer {
         }
         self.last_truth.clear();
         self.last_truth.extend_from_slice(f.truth);
+    }
+
+    /// The true error of each edge in the last sample taken (`lf_core::true_error`, robot
+    /// index order; empty before the first).
+    pub fn true_errors(&self) -> &[Relative<f64>] {
+        &self.truths
     }
 
     /// For each `(of, child)`: [`spread`] of robot `child`'s true positions over the window
