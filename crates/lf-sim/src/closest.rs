@@ -71,7 +71,12 @@ impl Closest {
     /// The closest two robots of `poses`: `(distance, i, j)` with `i < j`; `None` for fewer
     /// than two robots or a non-finite pose.
     pub fn closest(&mut self, poses: &[Pose<f64>]) -> Option<(f64, usize, usize)> {
-        if poses.len() < 2 || poses.iter().any(|p| !(p.x.is_finite() && p.y.is_finite())) {
+        let finite = |p: &Pose<f64>| p.x.is_finite() && p.y.is_finite();
+        // The pair, every sample of a two-robot run: its one distance, without the loops.
+        if let [a, b] = poses {
+            return (finite(a) && finite(b)).then(|| (distance(a, b), 0, 1));
+        }
+        if poses.len() < 2 || !poses.iter().all(finite) {
             return None;
         }
         if poses.len() <= BRUTE_FORCE_MAX {
@@ -256,6 +261,13 @@ mod tests {
         let (d, _, _) = grid.closest(&lattice).unwrap();
         assert!((d - 0.3).abs() < 1e-12, "{d}");
         assert_eq!(grid.closest(&lattice[..1]), None);
+        // Two robots: their distance, or none where a position is not finite.
+        let (a, b) = (Pose::new(0.3, -0.2, 1.0), Pose::new(-0.1, 0.25, 0.0));
+        assert_eq!(grid.closest(&[a, b]), Some((0.4_f64.hypot(-0.45), 0, 1)));
+        for bad in [f64::NAN, f64::INFINITY] {
+            assert_eq!(grid.closest(&[a, Pose::new(0.0, bad, 0.0)]), None);
+            assert_eq!(grid.closest(&[Pose::new(bad, 0.0, 0.0), b]), None);
+        }
     }
 
     /// Every pair by `hypot`, ties to the smaller pair: what the grid must answer exactly.

@@ -11,21 +11,21 @@ use lf_core::{Edge, Pose, Relative, true_error};
 /// one edge at a time below [`LANES_FROM`] robots, from there in SIMD lanes at the current
 /// level ([`lf_core::batch::true_errors`], `true_error`'s bits in every lane). NaN for an edge
 /// whose robots or parent's command the frame lacks.
+#[inline]
 pub fn true_errors(edges: &[Edge<f64>], f: &Sample<'_>, out: &mut Vec<Relative<f64>>) {
-    out.clear();
+    out.resize(edges.len(), Relative::default());
     if edges.len() + 1 < LANES_FROM {
-        out.extend(edges.iter().enumerate().map(|(i, e)| {
+        for (i, (e, o)) in edges.iter().zip(out.iter_mut()).enumerate() {
             let p = e.parent();
-            match (f.truth.get(p), f.truth.get(i + 1), f.commands.get(p)) {
+            *o = match (f.truth.get(p), f.truth.get(i + 1), f.commands.get(p)) {
                 (Some(parent), Some(child), Some(u)) => {
                     true_error(e.formation(), parent, child, u.twist.omega, f.t)
                 }
                 _ => Relative::new(f64::NAN, f64::NAN, f64::NAN),
-            }
-        }));
+            };
+        }
         return;
     }
-    out.resize(edges.len(), Relative::default());
     lf_control::simd::run(TrueErrors { edges, f, out });
 }
 

@@ -77,13 +77,34 @@ fn splitmix64(x: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// The 95th percentile of `values` (the smallest value at or above 95 % of them).
+/// The 95th percentile of `values` (the smallest value at or above 95 % of them). The values
+/// are magnitudes: their sign bits are clear, so ordering their bits as integers orders them as
+/// `f64::total_cmp` does, in a cheaper comparison.
 fn p95(values: &[f64]) -> f64 {
     if values.is_empty() {
         return f64::NAN;
     }
-    let mut v = values.to_vec();
+    let mut v: Vec<u64> = values.iter().map(|x| x.abs().to_bits()).collect();
     let k = ((0.95 * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1;
-    let (_, x, _) = v.select_nth_unstable_by(k, f64::total_cmp);
-    *x
+    let (_, x, _) = v.select_nth_unstable(k);
+    f64::from_bits(*x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The percentile is the one of sorting the values by `total_cmp`, for any magnitudes
+        /// (zeros, subnormals, infinities and NaN among them) and any count.
+        #[test]
+        fn p95_is_the_sorted_values_one(bits in proptest::collection::vec(any::<u64>(), 1..600)) {
+            let values: Vec<f64> = bits.iter().map(|b| f64::from_bits(b & !(1 << 63))).collect();
+            let mut sorted = values.clone();
+            sorted.sort_by(f64::total_cmp);
+            let k = ((0.95 * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1;
+            prop_assert_eq!(p95(&values).to_bits(), sorted[k].to_bits());
+        }
+    }
 }
