@@ -201,7 +201,9 @@ pub fn true_errors<L: Lanes>(
         .enumerate()
     {
         let errors = true_errors_chunk::<L>(edges, k * w, truth, commands, t);
-        out.copy_from_slice(errors.get(..w).unwrap_or_default());
+        for (o, e) in out.iter_mut().zip(errors) {
+            *o = e;
+        }
     }
     if !rest.is_empty() {
         let errors = true_errors_chunk::<L>(rest, whole.len(), truth, commands, t);
