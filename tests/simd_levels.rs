@@ -1,8 +1,8 @@
 //! The same seed gives the same bits at every SIMD level this processor has (`LF_SIMD`,
 //! `lf_control::simd`): each level forced in turn, the experiments' runs reproduce their
 //! golden CSVs byte for byte (tests/golden/README.md), and a 100-robot lattice with noise gives
-//! the same poses, measurements, commands, edge states and summary. Its own test binary, so that forcing
-//! a level touches no other test.
+//! the same poses, measurements, commands, edge states and summary. Its own test binary, so
+//! that forcing a level touches no other test.
 use leader_follower::sim::simd::{self, Level};
 use leader_follower::sim::{Run, Scenario, Summary, formations::lattice, simulate, write_csv};
 
