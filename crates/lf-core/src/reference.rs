@@ -186,6 +186,7 @@ impl<T: Real> Formation<T> {
 
     /// The reference at time `t` (s), given the measured leader heading (rad) and the leader's
     /// commanded angular velocity (rad/s).
+    #[inline(always)]
     pub fn reference(&self, t: T, leader_heading: T, leader_omega: T) -> Reference<T> {
         match self.kind {
             FormationKind::RigidBody { distance, angle } => {
