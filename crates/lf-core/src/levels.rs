@@ -145,7 +145,9 @@ fn edges_in_lanes<L: Lanes>(
     // chunk repeat its first robot (computed, not written).
     let first = lane_input(tree, input, trig, commands, *chunk.first()? as usize)?;
     let mut lanes = [first; MAX_WIDTH];
-    for (slot, &r) in lanes.iter_mut().zip(chunk).take(L::WIDTH).skip(1) {
+    // Slices, not `zip(..).skip(1)`: `Skip` over a `Zip` steps by a call that is not inlined.
+    let (others, robots) = (lanes.get_mut(1..L::WIDTH)?, chunk.get(1..)?);
+    for (slot, &r) in others.iter_mut().zip(robots) {
         *slot = lane_input(tree, input, trig, commands, r as usize)?;
     }
     let u: [L; 3] = [
