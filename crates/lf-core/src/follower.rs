@@ -127,7 +127,9 @@ impl<T: Real> Follower<T> {
     }
 
     /// [`Follower::step`] with `(sin θ, cos θ)` of both measured headings already computed.
-    #[inline]
+    // Always inlined: a call returns its `Result` through memory in 8-byte stores, which the
+    // caller copied in 16-byte loads the store buffer cannot forward (perf, experiment 1).
+    #[inline(always)]
     pub fn step_trig(
         &self,
         leader: &Pose<T>,

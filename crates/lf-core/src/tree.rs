@@ -252,13 +252,8 @@ impl<'a, T: Real> FormationTree<'a, T> {
         };
         for (i, (edge, state)) in self.edges.iter().zip(states.iter_mut()).enumerate() {
             let robot = i + 1;
-            let (u, edge_state) = walk
-                .edge(robot, edge, commands, &mut shape)
+            walk.edge(robot, edge, commands, state, &mut shape)
                 .map_err(on(robot))?;
-            *state = edge_state;
-            if let Some(slot) = commands.get_mut(robot) {
-                *slot = u;
-            }
         }
         Ok(())
     }
@@ -400,17 +395,22 @@ struct Walk<'s, 'a, T> {
 }
 
 impl<T: Real> Walk<'_, '_, T> {
-    /// Robot `robot`'s edge: the reference, the law's twist shaped and driven, the edge state.
-    /// Always inlined: with a walk for one robot at a time and one over computed trigs, the
-    /// compiler stopped inlining it into the pair's sample (+2 % instructions).
+    /// Robot `robot`'s edge: the reference, the law's twist shaped and driven (written to
+    /// `commands[robot]`), the edge state (to `state`). Always inlined: with a walk for one
+    /// robot at a time and one over computed trigs, the compiler stopped inlining it into the
+    /// pair's sample (+2 % instructions). Written in place, not returned: a returned
+    /// `Result<(Saturated, EdgeState), Error>` is laid out around `Saturated::acted`'s niche at
+    /// odd offsets, and its copies read 16 bytes across two stores, which the store buffer
+    /// cannot forward (a tenth of experiment 1's control step under perf).
     #[inline(always)]
     fn edge(
         &mut self,
         robot: usize,
         edge: &Edge<T>,
-        commands: &[Saturated<T>],
+        commands: &mut [Saturated<T>],
+        state: &mut EdgeState<T>,
         shape: &mut impl FnMut(usize, &Pose<T>, (T, T), Twist<T>) -> Result<Twist<T>, Error>,
-    ) -> Result<(Saturated<T>, EdgeState<T>), Error> {
+    ) -> Result<(), Error> {
         let (input, n) = (self.input, self.n);
         let p = edge.parent;
         let parent_pose = at(input.measured, p, "measured poses", n)?;
@@ -460,12 +460,15 @@ impl<T: Real> Walk<'_, '_, T> {
         let u = input
             .drive
             .apply(&shape(robot, own, own_trig, step.twist)?)?;
-        let state = EdgeState {
+        *state = EdgeState {
             relative: step.relative,
             reference,
             error: step.error,
         };
-        Ok((u, state))
+        if let Some(slot) = commands.get_mut(robot) {
+            *slot = u;
+        }
+        Ok(())
     }
 }
 
