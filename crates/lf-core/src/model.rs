@@ -90,7 +90,9 @@ impl<T: Real> Geometry<T> {
 
     /// [`Geometry::new`] with `(sin θ, cos θ)` of both headings already computed (a formation
     /// computes each robot's once, for its own edge and its children's).
-    #[inline]
+    // Always inlined: a call returns its `Result` through memory in 8-byte stores, which the
+    // caller copied in 16-byte loads the store buffer cannot forward (perf, experiment 1).
+    #[inline(always)]
     pub fn with_trig(
         leader: &Pose<T>,
         (sin_l, cos_l): (T, T),

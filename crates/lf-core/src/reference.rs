@@ -53,6 +53,9 @@ pub fn rigid_body_offset<T: Real>(distance: T, angle: T) -> [T; 2] {
 /// commanded `ω`, which only moves `η̇*`), angles wrapped. NaN if the two coincide. Computed
 /// with one `atan2` rather than the law's geometry (two `sincos` more), since a summary
 /// evaluates it on every edge of every sample; the two agree to the last bits (1e-15).
+// Always inlined, for the same reason as `Geometry::with_trig`: its result comes back through
+// memory, and the summary read it in loads the store buffer cannot forward.
+#[inline(always)]
 pub fn true_error(
     formation: &Formation<f64>,
     parent: &Pose<f64>,

@@ -70,6 +70,7 @@ fn distance(a: &Pose<f64>, b: &Pose<f64>) -> f64 {
 impl Closest {
     /// The closest two robots of `poses`: `(distance, i, j)` with `i < j`; `None` for fewer
     /// than two robots or a non-finite pose.
+    #[inline]
     pub fn closest(&mut self, poses: &[Pose<f64>]) -> Option<(f64, usize, usize)> {
         let finite = |p: &Pose<f64>| p.x.is_finite() && p.y.is_finite();
         // The pair, every sample of a two-robot run: its one distance, without the loops.
