@@ -25,7 +25,8 @@ lab_cleanup() {
   [ -n "$lab_keep" ] || rm -rf "$work"
 }
 
-# free_udp_port: a UDP port free on loopback now, for the emulated Vicon stream.
+# free_udp_port: a UDP port free on loopback now, for the emulated Vicon stream, below the
+# kernel's ephemeral range (scripts/free_udp_port.py says why).
 free_udp_port() {
-  python3 -c 'import socket; s=socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'
+  python3 "$(dirname "${BASH_SOURCE[0]}")/free_udp_port.py"
 }

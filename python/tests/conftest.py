@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import os
+import importlib.util
 import subprocess
 from pathlib import Path
 
@@ -11,6 +12,19 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
+
+
+def _free_udp_port():
+    spec = importlib.util.spec_from_file_location("free_udp_port", ROOT / "scripts" / "free_udp_port.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.free_udp_port
+
+
+# A UDP port free on loopback for `lf drive --vicon`, below the kernel's ephemeral range
+# (scripts/free_udp_port.py says why).
+free_udp_port = _free_udp_port()
 
 
 @functools.cache

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import leader_follower as lf
-from conftest import ROOT, lf_binary, start_plant
+from conftest import ROOT, free_udp_port, lf_binary, start_plant
 
 motioncapture = pytest.importorskip("motioncapture")
 
@@ -104,10 +104,7 @@ def test_lf_drive_live_serves_the_real_run_to_a_foxglove_client(plant):
 
     from test_foxglove import first_messages
 
-    port = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    port.bind(("127.0.0.1", 0))
-    vicon = port.getsockname()[1]
-    port.close()
+    vicon = free_udp_port()
     tracker = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     buses = [f"--bus={r}={p}" for r, p in plant.items()]
     p = subprocess.Popen(

@@ -23,13 +23,8 @@ fn dir(name: &str) -> PathBuf {
     d
 }
 
-fn free_port() -> u16 {
-    UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
+mod common;
+use common::free_udp_port as free_port;
 
 /// A running `lf plant`: its buses by robot.
 struct Plant {

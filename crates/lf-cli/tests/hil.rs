@@ -9,9 +9,10 @@
 //! skips without them).
 
 use lf_dynamixel::parse_packet;
-use std::net::UdpSocket;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
+
+mod common;
 
 const LF: &str = env!("CARGO_BIN_EXE_lf");
 /// The period of the scenario (drive_pair.toml), s.
@@ -80,11 +81,7 @@ fn field(line: &str, key: &str) -> f64 {
 /// The direct-bus run: `lf plant` and `lf drive` with each robot's servos on its link; the
 /// follower's worst true errors over the last 2 s as `[e_d mm, e_alpha, e_theta]`.
 fn direct() -> [f64; 3] {
-    let port = UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
+    let port = common::free_udp_port();
     let mut plant = Command::new(LF)
         .args(["plant", &pair(), "--no-noise", "--vicon-to"])
         .arg(format!("127.0.0.1:{port}"))
