@@ -12,8 +12,12 @@ pub fn free_udp_port() -> u16 {
         .ok()
         .and_then(|range| range.split_whitespace().next()?.parse::<u16>().ok())
         .unwrap_or(32768);
-    let first = low.saturating_sub(12_000).max(1024);
+    let first = low.saturating_sub(12_000).max(1024).min(low);
     let span = u32::from(low - first);
+    assert!(
+        span > 0,
+        "no unprivileged port below the ephemeral range (from {low})"
+    );
     // Where to start looking: parallel tests and processes start in different places.
     let nanos = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
