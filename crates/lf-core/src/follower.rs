@@ -127,8 +127,7 @@ impl<T: Real> Follower<T> {
     }
 
     /// [`Follower::step`] with `(sin θ, cos θ)` of both measured headings already computed.
-    // Always inlined: a call returns its `Result` through memory in 8-byte stores, which the
-    // caller copied in 16-byte loads the store buffer cannot forward (perf, experiment 1).
+    // Always inlined, for the same reason as `Geometry::with_trig`.
     #[inline(always)]
     pub fn step_trig(
         &self,

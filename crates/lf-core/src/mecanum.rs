@@ -111,8 +111,7 @@ impl<T: Real> Mecanum<T> {
 
     /// Scales the whole twist so that no wheel exceeds `limit` (rad/s, `> 0`), keeping its
     /// direction; reports whether the limit acted.
-    // Always inlined: a call returns its `Result` through memory in 8-byte stores, which the
-    // caller copied in 16-byte loads the store buffer cannot forward (perf, experiment 1).
+    // Always inlined, for the same reason as `Geometry::with_trig`.
     #[inline(always)]
     pub fn saturate(&self, twist: &Twist<T>, limit: T) -> Result<Saturated<T>, Error> {
         let limit = positive(limit, "wheel speed limit")?;
@@ -206,8 +205,7 @@ impl<T: Real> Drive<T> {
 
     /// The command as driven: saturated against the limit (direction kept), or as it is with
     /// its wheel speeds when there is none. Refuses a non-finite twist.
-    // Always inlined: a call returns its `Result` through memory in 8-byte stores, which the
-    // caller copied in 16-byte loads the store buffer cannot forward (perf, experiment 1).
+    // Always inlined, for the same reason as `Geometry::with_trig`.
     #[inline(always)]
     pub fn apply(&self, twist: &Twist<T>) -> Result<Saturated<T>, Error> {
         match self.limit {

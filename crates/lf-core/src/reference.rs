@@ -189,6 +189,9 @@ impl<T: Real> Formation<T> {
 
     /// The reference at time `t` (s), given the measured leader heading (rad) and the leader's
     /// commanded angular velocity (rad/s).
+    // Always inlined: its 48-byte `Reference` came back through the stack, read in 32-byte
+    // loads that no single store covers, which the store buffer cannot forward (perf, the
+    // level walk).
     #[inline(always)]
     pub fn reference(&self, t: T, leader_heading: T, leader_omega: T) -> Reference<T> {
         match self.kind {
