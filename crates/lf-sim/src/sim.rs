@@ -206,8 +206,9 @@ impl<'a> Simulator<'a> {
 impl Simulator<'_> {
     /// [`Simulator::step`], its sample moved into `out` instead of lent: the measured poses,
     /// commands and edge states are swapped with `out`'s buffers (which the next sample
-    /// overwrites whole), the true poses copied while they are advanced over the period (the
-    /// start of the next sample, done here, bit for bit as `step` does it). A sample handed to
+    /// overwrites whole), the true poses copied, then advanced over the period as `step` does
+    /// it (the start of the next sample, done here: in lanes from
+    /// [`LANES_FROM`](lf_control::simd::LANES_FROM) robots, the same bits). A sample handed to
     /// another thread so costs 24 bytes a robot to copy instead of its 216.
     pub fn step_into(&mut self, out: &mut OwnedSample) -> Option<Result<(), Stop>> {
         let (t, target) = match self.step()? {
@@ -225,10 +226,8 @@ impl Simulator<'_> {
         self.controller
             .swap_outputs(&mut out.commands, &mut out.edges);
         out.truth.clear();
-        for (pose, u) in self.truth.iter_mut().zip(&out.commands) {
-            out.truth.push(*pose);
-            *pose = pose.advance(&u.twist, period);
-        }
+        out.truth.extend_from_slice(&self.truth);
+        lf_control::simd::advance(&mut self.truth, &out.commands, period);
         self.k += 1;
         self.pending = false;
         Some(Ok(()))
