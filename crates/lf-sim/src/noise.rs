@@ -5,7 +5,7 @@
 
 use crate::normal::{common_case, standard_normal};
 use crate::scenario::Noise;
-use crate::stream::CaptureStream;
+use crate::stream::{CaptureStream, unit_interval};
 use lf_core::Pose;
 use lf_core::lanes::{Kernel, Lanes, whole_chunks, whole_chunks_mut};
 use rand::RngExt;
@@ -115,21 +115,7 @@ impl MotionCapture {
             // Every robot's draws first, in the stream's order, then the arithmetic four
             // robots at a time: the same draws and operations, so the same bits.
             for d in draws.iter_mut().take(n) {
-                // The robot's four words at once where the buffer holds them and each
-                // Gaussian draw is its common case (about 95 % of robots); else one by one.
-                let common = |[_dropout, x, y, t]: [u64; 4]| {
-                    Some([common_case(x)?, common_case(y)?, common_case(t)?])
-                };
-                if let Some(jitter) = rng.take_if(common) {
-                    *d = jitter;
-                    continue;
-                }
-                let _dropout: f64 = rng.random();
-                *d = [
-                    standard_normal(rng),
-                    standard_normal(rng),
-                    standard_normal(rng),
-                ];
+                (_, *d) = robot_draws(rng);
             }
             lf_control::simd::run(Jitter {
                 noise,
@@ -142,10 +128,8 @@ impl MotionCapture {
         let held = holds && last.len() == n;
         for (i, slot) in out.iter_mut().enumerate().take(n) {
             let pose = seen.get(i).copied().unwrap_or_default();
-            let dropped = rng.random::<f64>() < noise.dropout_probability;
-            let jx = standard_normal(rng);
-            let jy = standard_normal(rng);
-            let jt = standard_normal(rng);
+            let (u, [jx, jy, jt]) = robot_draws(rng);
+            let dropped = u < noise.dropout_probability;
             *slot = match (dropped && held, last.get(i)) {
                 (true, Some(h)) => *h,
                 _ => Pose::new(
@@ -160,6 +144,30 @@ impl MotionCapture {
             last.extend(out.iter().take(n).copied());
         }
     }
+}
+
+/// One robot's draws of a sample, in the stream's order: the dropout's uniform draw in [0, 1)
+/// and the x, y and θ jitter's standard normal ones. The robot's four words are read at once
+/// where the buffer holds them and each Gaussian draw is its common case (about 95 % of
+/// robots); else one by one. The same words and values either way.
+#[inline(always)]
+fn robot_draws(rng: &mut CaptureStream) -> (f64, [f64; 3]) {
+    let common = |[dropout, x, y, t]: [u64; 4]| {
+        Some((
+            unit_interval(dropout),
+            [common_case(x)?, common_case(y)?, common_case(t)?],
+        ))
+    };
+    if let Some(draws) = rng.take_if(common) {
+        return draws;
+    }
+    let dropout: f64 = rng.random();
+    let jitter = [
+        standard_normal(rng),
+        standard_normal(rng),
+        standard_normal(rng),
+    ];
+    (dropout, jitter)
 }
 
 /// From this many robots the capture's arithmetic runs in lanes (as the sample's does).

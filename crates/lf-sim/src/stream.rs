@@ -75,6 +75,15 @@ impl CaptureStream {
     }
 }
 
+/// `rng.random::<f64>()` from the word `next_u64` gave it (`rand`'s `StandardUniform`): the
+/// word's top 53 bits over 2⁵³, in [0, 1). A test holds it to the library's for the stream's
+/// words.
+#[inline(always)]
+pub fn unit_interval(word: u64) -> f64 {
+    const SCALE: f64 = 1.0 / (1_u64 << 53) as f64;
+    SCALE * (word >> 11) as f64
+}
+
 impl TryRng for CaptureStream {
     type Error = Infallible;
 
@@ -177,6 +186,24 @@ mod tests {
                 }
             }
             prop_assert_eq!(ours.next_u64(), theirs.next_u64());
+        }
+    }
+
+    proptest! {
+        /// `unit_interval` of the next word is the library's uniform draw from it.
+        #[test]
+        fn the_unit_draw_is_rands(seed in any::<u64>(), skip in 0_usize..70) {
+            use rand::RngExt;
+            let mut ours = CaptureStream::seed_from_u64(seed);
+            for _ in 0..skip {
+                ours.next_u32();
+            }
+            let mut theirs = ours.clone();
+            for _ in 0..200 {
+                let word = ours.next_u64();
+                let want: f64 = theirs.random();
+                prop_assert_eq!(unit_interval(word).to_bits(), want.to_bits());
+            }
         }
     }
 
