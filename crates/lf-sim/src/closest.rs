@@ -63,6 +63,21 @@ impl Best {
     }
 }
 
+/// Whether every pair of `poses` is provably farther apart than `d` by `hypot`, from squared
+/// distances alone (the screen of [`Best`], with its room for rounding): then no pair of them
+/// is as close as `d`. False where a pose is not finite. The summary's screen of a sample of a
+/// few robots: a square a pair, where the pair itself costs a `hypot`.
+#[inline]
+pub fn all_farther(poses: &[Pose<f64>], d: f64) -> bool {
+    let bound = d * d * (1.0 + 1e-12);
+    poses.iter().enumerate().all(|(i, a)| {
+        poses.iter().skip(i + 1).all(|b| {
+            let (dx, dy) = (a.x - b.x, a.y - b.y);
+            dx * dx + dy * dy > bound
+        })
+    })
+}
+
 fn distance(a: &Pose<f64>, b: &Pose<f64>) -> f64 {
     (a.x - b.x).hypot(a.y - b.y)
 }
@@ -233,7 +248,37 @@ fn centroid(poses: &[Pose<f64>]) -> [f64; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
     use rand::{RngExt, SeedableRng};
+
+    proptest! {
+        /// Where the screen says every pair is farther than `d`, the closest pair is, by
+        /// `hypot`; and it never says so of the closest distance itself, or of one an ulp or a
+        /// rounding above it. `d` is the closest distance moved by up to 1e-9 relative.
+        #[test]
+        fn the_screen_never_passes_over_a_pair_as_close(
+            xy in proptest::collection::vec((-5.0_f64..5.0, -5.0_f64..5.0), 2..5),
+            shift in -1e-9_f64..1e-9,
+        ) {
+            let poses: Vec<_> = xy.iter().map(|&(x, y)| Pose::new(x, y, 0.0)).collect();
+            let (closest, _, _) = Closest::default().closest(&poses).unwrap();
+            let d = closest * (1.0 + shift);
+            if all_farther(&poses, d) {
+                prop_assert!(closest > d, "{closest} against {d}");
+            }
+            for at_or_above in [closest, f64::from_bits(closest.to_bits() + 1), closest * (1.0 + 1e-13)] {
+                prop_assert!(!all_farther(&poses, at_or_above));
+            }
+        }
+    }
+
+    #[test]
+    fn the_screen_refuses_a_pose_that_is_not_finite() {
+        let poses = [Pose::new(0.0, 0.0, 0.0), Pose::new(f64::NAN, 1.0, 0.0)];
+        assert!(!all_farther(&poses, 0.5));
+        let far = [Pose::new(0.0, 0.0, 0.0), Pose::new(3.0, 4.0, 0.0)];
+        assert!(all_farther(&far, 4.9) && !all_farther(&far, 5.0));
+    }
 
     #[test]
     fn the_grid_finds_the_brute_force_answer() {

@@ -44,8 +44,9 @@ fn settle(slot: &mut [Option<f64>; 3], e: &Relative<f64>, t: f64) {
 /// Robot-samples kept for the rigid-body statistics before the window is thinned.
 const TAIL_BUDGET: usize = 1 << 22;
 
-/// Up to this many robots the closest pair is computed every sample, without the motion
-/// bound ([`crate::closest::MotionBound`]) that would skip most samples.
+/// Up to this many robots a sample is screened by its pairs' squared distances
+/// ([`crate::closest::all_farther`]), past it by the motion bound
+/// ([`crate::closest::MotionBound`]), before its closest pair is computed.
 const DIRECT_PAIRS_MAX: usize = 3;
 
 /// Builds a [`Summary`] one sample at a time, in memory bounded by one lap (the CLI streams
@@ -194,10 +195,16 @@ impl Summarizer {
         }
         // A sample whose pairs are all provably at least the closest approach so far apart
         // cannot change it (a later equal distance does not replace an earlier one). Up to
-        // three robots the pairs themselves cost less than the bound (a pair's one distance
-        // against the bound's three passes), so every sample computes them.
+        // three robots their squared distances prove it (a pair's square against the bound's
+        // three passes), and only a sample they do not decide computes its pairs.
         let bounded = n > DIRECT_PAIRS_MAX;
-        let cannot_beat = |c: &Approach| bounded && self.motion.lower_bound(f.truth) >= c.distance;
+        let cannot_beat = |c: &Approach| {
+            if bounded {
+                self.motion.lower_bound(f.truth) >= c.distance
+            } else {
+                crate::closest::all_farther(f.truth, c.distance)
+            }
+        };
         let beaten = !self.closest.as_ref().is_some_and(cannot_beat);
         if beaten && let Some((distance, i, j)) = self.pairs.closest(f.truth) {
             if bounded {
@@ -239,8 +246,25 @@ impl Summarizer {
     /// pair's sums in the order `spread` takes them, so the figures are its to the last bit.
     /// The headings of the robots some pair is seen from are turned into `sin_cos` once a
     /// sample in the first pass and kept for the second (each `sin_cos` was half the cost of
-    /// a pass), and each sample's poses are read as one slice of the window.
+    /// a pass), and each sample's poses are read as one slice of the window. A pair asked for
+    /// twice (a rigid edge from the leader is also one of a rigid formation's pairs seen from
+    /// the leader) is computed once.
     fn tail_spreads(&self, pairs: &[(usize, usize)]) -> Vec<(f64, [f64; 2])> {
+        let mut distinct = pairs.to_vec();
+        distinct.sort_unstable();
+        distinct.dedup();
+        let spreads = self.distinct_spreads(&distinct);
+        pairs
+            .iter()
+            .map(|pair| {
+                let k = distinct.binary_search(pair).ok();
+                k.and_then(|k| spreads.get(k)).copied().unwrap_or_default()
+            })
+            .collect()
+    }
+
+    /// [`Self::tail_spreads`] of pairs each asked for once.
+    fn distinct_spreads(&self, pairs: &[(usize, usize)]) -> Vec<(f64, [f64; 2])> {
         let n = self.names.len();
         let samples = self.tail_t.len();
         let count = samples as f64;
