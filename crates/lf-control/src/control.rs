@@ -13,7 +13,7 @@ use crate::scenario::{ParentTwistFile, Scenario};
 use crate::simd;
 use lf_core::{
     EdgeState, FormationTree, LaneRoom, Leader, ParentTwist, Pose, RobotError, SampleInput,
-    SampleOutput, Saturated, Trajectory, Twist,
+    SampleOutput, Saturated, Trajectory, TrajectorySample, Twist,
 };
 
 pub use crate::filter::{Constraint, SafetyRecord};
@@ -86,15 +86,27 @@ impl<'a> Controller<'a> {
     /// the one's before (which robots' depends on the path the sample took), not to be sent:
     /// the simulator stops there, the real-time loop stops its robots.
     pub fn step(&mut self, t: f64, measured: &[Pose<f64>]) -> Result<(), RobotError> {
+        let target = self.scenario.path.sample(t);
+        self.step_toward(t, &target, measured)
+    }
+
+    /// [`Controller::step`] with the leader's reference at `t` given: `target` is what
+    /// `scenario.path.sample(t)` returns, computed once for many runs of one scenario (a
+    /// sweep's runs share their path's samples).
+    pub fn step_toward(
+        &mut self,
+        t: f64,
+        target: &TrajectorySample<f64>,
+        measured: &[Pose<f64>],
+    ) -> Result<(), RobotError> {
         let s = self.scenario;
-        let target = s.path.sample(t);
         self.target = target.pose;
         let estimated = s.parent_twist == ParentTwistFile::Estimated;
         let input = SampleInput {
             leader: &self.leader_law,
             drive: &s.drive,
             t,
-            target: &target,
+            target,
             measured,
             parent_twist: if estimated {
                 ParentTwist::Estimated {

@@ -4,7 +4,7 @@
 
 use crate::noise::MotionCapture;
 use lf_control::{Controller, PairSample, SafetyRecord, SafetySample, Sample, Scenario, Stop};
-use lf_core::{EdgeState, Pose, Saturated};
+use lf_core::{EdgeState, Pose, Saturated, Trajectory, TrajectorySample};
 
 /// A finished run: every sample recorded robot by robot (flat, sample-major) and, if it ended
 /// early, why.
@@ -148,6 +148,23 @@ pub struct Simulator<'a> {
     stopped: bool,
     truth: Vec<Pose<f64>>,
     measured: Vec<Pose<f64>>,
+    /// The leader's reference at each sample, shared by many runs of the scenario
+    /// ([`targets`]); empty where each sample samples the path itself.
+    targets: &'a [TrajectorySample<f64>],
+}
+
+/// `t_k`, sample `k`'s time (s).
+fn sample_time(scenario: &Scenario, k: usize) -> f64 {
+    k as f64 * scenario.period_secs
+}
+
+/// The leader's reference at every sample of `scenario`, `path.sample(t_k)`: what the runs of a
+/// sweep share ([`Simulator::sharing`]) instead of each sampling the path every sample (about
+/// a twelfth of a noisy experiment-1 run).
+pub(crate) fn targets(scenario: &Scenario) -> Vec<TrajectorySample<f64>> {
+    (0..scenario.sample_count())
+        .map(|k| scenario.path.sample(sample_time(scenario, k)))
+        .collect()
 }
 
 impl<'a> Simulator<'a> {
@@ -155,6 +172,17 @@ impl<'a> Simulator<'a> {
     /// the controller cannot run (a scenario validated by `ScenarioFile::validate` never has
     /// one).
     pub fn new(scenario: &'a Scenario, seed: u64) -> Result<Self, Stop> {
+        Self::sharing(scenario, seed, &[])
+    }
+
+    /// [`Simulator::new`] reading the leader's reference from `targets`, [`targets`] of this
+    /// `scenario` (where it holds the sample; past its end, or empty, the path is sampled):
+    /// the same run, bit for bit.
+    pub(crate) fn sharing(
+        scenario: &'a Scenario,
+        seed: u64,
+        targets: &'a [TrajectorySample<f64>],
+    ) -> Result<Self, Stop> {
         let n = scenario.robots();
         let controller = Controller::new(scenario).map_err(|e| Stop::at(scenario, 0.0, e))?;
         Ok(Self {
@@ -167,6 +195,7 @@ impl<'a> Simulator<'a> {
             stopped: false,
             truth: scenario.starts.clone(),
             measured: vec![Pose::default(); n],
+            targets,
         })
     }
 
@@ -192,9 +221,13 @@ impl<'a> Simulator<'a> {
         if self.k >= self.count {
             return None;
         }
-        let t = self.k as f64 * s.period_secs;
+        let t = sample_time(s, self.k);
         self.capture.measure(&self.truth, &mut self.measured);
-        if let Err(refusal) = self.controller.step(t, &self.measured) {
+        let stepped = match self.targets.get(self.k) {
+            Some(target) => self.controller.step_toward(t, target, &self.measured),
+            None => self.controller.step(t, &self.measured),
+        };
+        if let Err(refusal) = stepped {
             self.stopped = true;
             return Some(Err(Stop::at(s, t, refusal)));
         }
@@ -240,6 +273,13 @@ impl Simulator<'_> {
 /// thread while the next sample is computed ([`simulate_pipelined`]): the same run, bit for
 /// bit, at about the step's speed instead of half of it.
 pub fn simulate(scenario: &Scenario, seed: u64) -> Run {
+    simulate_sharing(scenario, seed, &[])
+}
+
+/// [`simulate`] with the leader's references of `targets` ([`targets`] of `scenario`), below
+/// [`PIPELINE_ROBOTS`] robots (from there the path is sampled as the run goes: a small part of
+/// a sample of so many robots).
+fn simulate_sharing(scenario: &Scenario, seed: u64, targets: &[TrajectorySample<f64>]) -> Run {
     let samples = scenario.sample_count();
     let n = scenario.robots();
     let mut run = Run {
@@ -270,7 +310,7 @@ pub fn simulate(scenario: &Scenario, seed: u64) -> Run {
         run.stop = ended.stop;
         return run;
     }
-    let mut sim = match Simulator::new(scenario, seed) {
+    let mut sim = match Simulator::sharing(scenario, seed, targets) {
         Ok(sim) => sim,
         Err(stop) => {
             run.stop = Some(stop);
@@ -382,18 +422,51 @@ pub fn simulate_pipelined<E: Send>(
 }
 
 /// Runs one scenario once per seed, in parallel on all cores (rayon); the runs are in the
-/// order of `seeds` and each equals `simulate(scenario, seed)`.
+/// order of `seeds` and each equals `simulate(scenario, seed)`. Below [`PIPELINE_ROBOTS`]
+/// robots the runs share the leader's references, computed once (48 bytes a sample).
 pub fn simulate_many(scenario: &Scenario, seeds: &[u64]) -> Vec<Run> {
     use rayon::prelude::*;
+    let shared = if seeds.len() >= 2 && scenario.robots() < PIPELINE_ROBOTS {
+        targets(scenario)
+    } else {
+        Vec::new()
+    };
     seeds
         .par_iter()
-        .map(|&seed| simulate(scenario, seed))
+        .map(|&seed| simulate_sharing(scenario, seed, &shared))
         .collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Runs sharing the leader's references are the runs alone, bit for bit: noisy
+    /// experiment 1 and `swap4` with the safety filter acting.
+    #[test]
+    fn simulate_many_is_each_seeds_simulate() {
+        for s in [
+            Scenario::load("experiment1").unwrap(),
+            Scenario::builtin("swap4").unwrap().unwrap(),
+        ] {
+            let seeds = [0, 5, 11];
+            for (run, &seed) in simulate_many(&s, &seeds).iter().zip(&seeds) {
+                let alone = simulate(&s, seed);
+                let bits = |r: &Run| -> Vec<u64> {
+                    r.truth
+                        .iter()
+                        .chain(&r.measured)
+                        .flat_map(|p| p.to_array())
+                        .chain(r.commands.iter().flat_map(|u| u.wheels))
+                        .chain(r.edges.iter().flat_map(|e| e.error.to_array()))
+                        .map(f64::to_bits)
+                        .collect()
+                };
+                assert_eq!(bits(run), bits(&alone), "seed {seed}");
+                assert_eq!(run, &alone, "seed {seed}");
+            }
+        }
+    }
 
     /// Every sample a pipelined run hands to its consumer is the sample of `simulate`, bit for
     /// bit: a 100-robot lattice with noise, a delay of two samples and dropouts, and `swap4`

@@ -4,9 +4,11 @@
 
 use crate::metrics::{Summarizer, Summary};
 use crate::scenario::Scenario;
-use crate::sim::Simulator;
+use crate::sim::{Simulator, targets};
 use lf_control::Sample;
+use lf_core::TrajectorySample;
 use rayon::prelude::*;
+use std::sync::OnceLock;
 
 /// An array a sweep may keep per run, named as in Python's runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -107,6 +109,16 @@ pub struct Kept {
 /// Runs `scenario` with `seed`, streaming every sample into the summary and the kept arrays
 /// only: no other sample is stored.
 pub fn run_kept(scenario: &Scenario, seed: u64, keep: &[Array]) -> Kept {
+    run_kept_sharing(scenario, seed, keep, &[])
+}
+
+/// [`run_kept`] with the leader's references of `targets` (`sim::targets` of `scenario`).
+fn run_kept_sharing(
+    scenario: &Scenario,
+    seed: u64,
+    keep: &[Array],
+    targets: &[TrajectorySample<f64>],
+) -> Kept {
     let mut summarizer = Summarizer::new(scenario);
     let n = scenario.robots();
     let mut arrays: Vec<Vec<f64>> = keep
@@ -116,7 +128,7 @@ pub fn run_kept(scenario: &Scenario, seed: u64, keep: &[Array]) -> Kept {
             Vec::with_capacity(scenario.sample_count() * per * c)
         })
         .collect();
-    let mut sim = match Simulator::new(scenario, seed) {
+    let mut sim = match Simulator::sharing(scenario, seed, targets) {
         Ok(sim) => sim,
         Err(stop) => {
             return Kept {
@@ -145,12 +157,50 @@ pub fn run_kept(scenario: &Scenario, seed: u64, keep: &[Array]) -> Kept {
 
 /// Runs every `(point, seed)` of `runs` (a point indexes `points`) in parallel on all cores
 /// (rayon), in the order given; each equals `run_kept(&points[point], seed, keep)`. A point
-/// out of range gives an empty summary of no samples.
+/// out of range gives `None`.
+///
+/// The runs of a point share its leader's references, computed once by the first of them to
+/// start (the path's sample is the same for every seed: about a twelfth of a noisy
+/// experiment-1 run), where the point has two runs or more and the references of all such
+/// points fit in [`SHARED_TARGETS_BYTES`]; the others sample the path as they go. The same
+/// runs, bit for bit, either way.
 pub fn sweep(points: &[Scenario], runs: &[(usize, u64)], keep: &[Array]) -> Vec<Option<Kept>> {
+    let mut runs_of = vec![0_usize; points.len()];
+    for &(p, _) in runs {
+        if let Some(count) = runs_of.get_mut(p) {
+            *count += 1;
+        }
+    }
+    let mut room = SHARED_TARGETS_BYTES;
+    let shared: Vec<bool> = points
+        .iter()
+        .zip(&runs_of)
+        .map(|(s, &count)| {
+            let bytes = s.sample_count() * std::mem::size_of::<TrajectorySample<f64>>();
+            let share = count >= 2 && bytes <= room;
+            if share {
+                room -= bytes;
+            }
+            share
+        })
+        .collect();
+    let tables: Vec<OnceLock<Vec<TrajectorySample<f64>>>> =
+        points.iter().map(|_| OnceLock::new()).collect();
     runs.par_iter()
-        .map(|&(p, seed)| points.get(p).map(|s| run_kept(s, seed, keep)))
+        .map(|&(p, seed)| {
+            let s = points.get(p)?;
+            let table = match (shared.get(p), tables.get(p)) {
+                (Some(true), Some(table)) => table.get_or_init(|| targets(s)).as_slice(),
+                _ => &[],
+            };
+            Some(run_kept_sharing(s, seed, keep, table))
+        })
         .collect()
 }
+
+/// The most memory a [`sweep`]'s shared references take, bytes (48 a sample: 64 MiB is 2,700
+/// points of experiment 1).
+pub const SHARED_TARGETS_BYTES: usize = 64 << 20;
 
 /// One metric column: its name and one value per run (NaN where a run has none: a metric of
 /// another formation kind, a settling time never reached, a run with no samples).
@@ -299,6 +349,30 @@ fn formation_columns(col: &ColumnOf<'_>, cols: &mut Vec<Column>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Runs that share their point's references are the runs that sample the path, to the
+    /// last bit of every kept array: noisy experiment 1 (dropouts and a delay) and a lattice,
+    /// with the other point's lone run not sharing.
+    #[test]
+    fn runs_sharing_the_leaders_references_are_the_runs_alone() {
+        let pair = Scenario::load("experiment1").unwrap();
+        let lattice = crate::formations::lattice(3, 4, 0.4)
+            .and_then(|f| f.validate())
+            .unwrap();
+        let points = [pair, lattice];
+        let runs = [(0, 0), (0, 7), (1, 2), (0, 9)];
+        let keep: Vec<Array> = Array::ALL.iter().map(|(_, a)| *a).collect();
+        let swept = sweep(&points, &runs, &keep);
+        for (&(p, seed), got) in runs.iter().zip(&swept) {
+            let alone = run_kept(&points[p], seed, &keep);
+            let got = got.as_ref().unwrap();
+            assert_eq!(got.summary, alone.summary, "point {p}, seed {seed}");
+            for (a, b) in got.arrays.iter().zip(&alone.arrays) {
+                let bits = |v: &Vec<f64>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(a), bits(b), "point {p}, seed {seed}");
+            }
+        }
+    }
 
     #[test]
     fn a_kept_run_is_the_recorded_run() {
