@@ -14,7 +14,7 @@ pub const SETTLING_TOLERANCE: [f64; 3] = [0.01, 0.05, 0.05];
 pub struct EdgeSummary {
     /// The follower's index.
     pub robot: usize,
-    /// The true error `e_true` ([`true_error`]) at the last sample.
+    /// The true error `e_true` ([`lf_core::true_error`]) at the last sample.
     pub final_error: Relative<f64>,
     /// Per component, the first sample time after which `|e_true|` stays within
     /// [`SETTLING_TOLERANCE`] to the end; `None` if it is outside at the end.
