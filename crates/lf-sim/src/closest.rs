@@ -266,7 +266,8 @@ mod tests {
             if all_farther(&poses, d) {
                 prop_assert!(closest > d, "{closest} against {d}");
             }
-            for at_or_above in [closest, f64::from_bits(closest.to_bits() + 1), closest * (1.0 + 1e-13)] {
+            let up = [f64::from_bits(closest.to_bits() + 1), closest * (1.0 + 1e-13)];
+            for at_or_above in [closest, up[0], up[1]] {
                 prop_assert!(!all_farther(&poses, at_or_above));
             }
         }

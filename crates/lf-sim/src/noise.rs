@@ -66,9 +66,10 @@ impl MotionCapture {
     /// Per robot and sample, in index order, the stream is drawn in a fixed order (dropout,
     /// then x, y, θ jitter) whatever the parameters, so one seed always gives the same run and
     /// a two-robot run draws exactly what it drew before N robots existed (docs/formations.md).
-    /// From [`LANES_FROM`](lf_control::simd::LANES_FROM) robots without dropouts every robot's draws are made first and the
-    /// jitter and the rounding then run four robots at a time in SIMD lanes
-    /// (`lf_control::simd::run`): the same draws and operations, so the same bits.
+    /// From [`LANES_FROM`](lf_control::simd::LANES_FROM) robots without dropouts every
+    /// robot's draws are made first and the jitter and the rounding then run four robots at a
+    /// time in SIMD lanes (`lf_control::simd::run`): the same draws and operations, so the same
+    /// bits.
     pub fn measure(&mut self, truth: &[Pose<f64>], out: &mut [Pose<f64>]) {
         if !self.noise.enabled {
             for (o, t) in out.iter_mut().zip(truth) {
