@@ -220,7 +220,7 @@ impl Summarizer {
         }
         if self.any_rigid && (self.samples - 1).is_multiple_of(self.stride) {
             self.tail_t.push_back(f.t);
-            self.tail.extend(f.truth.iter().copied());
+            self.tail.extend(f.truth);
             while self
                 .tail_t
                 .front()
