@@ -87,13 +87,26 @@ impl<'a> Controller<'a> {
     /// the simulator stops there, the real-time loop stops its robots.
     pub fn step(&mut self, t: f64, measured: &[Pose<f64>]) -> Result<(), RobotError> {
         let target = self.scenario.path.sample(t);
-        self.step_toward(t, &target, measured)
+        self.step_with(t, &target, measured)
     }
 
     /// [`Controller::step`] with the leader's reference at `t` given: `target` is what
     /// `scenario.path.sample(t)` returns, computed once for many runs of one scenario (a
     /// sweep's runs share their path's samples).
     pub fn step_toward(
+        &mut self,
+        t: f64,
+        target: &TrajectorySample<f64>,
+        measured: &[Pose<f64>],
+    ) -> Result<(), RobotError> {
+        self.step_with(t, target, measured)
+    }
+
+    /// The body of [`Controller::step`] and [`Controller::step_toward`], each a whole copy
+    /// (with `simd::step`) as `step` was before `step_toward`: with a call between them a
+    /// single run took 1.5 % more instructions (callgrind).
+    #[inline(always)]
+    fn step_with(
         &mut self,
         t: f64,
         target: &TrajectorySample<f64>,

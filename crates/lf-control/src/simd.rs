@@ -121,8 +121,9 @@ fn from_environment() -> Level {
 pub const LANES_FROM: usize = 16;
 
 /// `tree.step_lanes` at the current [`level`], or from fewer than [`LANES_FROM`] robots
-/// `tree.step_shaped`.
-#[inline]
+/// `tree.step_shaped`. Inlined into each of `Controller`'s two entry points (`step` and
+/// `step_toward`): out of line, a single run took 1.5 % more instructions.
+#[inline(always)]
 pub(crate) fn step(
     tree: &FormationTree<'_, f64>,
     input: &SampleInput<'_, f64>,
