@@ -102,9 +102,10 @@ impl<'a> Controller<'a> {
         self.step_with(t, target, measured)
     }
 
-    /// The body of [`Controller::step`] and [`Controller::step_toward`], each a whole copy
-    /// (with `simd::step`) as `step` was before `step_toward`: with a call between them a
-    /// single run took 1.5 % more instructions (callgrind).
+    /// The body of [`Controller::step`] and [`Controller::step_toward`], inlined into each
+    /// with `simd::step`: one out-of-line body called from both cost a single run 1.5 % more
+    /// instructions (callgrind), `simd::step` no longer inlined and the reference passed
+    /// through memory.
     #[inline(always)]
     fn step_with(
         &mut self,

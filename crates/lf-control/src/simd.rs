@@ -122,7 +122,7 @@ pub const LANES_FROM: usize = 16;
 
 /// `tree.step_lanes` at the current [`level`], or from fewer than [`LANES_FROM`] robots
 /// `tree.step_shaped`. Inlined into each of `Controller`'s two entry points (`step` and
-/// `step_toward`): out of line, a single run took 1.5 % more instructions.
+/// `step_toward`, see `Controller::step_with`).
 #[inline(always)]
 pub(crate) fn step(
     tree: &FormationTree<'_, f64>,
