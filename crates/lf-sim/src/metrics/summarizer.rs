@@ -44,6 +44,10 @@ fn settle(slot: &mut [Option<f64>; 3], e: &Relative<f64>, t: f64) {
 /// Robot-samples kept for the rigid-body statistics before the window is thinned.
 const TAIL_BUDGET: usize = 1 << 22;
 
+/// From this many pair-samples in the window (about 1 ms of work) [`Summarizer::finish`]
+/// computes the rigid-body spreads on all cores.
+const PARALLEL_PAIR_SAMPLES: usize = 1 << 20;
+
 /// Up to this many robots a sample is screened by its pairs' squared distances
 /// ([`crate::closest::all_farther`]), past it by the motion bound
 /// ([`crate::closest::MotionBound`]), before its closest pair is computed.
@@ -248,16 +252,41 @@ impl Summarizer {
     /// sample in the first pass and kept for the second (each `sin_cos` was half the cost of
     /// a pass), and each sample's poses are read as one slice of the window. A pair asked for
     /// twice (a rigid edge from the leader is also one of a rigid formation's pairs seen from
-    /// the leader) is computed once.
+    /// the leader) is computed once. From [`PARALLEL_PAIR_SAMPLES`] the pairs are split by
+    /// child among rayon's threads (each pair's figures do not depend on the others, so they
+    /// are the same bits): at the end of `lf run` the step's core is idle, and a large
+    /// formation's window is read once by each core, half of it each.
     fn tail_spreads(&self, pairs: &[(usize, usize)]) -> Vec<(f64, [f64; 2])> {
+        let parts = if pairs.len() * self.tail_t.len() >= PARALLEL_PAIR_SAMPLES {
+            rayon::current_num_threads()
+        } else {
+            1
+        };
+        self.tail_spreads_in(pairs, parts)
+    }
+
+    /// [`Self::tail_spreads`] with the distinct pairs in `parts` runs of children, computed in
+    /// parallel when there are several.
+    fn tail_spreads_in(&self, pairs: &[(usize, usize)], parts: usize) -> Vec<(f64, [f64; 2])> {
+        use rayon::prelude::*;
+        let by_child = |&(of, child): &(usize, usize)| (child, of);
         let mut distinct = pairs.to_vec();
-        distinct.sort_unstable();
+        distinct.sort_unstable_by_key(by_child);
         distinct.dedup();
-        let spreads = self.distinct_spreads(&distinct);
+        let spreads = if parts > 1 {
+            distinct
+                .par_chunks(distinct.len().div_ceil(parts).max(1))
+                .flat_map_iter(|part| self.distinct_spreads(part))
+                .collect()
+        } else {
+            self.distinct_spreads(&distinct)
+        };
         pairs
             .iter()
             .map(|pair| {
-                let k = distinct.binary_search(pair).ok();
+                let k = distinct
+                    .binary_search_by_key(&by_child(pair), by_child)
+                    .ok();
                 k.and_then(|k| spreads.get(k)).copied().unwrap_or_default()
             })
             .collect()
@@ -440,7 +469,16 @@ mod tests {
             .chain((1..n).map(|i| (0, i)))
             .collect();
         let agrees = |summary: &Summarizer| {
-            for ((of, child), got) in pairs.iter().zip(summary.tail_spreads(&pairs)) {
+            // As `finish` takes them, and in three parallel runs of children (a large
+            // formation's: a part ends within the pairs of a child).
+            let whole = summary.tail_spreads(&pairs);
+            let parts = summary.tail_spreads_in(&pairs, 3);
+            assert_eq!(parts.len(), whole.len());
+            for (a, b) in parts.iter().zip(&whole) {
+                assert_eq!(a.0.to_bits(), b.0.to_bits());
+                assert_eq!(a.1.map(f64::to_bits), b.1.map(f64::to_bits));
+            }
+            for ((of, child), got) in pairs.iter().zip(whole) {
                 let points: Vec<[f64; 2]> = (0..samples)
                     .map(|k| in_frame_of(&summary.tail[k * n + of], &summary.tail[k * n + child]))
                     .collect();
