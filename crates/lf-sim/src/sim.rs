@@ -244,16 +244,23 @@ impl Simulator<'_> {
     /// [`LANES_FROM`](lf_control::simd::LANES_FROM) robots, the same bits). A sample handed to
     /// another thread so costs 24 bytes a robot to copy instead of its 216.
     pub fn step_into(&mut self, out: &mut OwnedSample) -> Option<Result<(), Stop>> {
-        let (t, target) = match self.step()? {
-            Ok(sample) => {
-                out.safety.copy_from(&sample.safety);
-                (sample.t, sample.target)
-            }
-            Err(stop) => return Some(Err(stop)),
-        };
+        Some(self.step_held()?.map(|t| self.hand_over(t, out)))
+    }
+
+    /// [`Simulator::step`], its sample held in the simulator's buffers for
+    /// [`Simulator::hand_over`]: the time of the sample.
+    fn step_held(&mut self) -> Option<Result<f64, Stop>> {
+        Some(self.step()?.map(|sample| sample.t))
+    }
+
+    /// The second half of [`Simulator::step_into`]: the sample just stepped, at `t`, moved
+    /// into `out`.
+    fn hand_over(&mut self, t: f64, out: &mut OwnedSample) {
+        let sample = self.controller.sample(t, &self.truth, &self.measured);
+        out.safety.copy_from(&sample.safety);
+        out.target = sample.target;
         let (n, period) = (self.scenario.robots(), self.scenario.period_secs);
         out.t = t;
-        out.target = target;
         out.measured.resize(n, Pose::default());
         std::mem::swap(&mut out.measured, &mut self.measured);
         self.controller
@@ -263,7 +270,6 @@ impl Simulator<'_> {
         lf_control::simd::advance(&mut self.truth, &out.commands, period);
         self.k += 1;
         self.pending = false;
-        Some(Ok(()))
     }
 }
 
@@ -326,8 +332,8 @@ fn simulate_sharing(scenario: &Scenario, seed: u64, targets: &[TrajectorySample<
     run
 }
 
-/// The producing stage of [`simulate_pipelined`]: each sample stepped into a recycled buffer
-/// and sent on, until the run ends, `proceed()` says no or the consumer failed; returns the
+/// The producing stage of [`simulate_pipelined`]: each sample stepped, moved into the buffer
+/// the consumer gave back and sent on, until the run ends, `proceed()` says no or the consumer failed; returns the
 /// controller's stop, if it stopped the run.
 fn produce(
     sim: &mut Simulator<'_>,
@@ -336,19 +342,25 @@ fn produce(
     failed: &std::sync::atomic::AtomicBool,
     proceed: &mut impl FnMut() -> bool,
 ) -> Option<Stop> {
-    while let Ok(mut owned) = buffers.recv() {
-        let step = sim.step_into(&mut owned)?;
-        if !proceed() || failed.load(std::sync::atomic::Ordering::Relaxed) {
+    use std::sync::atomic::Ordering::Relaxed;
+    loop {
+        // The sample is stepped into the simulator's own buffers before a buffer is taken
+        // back from the consumer, so that one buffer in turn lets the two stages overlap.
+        let t = match sim.step_held()? {
+            Ok(t) => t,
+            Err(s) => return (proceed() && !failed.load(Relaxed)).then_some(s),
+        };
+        if !proceed() || failed.load(Relaxed) {
             return None;
         }
-        if let Err(s) = step {
-            return Some(s);
-        }
+        let Ok(mut owned) = buffers.recv() else {
+            return None;
+        };
+        sim.hand_over(t, &mut owned);
         if full.send(owned).is_err() {
             return None;
         }
     }
-    None
 }
 
 /// From this many robots [`simulate_pipelined`] pays: on two cores a run then goes at about
@@ -367,8 +379,8 @@ pub struct Pipelined<E> {
     pub panicked: bool,
 }
 
-/// Runs `scenario` in two stages: this thread steps the simulator and copies each sample into
-/// one of a few recycled buffers; a second thread gives the samples, in order, to `consume`
+/// Runs `scenario` in two stages: this thread steps the simulator and moves each sample into
+/// a recycled buffer ([`Simulator::step_into`]); a second thread gives the samples, in order, to `consume`
 /// (a summary, files) while the next sample is computed, so every output is the one the
 /// sequential loop gives. `proceed` runs on this thread before each sample (a progress bar,
 /// a signal check); `false` ends the run, as does an error of `consume`.
@@ -380,7 +392,10 @@ pub fn simulate_pipelined<E: Send>(
 ) -> Pipelined<E> {
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::mpsc::sync_channel;
-    const BUFFERS: usize = 3;
+    // One buffer in turn, besides the simulator's own: each sample is stepped while the
+    // consumer reads the one before. More buffers smoothed nothing measurable and each adds
+    // its 216 bytes a robot to what the step's core writes (BENCHMARKS.md, "Formations").
+    const BUFFERS: usize = 1;
     let (full, samples) = sync_channel::<OwnedSample>(BUFFERS);
     let (empty, buffers) = sync_channel::<OwnedSample>(BUFFERS);
     for _ in 0..BUFFERS {
