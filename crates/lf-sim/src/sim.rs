@@ -1,6 +1,7 @@
-//! The sampled-data loop of docs/simulation.md and docs/formations.md, for a formation tree of N robots (the paper's pair
-//! is N = 2): measure every robot at `t_k`, the leader law, each follower's law in index order,
-//! hold every twist over `[t_k, t_{k+1})` and integrate eq. (1) exactly.
+//! The sampled-data loop of docs/simulation.md and docs/formations.md, for a formation tree of
+//! N robots (the paper's pair is N = 2): measure every robot at `t_k`, the leader law, each
+//! follower's law in index order, hold every twist over `[t_k, t_{k+1})` and integrate eq. (1)
+//! exactly.
 
 use crate::noise::MotionCapture;
 use lf_control::{Controller, PairSample, SafetyRecord, SafetySample, Sample, Scenario, Stop};
@@ -333,8 +334,8 @@ fn simulate_sharing(scenario: &Scenario, seed: u64, targets: &[TrajectorySample<
 }
 
 /// The producing stage of [`simulate_pipelined`]: each sample stepped, moved into the buffer
-/// the consumer gave back and sent on, until the run ends, `proceed()` says no or the consumer failed; returns the
-/// controller's stop, if it stopped the run.
+/// the consumer gave back and sent on, until the run ends, `proceed()` says no or the consumer
+/// failed; returns the controller's stop, if it stopped the run.
 fn produce(
     sim: &mut Simulator<'_>,
     buffers: &std::sync::mpsc::Receiver<OwnedSample>,
@@ -380,9 +381,9 @@ pub struct Pipelined<E> {
 }
 
 /// Runs `scenario` in two stages: this thread steps the simulator and moves each sample into
-/// a recycled buffer ([`Simulator::step_into`]); a second thread gives the samples, in order, to `consume`
-/// (a summary, files) while the next sample is computed, so every output is the one the
-/// sequential loop gives. `proceed` runs on this thread before each sample (a progress bar,
+/// a recycled buffer ([`Simulator::step_into`]); a second thread gives the samples, in order,
+/// to `consume` (a summary, files) while the next sample is computed, so every output is the
+/// one the sequential loop gives. `proceed` runs on this thread before each sample (a progress bar,
 /// a signal check); `false` ends the run, as does an error of `consume`.
 pub fn simulate_pipelined<E: Send>(
     scenario: &Scenario,
@@ -393,8 +394,9 @@ pub fn simulate_pipelined<E: Send>(
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::mpsc::sync_channel;
     // One buffer in turn, besides the simulator's own: each sample is stepped while the
-    // consumer reads the one before. More buffers smoothed nothing measurable and each adds
-    // its 216 bytes a robot to what the step's core writes (BENCHMARKS.md, "Formations").
+    // consumer reads the one before. Each buffer more adds its 216 bytes a robot to what the
+    // step's core writes, and two or three ran slower at 10,000 robots (BENCHMARKS.md, "One
+    // buffer in turn").
     const BUFFERS: usize = 1;
     let (full, samples) = sync_channel::<OwnedSample>(BUFFERS);
     let (empty, buffers) = sync_channel::<OwnedSample>(BUFFERS);
