@@ -56,11 +56,17 @@ impl Best {
             .is_none_or(|(m, bi, bj)| d < m || (d == m && pair < (bi, bj)))
         {
             self.best = Some((d, pair.0, pair.1));
-            // hypot and the square root of the sum of squares differ by an ulp or two: a pair
-            // whose squares exceed d² by more than 1e-12 relative is farther by hypot too.
-            self.bound = d * d * (1.0 + 1e-12);
+            self.bound = farther_squared(d);
         }
     }
+}
+
+/// The squared distance past which a pair is farther than `d` by `hypot` too: `hypot` and the
+/// square root of the sum of squares differ by an ulp or two, so squares that exceed `d²` by
+/// more than 1e-12 relative prove it.
+#[inline]
+fn farther_squared(d: f64) -> f64 {
+    d * d * (1.0 + 1e-12)
 }
 
 /// Whether every pair of `poses` is provably farther apart than `d` by `hypot`, from squared
@@ -69,7 +75,7 @@ impl Best {
 /// few robots: a square a pair, where the pair itself costs a `hypot`.
 #[inline]
 pub fn all_farther(poses: &[Pose<f64>], d: f64) -> bool {
-    let bound = d * d * (1.0 + 1e-12);
+    let bound = farther_squared(d);
     poses.iter().enumerate().all(|(i, a)| {
         poses.iter().skip(i + 1).all(|b| {
             let (dx, dy) = (a.x - b.x, a.y - b.y);

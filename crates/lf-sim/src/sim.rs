@@ -383,8 +383,8 @@ pub struct Pipelined<E> {
 /// Runs `scenario` in two stages: this thread steps the simulator and moves each sample into
 /// a recycled buffer ([`Simulator::step_into`]); a second thread gives the samples, in order,
 /// to `consume` (a summary, files) while the next sample is computed, so every output is the
-/// one the sequential loop gives. `proceed` runs on this thread before each sample (a progress bar,
-/// a signal check); `false` ends the run, as does an error of `consume`.
+/// one the sequential loop gives. `proceed` runs on this thread before each sample (a
+/// progress bar, a signal check); `false` ends the run, as does an error of `consume`.
 pub fn simulate_pipelined<E: Send>(
     scenario: &Scenario,
     seed: u64,
